@@ -1,0 +1,64 @@
+cmake_minimum_required(VERSION 3.25)
+project(slmsim VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SLMSIM_WERROR "Treat warnings as errors" ON)
+option(SLMSIM_BUILD_TESTS "Build the test suite" ON)
+option(SLMSIM_BUILD_BENCH "Build the benchmarks" ON)
+option(SLMSIM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+find_package(OpenMP REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Git revision for --version.
+execute_process(COMMAND git describe --always --dirty --tags
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE SLMSIM_GIT_REVISION
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SLMSIM_GIT_REVISION)
+  set(SLMSIM_GIT_REVISION "unknown")
+endif()
+configure_file(cmake/version.hpp.in ${CMAKE_BINARY_DIR}/generated/slmsim/version.hpp @ONLY)
+
+add_library(slmsim_warnings INTERFACE)
+target_compile_options(slmsim_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${SLMSIM_WERROR}>:-Werror>)
+add_library(slmsim_fastmath INTERFACE)
+# -fno-math-errno lets GCC vectorise sqrt; no -ffast-math (we need IEEE semantics and NaN checks).
+target_compile_options(slmsim_fastmath INTERFACE -fno-math-errno -fno-trapping-math)
+if(SLMSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+file(GLOB_RECURSE SLMSIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/slmsim/*.cpp)
+add_library(slmsim_lib STATIC ${SLMSIM_SOURCES})
+add_library(slmsim::slmsim ALIAS slmsim_lib)
+target_include_directories(slmsim_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(slmsim_lib PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt spdlog::spdlog
+  PRIVATE tomlplusplus::tomlplusplus slmsim_warnings slmsim_fastmath)
+target_compile_definitions(slmsim_lib PUBLIC SLMSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(slmsim app/main.cpp)
+target_link_libraries(slmsim PRIVATE slmsim::slmsim CLI11::CLI11 tomlplusplus::tomlplusplus slmsim_warnings)
+
+if(SLMSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SLMSIM_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

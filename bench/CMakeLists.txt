@@ -1,0 +1,6 @@
+file(GLOB SLMSIM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${SLMSIM_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(slmsim_${name} ${src})
+  target_link_libraries(slmsim_${name} PRIVATE slmsim::slmsim benchmark::benchmark slmsim_warnings slmsim_fastmath)
+endforeach()

@@ -1,0 +1,29 @@
+#pragma once
+// A progress line for long runs: simulated time, percent, steps per second, ETA.
+// Redrawn in place on a terminal; plain lines every few seconds otherwise.
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+namespace slmsim {
+
+class Progress {
+ public:
+  Progress(std::string label, double end_time, bool enabled = true, std::FILE* stream = stderr);
+  /// Cheap to call every step; prints at most every `interval` seconds of wall time.
+  void update(double sim_time, long long step, const std::string& extra = {});
+  void finish(double sim_time, long long step);
+
+ private:
+  void print(double sim_time, long long step, const std::string& extra, bool final_line);
+  std::string label_;
+  double end_time_;
+  bool enabled_;
+  bool tty_;
+  std::FILE* stream_;
+  std::chrono::steady_clock::time_point start_, last_;
+  double interval_;
+  long long calls_ = 0;
+};
+
+}  // namespace slmsim

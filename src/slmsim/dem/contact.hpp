@@ -1,0 +1,142 @@
+#pragma once
+// Contact law between two spheres (thesis §3.2, eq. 16–30), composed of parts in the
+// LAMMPS-granular spirit: Hertz normal spring + nonlinear damping + friction-limited
+// tangential damping with its torque. The constructor turns user parameters into
+// coefficients once; the per-pair function is pure (no I/O, no allocation).
+//
+// Normal (eq. 20–21):  F_n = (4/3) E* √R* δ^{3/2} + d δ̇,   1/R* = 1/R_i + 1/R_j,
+//                      1/E* = (1−ν_i²)/E_i + (1−ν_j²)/E_j,  δ = R_i + R_j − |x_i − x_j| (eq. 17)
+// Damping (eq. 22, corrected): d = 2ζ √(2 E* m* a) with a = √(R* δ), i.e. 2ζ√(2E*m*)(R*δ)^{1/4}.
+//   The δ^{1/4} placement in the thesis's eq. 22 is garbled; this form is ζ times the critical
+//   damping of the local tangent stiffness k_t = 2E*a, whose restitution depends only on ζ
+//   (physics.md §3.3 (a)). Alternative: Tsuji et al. (1992) from a target restitution e,
+//   d = √2 α(e) √(m* k_n), k_n = (4/3)E*a (physics.md §3.3 (b)). Both are C·√(E* m* a).
+// Tangential (eq. 25–28): F_t = −min(γ |v_t|, μ |F_n|) t,  t = v_t/|v_t|, where the relative
+//   velocity at the contact point includes rotation by default,
+//   v_c = v_i − v_j − (l_i ω_i + l_j ω_j) × n,  v_t = v_c − (v_c·n) n.
+//   Eq. 30 as printed, v^norm = (v·n) v, is wrong: the normal part is (v·n) n.
+//   The translational-only variant of the thesis (no ω term) is an option.
+// Torque (eq. 18–19): the force acts at the contact point, which lies on the radical plane of
+//   the two spheres at distance l_i = ½(d − (R_j² − R_i²)/d) from x_i (eq. 40). The thesis's
+//   lever r_i + δ/2 in eq. 18 has the wrong sign of the δ/2 term (the contact point lies
+//   *inside* sphere i, at r_i − δ/2 for equal radii); l_i is the exact value.
+//   τ_i = (−l_i n) × F_t,  τ_j = (l_j n) × (−F_t).
+// n points from j to i; forces are those acting on i.
+#include <cmath>
+
+#include "slmsim/core/vec3.hpp"
+
+namespace slmsim::dem {
+
+enum class DampingModel { none, thesis, tsuji };
+
+struct ContactParameters {
+  DampingModel damping = DampingModel::thesis;
+  double damping_ratio = 0.7;        // ζ (thesis), dimensionless
+  double restitution = 0.5;          // target e for Tsuji damping
+  double friction = 0.5;             // μ
+  double tangential_damping_ratio = 1.0;  // γ_t = ratio · d_n (if tangential_damping < 0)
+  double tangential_damping = -1.0;  // γ_t in kg/s; negative: use the ratio
+  bool rotation_in_relative_velocity = true;
+  bool clip_attractive = false;      // clip a net attractive normal force to zero
+};
+
+/// Tsuji et al. damping factor α(e) (Marshall 2009 eq. 53).
+double tsuji_alpha(double restitution);
+
+struct PairForce {
+  Vec3 force;      // on i
+  Vec3 torque_i;
+  Vec3 torque_j;
+  double overlap;
+};
+
+class ContactModel {
+ public:
+  ContactModel() : ContactModel(ContactParameters{}) {}
+  explicit ContactModel(const ContactParameters& p);
+  const ContactParameters& parameters() const { return params_; }
+
+  /// Sphere–sphere contact; returns false (and leaves `out` untouched) without overlap.
+  /// inv_m: inverse masses (0 for a static wall particle).
+  inline bool sphere_sphere(const Vec3& xi, const Vec3& xj, double ri, double rj, const Vec3& vi,
+                            const Vec3& vj, const Vec3& wi, const Vec3& wj, double inv_mi, double inv_mj,
+                            double compliance_i, double compliance_j, PairForce& out) const {
+    const Vec3 d = xi - xj;
+    const double dist2 = norm2(d);
+    const double rsum = ri + rj;
+    if (dist2 >= rsum * rsum) return false;
+    const double dist = std::sqrt(dist2);
+    const double inv_dist = 1.0 / dist;
+    const Vec3 n = d * inv_dist;
+    const double overlap = rsum - dist;
+    const double reff = ri * rj / rsum;
+    const double eeff = 1.0 / (compliance_i + compliance_j);
+    const double meff = 1.0 / (inv_mi + inv_mj);
+    const double lever_i = 0.5 * (dist - (rj * rj - ri * ri) * inv_dist);
+    const double lever_j = dist - lever_i;
+    evaluate(n, overlap, reff, eeff, meff, lever_i, lever_j, vi - vj, wi, wj, out);
+    return true;
+  }
+
+  /// Sphere against a static plane through `point` with unit normal `normal` (into the domain).
+  inline bool sphere_plane(const Vec3& xi, double ri, const Vec3& vi, const Vec3& wi, double inv_mi,
+                           double compliance_i, double compliance_wall, const Vec3& point, const Vec3& normal,
+                           PairForce& out) const {
+    const double dist = dot(xi - point, normal);
+    if (dist >= ri) return false;
+    const double overlap = ri - dist;
+    const double eeff = 1.0 / (compliance_i + compliance_wall);
+    evaluate(normal, overlap, ri, eeff, 1.0 / inv_mi, dist, 0.0, vi, wi, Vec3{}, out);
+    return true;
+  }
+
+  /// Local damping coefficient d(δ) of the normal law (kg/s), for tests and the time-step estimate.
+  double normal_damping(double overlap, double reff, double eeff, double meff) const {
+    return damping_prefactor_ * std::sqrt(eeff * meff * std::sqrt(reff * overlap));
+  }
+
+ private:
+  inline void evaluate(const Vec3& n, double overlap, double reff, double eeff, double meff, double lever_i,
+                       double lever_j, const Vec3& vrel, const Vec3& wi, const Vec3& wj, PairForce& out) const {
+    const double a = std::sqrt(reff * overlap);                 // Hertz contact radius
+    const double elastic = (4.0 / 3.0) * eeff * a * overlap;    // (4/3) E* √R* δ^{3/2}
+    const double overlap_rate = -dot(vrel, n);                  // δ̇ > 0 while approaching (eq. 23)
+    const double damping = damping_prefactor_ * std::sqrt(eeff * meff * a);
+    double normal = elastic + damping * overlap_rate;
+    if (params_.clip_attractive && normal < 0.0) normal = 0.0;
+    // Relative velocity at the contact point and its tangential part.
+    const Vec3 spin = (lever_i * wi + lever_j * wj) * rotation_factor_;
+    const Vec3 vc = vrel - cross(spin, n);
+    const Vec3 vt = vc - dot(vc, n) * n;
+    const double vt_norm = std::sqrt(norm2(vt));
+    Vec3 ft{};
+    if (vt_norm > 0.0) {
+      const double gamma = tangential_absolute_ >= 0.0 ? tangential_absolute_ : tangential_ratio_ * damping;
+      const double magnitude = std::fmin(gamma * vt_norm, friction_ * std::fabs(normal));
+      ft = vt * (-magnitude / vt_norm);
+    }
+    const Vec3 nxft = cross(n, ft);
+    out.force = normal * n + ft;
+    out.torque_i = -lever_i * nxft;
+    out.torque_j = -lever_j * nxft;
+    out.overlap = overlap;
+  }
+
+  ContactParameters params_;
+  double damping_prefactor_ = 0.0;  // C in d = C √(E* m* a)
+  double rotation_factor_ = 1.0;
+  double friction_ = 0.0;
+  double tangential_ratio_ = 0.0;
+  double tangential_absolute_ = -1.0;
+};
+
+/// Analytical undamped Hertz collision (physics.md §3.2).
+double hertz_contact_time(double meff, double reff, double eeff, double impact_speed);
+double hertz_max_overlap(double meff, double reff, double eeff, double impact_speed);
+/// Restitution of the thesis damping law: e = exp(−π ζ'/√(1−ζ'²)), ζ' = ζ√(6/5) (physics.md §3.3, fit ≤ 1e-5).
+double thesis_damping_restitution(double zeta);
+/// Rayleigh time π R √(ρ/G) / (0.1631 ν + 0.8766).
+double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio);
+
+}  // namespace slmsim::dem

@@ -1,0 +1,90 @@
+#pragma once
+// One DEM system: particles, contact law, walls, neighbour list and the Gear loop.
+//
+// A step (thesis §3.1–3.3): predict all free particles; rebuild the Verlet list if some
+// particle moved more than half the skin; evaluate pair forces at the predicted state
+// (each Verlet pair writes its own slot, in parallel); every particle gathers its forces in
+// pair order (fixed, hence bit-identical for any thread count) and adds gravity (eq. 15)
+// and the planar walls; correct.
+#include <cstdint>
+#include <vector>
+
+#include "slmsim/dem/contact.hpp"
+#include "slmsim/dem/gear.hpp"
+#include "slmsim/dem/particles.hpp"
+#include "slmsim/spatial/verlet_list.hpp"
+
+namespace slmsim::dem {
+
+/// Static planar wall: points x with dot(x − point, normal) ≥ 0 are inside.
+struct PlaneWall {
+  Vec3 point;
+  Vec3 normal;
+};
+
+/// Walls of an open-top box [lo, hi] (floor and four sides).
+std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi);
+
+struct ForceStatistics {
+  std::size_t contacts = 0;        // particle-particle contacts
+  std::size_t wall_contacts = 0;   // particle-plane contacts
+  double max_overlap_ratio = 0.0;  // max δ / min(r_i, r_j)
+};
+
+struct Diagnostics {
+  double kinetic_energy = 0.0;      // translational + rotational, J
+  double max_speed = 0.0;           // m/s
+  double potential_energy = 0.0;    // gravitational, relative to z = 0, J
+};
+
+class System {
+ public:
+  System() = default;
+  System(Particles particles, ContactModel contact, std::vector<PlaneWall> walls, double wall_compliance,
+         Vec3 gravity, double dt, double skin, GearCoefficients gear = {});
+
+  /// One Gear step of Δt.
+  void step();
+  /// Forces at the current state (no integration); also fills statistics.
+  void evaluate_forces();
+  Diagnostics diagnostics() const;
+
+  Particles& particles() { return particles_; }
+  const Particles& particles() const { return particles_; }
+  const ContactModel& contact() const { return contact_; }
+  const std::vector<PlaneWall>& walls() const { return walls_; }
+  const ForceStatistics& statistics() const { return stats_; }
+  const spatial::VerletList& neighbours() const { return list_; }
+  double time() const { return time_; }
+  void set_time(double t) { time_ = t; }
+  long long step_count() const { return steps_; }
+  void set_step_count(long long s) { steps_ = s; }
+  double dt() const { return dt_; }
+  Vec3 gravity() const { return gravity_; }
+  double wall_compliance() const { return wall_compliance_; }
+  /// Initialises the Gear accelerations to gravity (r₂ consistent with the forces at t = 0).
+  void initialise_accelerations();
+  /// Call after particles were added or removed.
+  void invalidate_neighbours() { list_ = spatial::VerletList{}; }
+
+ private:
+  struct PairSlot {
+    Vec3 force, torque_i, torque_j;
+  };
+  Particles particles_;
+  ContactModel contact_;
+  std::vector<PlaneWall> walls_;
+  double wall_compliance_ = 0.0;
+  Vec3 gravity_{0, 0, -9.81};
+  double dt_ = 1e-8;
+  double skin_ = 0.0;
+  GearCoefficients gear_;
+  spatial::VerletList list_;
+  std::vector<PairSlot> slots_;
+  std::vector<std::uint8_t> active_;
+  ForceStatistics stats_;
+  double time_ = 0.0;
+  long long steps_ = 0;
+};
+
+}  // namespace slmsim::dem

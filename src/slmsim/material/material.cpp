@@ -1,0 +1,194 @@
+#include "slmsim/material/material.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "slmsim/core/error.hpp"
+
+namespace slmsim::material {
+
+ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<double>& centres,
+                                           const std::vector<double>& widths,
+                                           const std::vector<double>& latent_heats) {
+  require(centres.size() == widths.size() && centres.size() == latent_heats.size(),
+          "apparent heat capacity: one width and one latent heat per window");
+  struct Window { double lo, hi, c; };
+  std::vector<Window> windows;
+  std::vector<double> breaks{0.0};
+  for (double x : cp.x()) if (x > 0.0) breaks.push_back(x);
+  for (std::size_t w = 0; w < centres.size(); ++w) {
+    require(widths[w] > 0.0, "apparent heat capacity: the latent-heat interval must be positive");
+    require(latent_heats[w] >= 0.0, "apparent heat capacity: latent heats must not be negative");
+    const double lo = centres[w] - 0.5 * widths[w], hi = centres[w] + 0.5 * widths[w];
+    require(lo > 0.0, "apparent heat capacity: the latent-heat interval must lie above 0 K");
+    // Thesis §1.3: average of the adjacent heat capacities plus L/ΔΘ.
+    windows.push_back({lo, hi, 0.5 * (cp(lo) + cp(hi)) + latent_heats[w] / widths[w]});
+    breaks.push_back(lo);
+    breaks.push_back(hi);
+  }
+  std::sort(windows.begin(), windows.end(), [](const Window& a, const Window& b) { return a.lo < b.lo; });
+  for (std::size_t w = 1; w < windows.size(); ++w)
+    require(windows[w].lo >= windows[w - 1].hi, "apparent heat capacity: the melting and boiling intervals overlap");
+  std::sort(breaks.begin(), breaks.end());
+  breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+  breaks.push_back(breaks.back() + 1.0);
+
+  double h = 0.0;
+  for (std::size_t i = 0; i + 1 < breaks.size(); ++i) {
+    const double a = breaks[i], b = breaks[i + 1];
+    Segment s{a, b, cp(a), (cp(b) - cp(a)) / (b - a), h};
+    for (const Window& w : windows)
+      if (a >= w.lo && b <= w.hi) { s.c0 = w.c; s.slope = 0.0; }
+    h += s.c0 * (b - a) + 0.5 * s.slope * (b - a) * (b - a);
+    segments_.push_back(s);
+  }
+  // Open-ended last segment with the last heat capacity.
+  const double tlast = breaks.back();
+  segments_.push_back({tlast, std::numeric_limits<double>::infinity(), cp(tlast), 0.0, h});
+}
+
+std::size_t ApparentHeatCapacity::find_by_temperature(double t) const {
+  const auto it = std::upper_bound(segments_.begin(), segments_.end(), t,
+                                   [](double v, const Segment& s) { return v < s.t0; });
+  return it == segments_.begin() ? 0 : static_cast<std::size_t>(it - segments_.begin()) - 1;
+}
+
+double ApparentHeatCapacity::operator()(double t) const {
+  if (segments_.empty()) return 0.0;
+  const Segment& s = segments_[find_by_temperature(std::max(t, 0.0))];
+  return s.c0 + s.slope * (std::max(t, 0.0) - s.t0);
+}
+
+double ApparentHeatCapacity::enthalpy(double t) const {
+  if (segments_.empty()) return 0.0;
+  if (t <= 0.0) return segments_.front().c0 * t;
+  const Segment& s = segments_[find_by_temperature(t)];
+  const double u = t - s.t0;
+  return s.h0 + s.c0 * u + 0.5 * s.slope * u * u;
+}
+
+double ApparentHeatCapacity::temperature(double h) const {
+  if (segments_.empty()) return 0.0;
+  if (h <= 0.0) return h / segments_.front().c0;
+  const auto it = std::upper_bound(segments_.begin(), segments_.end(), h,
+                                   [](double v, const Segment& s) { return v < s.h0; });
+  const Segment& s = *(it - 1);
+  const double dh = h - s.h0;
+  // Solve slope/2 u^2 + c0 u − dh = 0 in the cancellation-free form.
+  const double u = 2.0 * dh / (s.c0 + std::sqrt(std::max(s.c0 * s.c0 + 2.0 * s.slope * dh, 0.0)));
+  return s.t0 + u;
+}
+
+const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::solid: return "solid";
+    case Phase::melting: return "melting";
+    case Phase::liquid: return "liquid";
+    case Phase::evaporating: return "evaporating";
+    case Phase::vapour: return "vapour";
+  }
+  return "unknown";
+}
+
+void Material::finalise() {
+  require(melting_temperature > 0 && boiling_temperature > melting_temperature,
+          "material '" + name + "': need 0 < melting temperature < boiling temperature");
+  apparent_ = ApparentHeatCapacity(specific_heat, {melting_temperature, boiling_temperature},
+                                   {melting_interval, boiling_interval},
+                                   {latent_heat_fusion, latent_heat_vaporisation});
+}
+
+Phase Material::phase_from_enthalpy(double h) const {
+  if (h < enthalpy(melting_temperature - 0.5 * melting_interval)) return Phase::solid;
+  if (h < enthalpy(melting_temperature + 0.5 * melting_interval)) return Phase::melting;
+  if (h < enthalpy(boiling_temperature - 0.5 * boiling_interval)) return Phase::liquid;
+  if (h < vaporised_enthalpy()) return Phase::evaporating;
+  return Phase::vapour;
+}
+
+double Material::vaporised_enthalpy() const { return enthalpy(boiling_temperature + 0.5 * boiling_interval); }
+
+double Material::liquid_fraction(double h) const {
+  const double h0 = enthalpy(melting_temperature - 0.5 * melting_interval);
+  const double h1 = enthalpy(melting_temperature + 0.5 * melting_interval);
+  return std::clamp((h - h0) / (h1 - h0), 0.0, 1.0);
+}
+
+namespace {
+
+// Pure iron. Sources and confidence in physics.md §4.1–4.2 and docs/materials.md.
+Material iron() {
+  Material m;
+  m.name = "iron";
+  m.density = Table(7874.0);  // RT density; DEM masses use it (liquid 7035 at T_m, physics.md §4.2)
+  // E(Θ): 211 GPa at RT [V]; the decrease with temperature is an engineering estimate [M]
+  // (roughly linear softening to ~40 % at 1200 K and a small residual near T_m).
+  m.youngs_modulus = Table({300, 800, 1200, 1600, 1811}, {211e9, 170e9, 120e9, 60e9, 20e9}, "iron E");
+  m.poisson_ratio = 0.29;
+  // c_p(Θ) from the NIST Shomate fit evaluated in physics.md §4.1 [V][N]; liquid 835 J/(kg K).
+  m.specific_heat = Table({300, 500, 700, 900, 1000, 1040, 1100, 1200, 1500, 1800, 1811, 1812},
+                          {450, 532, 620, 770, 973, 1462, 831, 730, 703, 762, 762, 835}, "iron c_p");
+  // k(Θ): 80.2 (300 K), 54.7 (600 K), 28.3 (1200 K) [V]; 1800 K and liquid ~ 35-40 W/(m K) [M].
+  m.conductivity = Table({300, 600, 1200, 1811, 1812}, {80.2, 54.7, 28.3, 33.0, 38.0}, "iron k");
+  m.melting_temperature = 1811.0;
+  m.boiling_temperature = 3134.0;
+  m.latent_heat_fusion = 247.3e3;
+  m.latent_heat_vaporisation = 6.088e6;
+  m.melting_interval = 10.0;
+  m.boiling_interval = 10.0;
+  m.thermal_expansion = 11.8e-6;
+  m.liquid_viscosity = 5.85e-3;
+  m.surface_tension = 1.92;
+  m.surface_tension_slope = -3.97e-4;
+  m.finalise();
+  return m;
+}
+
+// AISI 316L: Kim 1975 (ρ, c_p) and Pichler et al. 2022 (k), as in physics.md §4.3; latent heats from ORNL mist.
+Material steel_316l() {
+  Material m;
+  m.name = "316L";
+  std::vector<double> t, rho, cp, k;
+  for (double T = 300.0; T <= 1675.0 + 1e-9; T += 125.0) {
+    t.push_back(T);
+    rho.push_back(8084.2 - 0.42086 * T - 3.8942e-5 * T * T);
+    cp.push_back(459.29 + 0.1329 * T);
+    k.push_back(6.38 + 1.9e-2 * T - 2.45e-6 * T * T);
+  }
+  for (double T : {1708.0, 2000.0, 2500.0, 3000.0}) {
+    t.push_back(T);
+    rho.push_back(7432.7 + 0.039338 * T - 1.8007e-4 * T * T);
+    cp.push_back(795.49);
+    k.push_back(2.27 + 1.76e-2 * T - 1.39e-6 * T * T);
+  }
+  m.density = Table(7954.0);
+  m.youngs_modulus = Table({300, 800, 1200, 1600, 1690}, {193e9, 160e9, 120e9, 60e9, 20e9}, "316L E");  // [M] beyond RT
+  m.poisson_ratio = 0.26;
+  m.specific_heat = Table(t, cp, "316L c_p");
+  m.conductivity = Table(t, k, "316L k");
+  m.melting_temperature = 0.5 * (1675.0 + 1708.0);
+  m.melting_interval = 1708.0 - 1675.0;  // solidus to liquidus
+  m.boiling_temperature = 3090.0;
+  m.boiling_interval = 10.0;
+  m.latent_heat_fusion = 2.68e5;
+  m.latent_heat_vaporisation = 7.41e6;
+  m.thermal_expansion = 1.7e-5;  // [M]
+  m.liquid_viscosity = 2.23e-3;
+  m.surface_tension = 1.593;
+  m.surface_tension_slope = 1.9e-4;
+  m.finalise();
+  return m;
+}
+
+}  // namespace
+
+std::vector<std::string> preset_names() { return {"iron", "316L"}; }
+
+Material preset(const std::string& name) {
+  if (name == "iron" || name == "Fe") return iron();
+  if (name == "316L" || name == "316l") return steel_316l();
+  throw Error("unknown material '" + name + "'; accepted: iron, 316L");
+}
+
+}  // namespace slmsim::material

@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests: one file per module; verification: analytical solutions, orders, balances.
+file(GLOB SLMSIM_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+file(GLOB SLMSIM_VERIFICATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/verification/*.cpp)
+
+add_executable(slmsim_unit_tests ${SLMSIM_UNIT_TESTS})
+target_link_libraries(slmsim_unit_tests PRIVATE slmsim::slmsim GTest::gtest_main slmsim_warnings)
+gtest_discover_tests(slmsim_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(slmsim_verification_tests ${SLMSIM_VERIFICATION_TESTS})
+target_link_libraries(slmsim_verification_tests PRIVATE slmsim::slmsim GTest::gtest_main slmsim_warnings)
+target_compile_definitions(slmsim_verification_tests PRIVATE SLMSIM_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")
+gtest_discover_tests(slmsim_verification_tests PROPERTIES LABELS "unit;verification" DISCOVERY_TIMEOUT 60)
+
+# Command-line tests: bad input, exit codes, outputs opened by a real reader.
+find_program(SLMSIM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT SLMSIM_PYTHON)
+  find_program(SLMSIM_PYTHON NAMES python3 REQUIRED)
+endif()
+file(GLOB SLMSIM_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.py)
+foreach(test_file ${SLMSIM_CLI_TESTS})
+  get_filename_component(test_name ${test_file} NAME_WE)
+  add_test(NAME cli.${test_name}
+    COMMAND ${SLMSIM_PYTHON} ${test_file} --slmsim $<TARGET_FILE:slmsim> --source ${CMAKE_SOURCE_DIR}
+            --work ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${test_name})
+  set_tests_properties(cli.${test_name} PROPERTIES LABELS cli TIMEOUT 600)
+endforeach()
