@@ -1,0 +1,66 @@
+#pragma once
+// Output: atomic files, VTK XML (.vtu per frame + one .pvd time series) for ParaView,
+// CSV time series. Every file is written to a temporary name, fsync'ed and renamed, so
+// no reader ever sees a half-written file (design.md; issue 2 "no half-written output").
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "slmsim/core/vec3.hpp"
+
+namespace slmsim::io {
+
+/// Writes `contents` to `path` atomically (temp file in the same folder, fsync, rename).
+void write_file_atomic(const std::filesystem::path& path, const std::string& contents);
+/// Creates the folder (and parents) and checks that a file can be written there;
+/// throws slmsim::Error naming the folder otherwise.
+void prepare_output_directory(const std::filesystem::path& dir);
+
+/// A named point field (1 or 3 components), the single description used by writers.
+struct Field {
+  std::string name;
+  int components = 1;
+  bool integer = false;
+  std::vector<double> values;  // size = components × points
+};
+
+/// VTK XML UnstructuredGrid with one vertex cell per point (ParaView: "Point Gaussian").
+std::string vtu_points(const std::vector<Vec3>& points, const std::vector<Field>& fields);
+/// VTK XML PolyData with polylines (ray paths).
+std::string vtp_polylines(const std::vector<std::vector<Vec3>>& lines, const std::vector<double>& line_values,
+                          const std::string& value_name);
+
+/// A .pvd collection rewritten after each frame.
+class PvdSeries {
+ public:
+  PvdSeries() = default;
+  PvdSeries(std::filesystem::path dir, std::string basename) : dir_(std::move(dir)), base_(std::move(basename)) {}
+  /// Writes frame `k` as BASE_00000k.vtu and updates BASE.pvd.
+  void write_frame(double time, const std::vector<Vec3>& points, const std::vector<Field>& fields);
+  std::size_t frames() const { return times_.size(); }
+  const std::vector<std::string>& files() const { return files_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::string base_;
+  std::vector<double> times_;
+  std::vector<std::string> files_;
+};
+
+/// CSV time series kept in memory and rewritten atomically on flush().
+class CsvSeries {
+ public:
+  CsvSeries() = default;
+  CsvSeries(std::filesystem::path path, std::vector<std::string> columns);
+  void add_row(const std::vector<double>& values);
+  void flush() const;
+  std::size_t rows() const { return rows_.size(); }
+  const std::vector<std::string>& columns() const { return columns_; }
+
+ private:
+  std::filesystem::path path_;
+  std::vector<std::string> columns_;
+  std::vector<std::string> rows_;
+};
+
+}  // namespace slmsim::io

@@ -1,0 +1,76 @@
+#include "slmsim/io/particle_file.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "slmsim/core/error.hpp"
+
+namespace slmsim::io {
+
+namespace {
+const char* kHeader = "id,x,y,z,radius,wall,material,temperature";
+}
+
+std::string format_particle_file(const std::vector<ParticleRecord>& records) {
+  std::string s = std::string(kHeader) + "\n";
+  for (const auto& r : records)
+    fmt::format_to(std::back_inserter(s), "{},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{:.17g}\n", r.id, r.position.x,
+                   r.position.y, r.position.z, r.radius, r.wall ? 1 : 0, r.material, r.temperature);
+  return s;
+}
+
+std::vector<ParticleRecord> parse_particle_file(const std::string& text, const std::string& file) {
+  std::vector<ParticleRecord> out;
+  std::istringstream in(text);
+  std::string line;
+  std::size_t lineno = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      if (line != kHeader)
+        throw Error(fmt::format("{}:{}: expected the header '{}'", file, lineno, kHeader));
+      header = true;
+      continue;
+    }
+    double v[8];
+    const char* p = line.data();
+    const char* end = line.data() + line.size();
+    for (int k = 0; k < 8; ++k) {
+      const auto [q, ec] = std::from_chars(p, end, v[k]);
+      if (ec != std::errc() || !std::isfinite(v[k]))
+        throw Error(fmt::format("{}:{}: column {} is not a finite number", file, lineno, k + 1));
+      p = q;
+      if (k < 7) {
+        if (p == end || *p != ',') throw Error(fmt::format("{}:{}: expected 8 comma-separated columns", file, lineno));
+        ++p;
+      }
+    }
+    if (p != end) throw Error(fmt::format("{}:{}: trailing characters after 8 columns", file, lineno));
+    if (!(v[4] > 0)) throw Error(fmt::format("{}:{}: radius must be positive", file, lineno));
+    if (!(v[5] == 0 || v[5] == 1)) throw Error(fmt::format("{}:{}: wall must be 0 or 1", file, lineno));
+    if (!(v[7] > 0)) throw Error(fmt::format("{}:{}: temperature must be positive (K)", file, lineno));
+    if (v[6] < 0 || v[6] > 1000 || v[6] != std::floor(v[6]))
+      throw Error(fmt::format("{}:{}: material must be a small non-negative integer", file, lineno));
+    out.push_back({static_cast<std::int64_t>(v[0]), {v[1], v[2], v[3]}, v[4], v[5] == 1,
+                   static_cast<std::int32_t>(v[6]), v[7]});
+  }
+  if (!header) throw Error(fmt::format("{}: empty particle file (expected the header '{}')", file, kHeader));
+  return out;
+}
+
+std::vector<ParticleRecord> read_particle_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(fmt::format("{}: cannot open the particle file", path));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_particle_file(ss.str(), path);
+}
+
+}  // namespace slmsim::io

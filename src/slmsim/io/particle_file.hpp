@@ -1,0 +1,26 @@
+#pragma once
+// Particle files: the final state of a bed as CSV (id,x,y,z,radius,wall,material,temperature),
+// written by every DEM run as particles.csv and loadable by later scenarios.
+// The reader is strict: file and line number on any malformed row.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "slmsim/core/vec3.hpp"
+
+namespace slmsim::io {
+
+struct ParticleRecord {
+  std::int64_t id = 0;
+  Vec3 position;
+  double radius = 0.0;
+  bool wall = false;
+  std::int32_t material = 0;
+  double temperature = 300.0;
+};
+
+std::string format_particle_file(const std::vector<ParticleRecord>& records);
+std::vector<ParticleRecord> parse_particle_file(const std::string& text, const std::string& file);
+std::vector<ParticleRecord> read_particle_file(const std::string& path);
+
+}  // namespace slmsim::io

@@ -1,0 +1,239 @@
+#include "slmsim/io/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "slmsim/core/constants.hpp"
+#include "slmsim/io/toml_reader.hpp"
+
+namespace slmsim::io {
+
+namespace {
+
+const std::string kDefaultScenario = R"(# Built-in default: a small iron powder bed with reduced stiffness (E/1000) that settles
+# in about a minute on two cores. Run it with `slmsim run`; see docs/scenarios.md.
+kind = "powder_bed"
+title = "default: small reduced-stiffness iron powder bed"
+seed = 1
+
+[material]
+preset = "iron"
+youngs_modulus_scale = 1e-3
+
+[powder]
+count = 400
+distribution = "uniform"
+r_min = 60e-6
+r_max = 70e-6
+
+[container]
+size = [0.6e-3, 0.6e-3, 4.0e-3]
+
+[time]
+dt = 1e-7
+end = 0.1
+
+[output]
+interval = 5e-3
+)";
+
+dem::DampingModel damping_from(const std::string& s) {
+  if (s == "none") return dem::DampingModel::none;
+  if (s == "tsuji") return dem::DampingModel::tsuji;
+  return dem::DampingModel::thesis;
+}
+
+void read_powder_bed(TomlReader& root, Scenario& sc) {
+  PowderBedSettings& pb = sc.powder_bed;
+  {
+    auto m = root.table("material");
+    pb.material_name = m.choice("preset", "iron", material::preset_names());
+    pb.youngs_modulus_scale = m.positive("youngs_modulus_scale", 1.0, "(dimensionless factor on E(Θ))");
+    pb.material = material::preset(pb.material_name);
+    m.finish();
+  }
+  double r_max_all = 0.0, r_min_all = 0.0;
+  {
+    auto p = root.table("powder");
+    pb.source = p.choice("source", "generate", {"generate", "file"});
+    if (pb.source == "file") {
+      pb.particle_file = p.string("file", "");
+      if (pb.particle_file.empty()) p.fail("file", "powder.source = \"file\" needs powder.file (a particles.csv of an earlier run)");
+    }
+    const std::int64_t count = p.integer("count", 1608, 1, 50'000'000);
+    pb.count = static_cast<std::size_t>(count);
+    const std::string dist = p.choice("distribution", "uniform", {"uniform", "normal", "lognormal"});
+    auto& r = pb.radii;
+    r.r_min = p.positive("r_min", 60e-6, "m");
+    r.r_max = p.positive("r_max", 70e-6, "m");
+    if (r.r_min > r.r_max)
+      p.fail("r_min", fmt::format("r_min = {:g} m exceeds r_max = {:g} m; accepted: 0 < r_min ≤ r_max", r.r_min, r.r_max));
+    if (dist == "uniform") {
+      r.kind = dem::RadiusDistributionKind::uniform;
+    } else if (dist == "normal") {
+      r.kind = dem::RadiusDistributionKind::normal;
+      r.mean = p.positive("mean", 0.5 * (r.r_min + r.r_max), "m");
+      r.sigma = p.positive("sigma", (r.r_max - r.r_min) / 4.0, "m");
+    } else {
+      if (p.has("d50")) {
+        const double d10 = p.positive("d10", 0.0, "m"), d50 = p.positive("d50", 0.0, "m"),
+                     d90 = p.positive("d90", 0.0, "m");
+        if (!(d10 < d50 && d50 < d90)) p.fail("d50", "need D10 < D50 < D90 (diameters in m)");
+        r = dem::lognormal_from_quantiles(d10, d50, d90, r.r_min, r.r_max);
+      } else {
+        r.kind = dem::RadiusDistributionKind::lognormal;
+        r.mean = p.positive("mean", 0.5 * (r.r_min + r.r_max), "m");
+        r.sigma = p.positive("sigma", (r.r_max - r.r_min) / 4.0, "m");
+      }
+    }
+    pb.initial_temperature = p.positive("temperature", 300.0, "K");
+    r_max_all = r.r_max;
+    r_min_all = r.r_min;
+    p.finish();
+  }
+  {
+    auto c = root.table("container");
+    pb.container_size = c.vec3("size", {1e-3, 1e-3, 5e-3});
+    if (!(pb.container_size.x > 0 && pb.container_size.y > 0 && pb.container_size.z > 0))
+      c.fail("size", "all three edge lengths must be positive (m)");
+    if (std::min(pb.container_size.x, pb.container_size.y) < 2 * r_max_all)
+      c.fail("size", "the container must be wider than one particle diameter (2 r_max)");
+    pb.walls = c.choice("walls", "planes", {"planes", "particles"});
+    if (pb.walls == "particles") pb.wall_particle_radius = c.positive("wall_particle_radius", r_max_all, "m");
+    c.finish();
+  }
+  {
+    auto f = root.table("fill");
+    pb.fill.bottom = f.non_negative("bottom", 0.0, "m");
+    pb.fill.gap = f.non_negative("gap", 0.02, "(fraction of 2 r_max)");
+    pb.fill.jitter = f.number("jitter", 0.5, "a number in [0, 1]");
+    if (pb.fill.jitter < 0 || pb.fill.jitter > 1) f.fail("jitter", "accepted: a number in [0, 1]");
+    f.finish();
+  }
+  {
+    auto c = root.table("contact");
+    auto& cp = pb.contact;
+    cp.damping = damping_from(c.choice("damping", "thesis", {"thesis", "tsuji", "none"}));
+    if (cp.damping == dem::DampingModel::thesis) {
+      cp.damping_ratio = c.number("damping_ratio", 0.7, "ζ in [0, 1)");
+      if (cp.damping_ratio < 0 || cp.damping_ratio >= 1) c.fail("damping_ratio", "accepted: ζ in [0, 1)");
+    } else if (cp.damping == dem::DampingModel::tsuji) {
+      cp.restitution = c.number("restitution", 0.5, "e in (0, 1]");
+      if (cp.restitution <= 0 || cp.restitution > 1) c.fail("restitution", "accepted: e in (0, 1]");
+    }
+    cp.friction = c.non_negative("friction", 0.5, "(Coulomb coefficient μ)");
+    if (auto g = c.optional_number("tangential_damping", "γ_t in kg/s")) {
+      if (*g < 0) c.fail("tangential_damping", "must not be negative (kg/s)");
+      cp.tangential_damping = *g;
+    } else {
+      cp.tangential_damping_ratio = c.non_negative("tangential_damping_ratio", 1.0, "(factor on the normal damping)");
+    }
+    cp.rotation_in_relative_velocity =
+        c.choice("tangential_velocity", "contact_point", {"contact_point", "translational"}) == "contact_point";
+    cp.clip_attractive = c.boolean("clip_attractive", false);
+    c.finish();
+  }
+  pb.gravity = root.vec3("gravity", {0, 0, -9.81});
+  {
+    auto t = root.table("time");
+    pb.dt = t.positive("dt", 1e-8, "s");
+    pb.end_time = t.positive("end", 0.1, "s");
+    pb.steps_per_contact = t.positive("steps_per_contact", 20.0, "(Hertz contact time / Δt, minimum)");
+    pb.allow_unstable_dt = t.boolean("allow_unstable_dt", false);
+    pb.stable_dt = stable_time_step(pb.material, pb.youngs_modulus_scale, r_min_all, pb.container_size.z,
+                                    norm(pb.gravity), pb.steps_per_contact);
+    if (pb.dt > pb.stable_dt && !pb.allow_unstable_dt)
+      t.fail("dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the Hertz contact (contact time / {:g} "
+                               "for the smallest pair at the free-fall impact speed); use a smaller time.dt or set "
+                               "time.allow_unstable_dt = true",
+                               pb.dt, pb.stable_dt, pb.steps_per_contact));
+    t.finish();
+  }
+  {
+    auto s = root.table("settle");
+    pb.settle = s.boolean("enabled", true);
+    const double r_mean = 0.5 * (r_min_all + r_max_all);
+    const double m_mean = pb.material.density(300.0) * 4.0 / 3.0 * constants::pi * r_mean * r_mean * r_mean;
+    pb.settle_kinetic_energy =
+        s.positive("kinetic_energy_per_particle", 0.5 * m_mean * 1e-6, "J (default: a particle of mean size at 1 mm/s)");
+    pb.settle_hold_time = s.non_negative("hold_time", 1e-3, "s");
+    pb.settle_check_interval = s.positive("check_interval", 1e-4, "s");
+    s.finish();
+  }
+  {
+    auto n = root.table("neighbour");
+    pb.skin = n.positive("skin", 0.3, "(units of r_max)");
+    n.finish();
+  }
+  // Capacity check (only for generated beds).
+  if (pb.source == "generate") {
+    dem::LatticeFill f = pb.fill;
+    f.lo = {0, 0, 0};
+    f.hi = pb.container_size;
+    const std::size_t cap = dem::lattice_capacity(f, r_max_all);
+    if (pb.count > cap) {
+      auto p = root.table("powder");
+      p.fail("count", fmt::format("{} particles of radius up to {:g} m do not fit into the container {:g} x {:g} x {:g} m "
+                                  "(its initial lattice holds {}); make container.size taller or lower powder.count",
+                                  pb.count, r_max_all, pb.container_size.x, pb.container_size.y, pb.container_size.z,
+                                  cap));
+    }
+  }
+}
+
+Scenario read(const toml::table& table, const std::string& file) {
+  Scenario sc;
+  sc.file = file;
+  toml::table resolved;
+  TomlReader root(&table, file, "", &resolved);
+  sc.kind = root.choice("kind", "powder_bed", scenario_kinds());
+  sc.title = root.string("title", "");
+  sc.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+  {
+    auto o = root.table("output");
+    sc.output.interval = o.non_negative("interval", 2e-3, "s of simulated time (0: first and last frame only)");
+    sc.output.series_interval = o.positive("series_interval", 1e-5, "s");
+    sc.output.vtu = o.boolean("vtu", true);
+    sc.output.plot = o.boolean("plot", true);
+    sc.output.progress = o.boolean("progress", true);
+    o.finish();
+  }
+  if (sc.kind == "powder_bed") read_powder_bed(root, sc);
+  root.finish();
+  std::ostringstream ss;
+  ss << "# resolved scenario (all defaults filled in), from " << file << "\n" << toml::toml_formatter(resolved) << "\n";
+  sc.resolved_toml = ss.str();
+  return sc;
+}
+
+}  // namespace
+
+std::vector<std::string> scenario_kinds() { return {"powder_bed"}; }
+
+const std::string& default_scenario_text() { return kDefaultScenario; }
+
+double stable_time_step(const material::Material& m, double scale, double r_min, double height, double g,
+                        double steps_per_contact) {
+  const double E = m.youngs_modulus(m.reference_temperature) * scale;
+  const double nu = m.poisson_ratio;
+  const double mass = m.density(m.reference_temperature) * 4.0 / 3.0 * constants::pi * r_min * r_min * r_min;
+  const double v = std::max(std::sqrt(2.0 * g * height), 0.05);
+  return dem::hertz_contact_time(0.5 * mass, 0.5 * r_min, E / (2.0 * (1.0 - nu * nu)), v) / steps_per_contact;
+}
+
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides) {
+  toml::table t = parse_toml_file(file);
+  for (const auto& o : overrides) apply_override(t, o);
+  return read(t, file);
+}
+
+Scenario default_scenario(const std::vector<std::string>& overrides) {
+  toml::table t = toml::parse(std::string_view(kDefaultScenario), std::string_view("<built-in default>"));
+  for (const auto& o : overrides) apply_override(t, o);
+  return read(t, "<built-in default>");
+}
+
+}  // namespace slmsim::io

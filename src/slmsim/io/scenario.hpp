@@ -1,0 +1,74 @@
+#pragma once
+// Scenario files (TOML, SI units) turned into validated plain structs. Every key is
+// documented in docs/scenarios.md; unknown keys are errors; the resolved scenario
+// (defaults filled in) is kept as TOML text for scenario.resolved.toml and `slmsim check`.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "slmsim/core/vec3.hpp"
+#include "slmsim/dem/contact.hpp"
+#include "slmsim/dem/powder.hpp"
+#include "slmsim/material/material.hpp"
+
+namespace slmsim::io {
+
+struct OutputSettings {
+  double interval = 2e-3;          // s of simulated time between VTU frames (0: first and last only)
+  double series_interval = 1e-5;   // s between CSV rows
+  bool vtu = true;
+  bool plot = true;
+  bool progress = true;
+};
+
+struct PowderBedSettings {
+  std::string material_name = "iron";
+  double youngs_modulus_scale = 1.0;
+  material::Material material;
+  std::string source = "generate";   // generate | file
+  std::string particle_file;
+  std::size_t count = 1608;
+  dem::RadiusDistribution radii;
+  Vec3 container_size{1e-3, 1e-3, 5e-3};
+  std::string walls = "planes";      // planes | particles
+  double wall_particle_radius = 65e-6;
+  dem::LatticeFill fill;
+  dem::ContactParameters contact;
+  Vec3 gravity{0, 0, -9.81};
+  double dt = 1e-8;
+  double end_time = 0.1;
+  bool allow_unstable_dt = false;
+  double steps_per_contact = 20.0;   // required Hertz contact time / Δt
+  double stable_dt = 0.0;            // derived: the limit Δt was checked against
+  bool settle = true;
+  double settle_kinetic_energy = 0.0;  // J per particle
+  double settle_hold_time = 1e-3;
+  double settle_check_interval = 1e-4;
+  double skin = 0.3;                 // in units of r_max
+  double initial_temperature = 300.0;
+};
+
+struct Scenario {
+  std::string file;      // where it came from ("<built-in default>" for the default)
+  std::string kind;      // powder_bed
+  std::string title;
+  std::uint64_t seed = 1;
+  OutputSettings output;
+  PowderBedSettings powder_bed;
+  std::string resolved_toml;
+};
+
+/// Reads and validates a scenario file; `overrides` are "key=value" strings (--set).
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
+/// The built-in default scenario (a small powder bed that settles in about a minute).
+Scenario default_scenario(const std::vector<std::string>& overrides = {});
+const std::string& default_scenario_text();
+/// Scenario kinds the program runs.
+std::vector<std::string> scenario_kinds();
+
+/// Estimated largest stable time step of the Hertz contact: t_c(v)/steps_per_contact for the
+/// smallest pair at the free-fall impact speed over the container height (physics.md §3.2).
+double stable_time_step(const material::Material& m, double youngs_scale, double r_min, double container_height,
+                        double gravity, double steps_per_contact);
+
+}  // namespace slmsim::io

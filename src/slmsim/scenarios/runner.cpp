@@ -1,0 +1,51 @@
+#include "slmsim/scenarios/runner.hpp"
+
+#include <omp.h>
+
+#include <cstdlib>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "slmsim/core/error.hpp"
+#include "slmsim/io/output.hpp"
+#include "slmsim/version.hpp"
+
+namespace slmsim::scenarios {
+
+io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  io::prepare_output_directory(options.out_dir);
+  io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
+  if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
+  throw Error("scenario kind '" + scenario.kind + "' has no runner");
+}
+
+void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options) {
+  s.set("slmsim.version", version_string);
+  s.set("slmsim.git_revision", git_revision);
+  s.set("scenario.file", scenario.file);
+  s.set("scenario.kind", scenario.kind);
+  s.set("scenario.title", scenario.title);
+  s.set("scenario.seed", static_cast<std::int64_t>(scenario.seed));
+  s.set("run.threads", omp_get_max_threads());
+  if (!options.command_line.empty()) s.set("run.command_line", options.command_line);
+}
+
+bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title) {
+  const std::filesystem::path script = std::filesystem::path(SLMSIM_SOURCE_DIR) / "tools" / "plot_series.py";
+  if (!std::filesystem::exists(script)) {
+    spdlog::warn("plot skipped: {} not found", script.string());
+    return false;
+  }
+  const char* python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string cmd = fmt::format("{} '{}' '{}' '{}' --title '{}' >/dev/null 2>&1", python, script.string(),
+                                      csv.string(), png.string(), title);
+  if (std::system(cmd.c_str()) != 0) {
+    spdlog::warn("plot skipped: {} failed (is python3-matplotlib installed?)", script.string());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace slmsim::scenarios
