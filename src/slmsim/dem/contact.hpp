@@ -79,6 +79,29 @@ class ContactModel {
     return true;
   }
 
+  /// Per-pair constants that do not change between neighbour-list builds.
+  struct PairConstants {
+    double radius_sum, reff, eeff, meff, radius_sq_diff;  // radius_sq_diff = r_j² − r_i²
+  };
+  static PairConstants pair_constants(double ri, double rj, double inv_mi, double inv_mj, double compliance_i,
+                                      double compliance_j) {
+    return {ri + rj, ri * rj / (ri + rj), 1.0 / (compliance_i + compliance_j), 1.0 / (inv_mi + inv_mj),
+            rj * rj - ri * ri};
+  }
+  /// Same law as sphere_sphere() with the pair constants precomputed (the hot loop).
+  inline bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi, const Vec3& vj,
+                            const Vec3& wi, const Vec3& wj, PairForce& out) const {
+    const Vec3 d = xi - xj;
+    const double dist2 = norm2(d);
+    if (dist2 >= c.radius_sum * c.radius_sum) return false;
+    const double dist = std::sqrt(dist2);
+    const double inv_dist = 1.0 / dist;
+    const double lever_i = 0.5 * (dist - c.radius_sq_diff * inv_dist);
+    evaluate(d * inv_dist, c.radius_sum - dist, c.reff, c.eeff, c.meff, lever_i, dist - lever_i, vi - vj, wi, wj,
+             out);
+    return true;
+  }
+
   /// Sphere against a static plane through `point` with unit normal `normal` (into the domain).
   inline bool sphere_plane(const Vec3& xi, double ri, const Vec3& vi, const Vec3& wi, double inv_mi,
                            double compliance_i, double compliance_wall, const Vec3& point, const Vec3& normal,
@@ -113,7 +136,8 @@ class ContactModel {
     Vec3 ft{};
     if (vt_norm > 0.0) {
       const double gamma = tangential_absolute_ >= 0.0 ? tangential_absolute_ : tangential_ratio_ * damping;
-      const double magnitude = std::fmin(gamma * vt_norm, friction_ * std::fabs(normal));
+      const double viscous = gamma * vt_norm, limit = friction_ * std::fabs(normal);
+      const double magnitude = viscous < limit ? viscous : limit;
       ft = vt * (-magnitude / vt_norm);
     }
     const Vec3 nxft = cross(n, ft);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/fpu.hpp"
 
 namespace slmsim::dem {
 
@@ -29,14 +30,25 @@ void System::initialise_accelerations() {
   for (std::size_t i = 0; i < particles_.free_count; ++i) particles_.acceleration[i] = gravity_;
 }
 
-void System::evaluate_forces() {
+void System::prepare_neighbours() {
   Particles& p = particles_;
-  if (list_.needs_rebuild(p.position)) list_.build(p.position, p.radius, p.free_count, skin_);
+  list_.build(p.position, p.radius, p.free_count, skin_);
   const std::size_t pairs = list_.pair_count();
-  if (slots_.size() < pairs) {
-    slots_.resize(pairs);
-    active_.resize(pairs);
+  if (slots_.size() < pairs) slots_.resize(pairs);
+  pair_constants_.resize(pairs);
+  const auto& first = list_.first();
+  const auto& second = list_.second();
+  for (std::size_t k = 0; k < pairs; ++k) {
+    const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
+    pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i], p.inverse_mass[j],
+                                                      p.compliance[i], p.compliance[j]);
   }
+}
+
+// Called by every thread of an enclosing parallel region (orphaned worksharing), or serially.
+void System::force_loops(ForceStatistics& stats) {
+  Particles& p = particles_;
+  const std::size_t pairs = list_.pair_count();
   const auto& first = list_.first();
   const auto& second = list_.second();
   const auto& offset = list_.incident_offset();
@@ -46,67 +58,113 @@ void System::evaluate_forces() {
   const ContactModel& model = contact_;
   std::size_t contacts = 0, wall_contacts = 0;
   double max_ratio = 0.0;
-
-#pragma omp parallel
-  {
-#pragma omp for schedule(static) reduction(+ : contacts) reduction(max : max_ratio)
-    for (std::size_t k = 0; k < pairs; ++k) {
-      const std::size_t i = static_cast<std::size_t>(first[k]);
-      const std::size_t j = static_cast<std::size_t>(second[k]);
-      PairForce f;
-      if (model.sphere_sphere(p.position[i], p.position[j], p.radius[i], p.radius[j], p.velocity[i],
-                              p.velocity[j], p.angular_velocity[i], p.angular_velocity[j], p.inverse_mass[i],
-                              p.inverse_mass[j], p.compliance[i], p.compliance[j], f)) {
-        slots_[k] = {f.force, f.torque_i, f.torque_j};
-        active_[k] = 1;
-        ++contacts;
-        max_ratio = std::max(max_ratio, f.overlap / std::min(p.radius[i], p.radius[j]));
-      } else {
-        active_[k] = 0;
-      }
-    }
-#pragma omp for schedule(static) reduction(+ : wall_contacts) reduction(max : max_ratio)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i >= nfree) {
-        p.force[i] = Vec3{};
-        p.torque[i] = Vec3{};
-        continue;
-      }
-      Vec3 force = p.mass[i] * gravity_;
-      Vec3 torque{};
-      for (std::int32_t e = offset[i]; e < offset[i + 1]; ++e) {
-        const std::int32_t entry = incident[static_cast<std::size_t>(e)];
-        const std::size_t k = static_cast<std::size_t>(entry >> 1);
-        if (!active_[k]) continue;
-        if ((entry & 1) == 0) {
-          force += slots_[k].force;
-          torque += slots_[k].torque_i;
-        } else {
-          force -= slots_[k].force;
-          torque += slots_[k].torque_j;
-        }
-      }
-      for (const PlaneWall& w : walls_) {
-        PairForce f;
-        if (model.sphere_plane(p.position[i], p.radius[i], p.velocity[i], p.angular_velocity[i],
-                               p.inverse_mass[i], p.compliance[i], wall_compliance_, w.point, w.normal, f)) {
-          force += f.force;
-          torque += f.torque_i;
-          ++wall_contacts;
-          max_ratio = std::max(max_ratio, f.overlap / p.radius[i]);
-        }
-      }
-      p.force[i] = force;
-      p.torque[i] = torque;
+#pragma omp for schedule(static)
+  for (std::size_t k = 0; k < pairs; ++k) {
+    const std::size_t i = static_cast<std::size_t>(first[k]);
+    const std::size_t j = static_cast<std::size_t>(second[k]);
+    PairForce f;
+    if (model.sphere_sphere(pair_constants_[k], p.position[i], p.position[j], p.velocity[i], p.velocity[j],
+                            p.angular_velocity[i], p.angular_velocity[j], f)) {
+      slots_[k] = {f.force, f.torque_i, f.torque_j};
+      ++contacts;
+      max_ratio = std::max(max_ratio, f.overlap / std::min(p.radius[i], p.radius[j]));
+    } else {
+      slots_[k] = PairSlot{};  // zero: the gather below adds without branching
     }
   }
-  stats_ = {contacts, wall_contacts, max_ratio};
+#pragma omp for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i >= nfree) {
+      p.force[i] = Vec3{};
+      p.torque[i] = Vec3{};
+      continue;
+    }
+    Vec3 force = p.mass[i] * gravity_;
+    Vec3 torque{};
+    for (std::int32_t e = offset[i]; e < offset[i + 1]; ++e) {
+      const std::int32_t entry = incident[static_cast<std::size_t>(e)];
+      const std::size_t k = static_cast<std::size_t>(entry >> 1);
+      if ((entry & 1) == 0) {
+        force += slots_[k].force;
+        torque += slots_[k].torque_i;
+      } else {
+        force -= slots_[k].force;
+        torque += slots_[k].torque_j;
+      }
+    }
+    for (const PlaneWall& w : walls_) {
+      PairForce f;
+      if (model.sphere_plane(p.position[i], p.radius[i], p.velocity[i], p.angular_velocity[i], p.inverse_mass[i],
+                             p.compliance[i], wall_compliance_, w.point, w.normal, f)) {
+        force += f.force;
+        torque += f.torque_i;
+        ++wall_contacts;
+        max_ratio = std::max(max_ratio, f.overlap / p.radius[i]);
+      }
+    }
+    p.force[i] = force;
+    p.torque[i] = torque;
+  }
+  // Integer sums and maxima are exact: the result does not depend on the thread count.
+#pragma omp critical(slmsim_force_statistics)
+  {
+    stats.contacts += contacts;
+    stats.wall_contacts += wall_contacts;
+    stats.max_overlap_ratio = std::max(stats.max_overlap_ratio, max_ratio);
+  }
+#pragma omp barrier
+}
+
+void System::evaluate_forces() {
+  if (list_.needs_rebuild(particles_.position)) prepare_neighbours();
+  ForceStatistics stats;
+#pragma omp parallel
+  {
+    flush_subnormals_to_zero();
+    force_loops(stats);
+  }
+  stats_ = stats;
 }
 
 void System::step() {
-  predict(particles_, dt_);
-  evaluate_forces();
-  correct(particles_, dt_, gear_);
+  Particles& p = particles_;
+  const std::size_t nfree = p.free_count;
+  const double limit2 = 0.25 * skin_ * skin_;
+  const auto& reference = list_.reference();
+  bool must_build = !list_.built_for(p.size());
+  int moved = 0;
+  ForceStatistics stats;
+#pragma omp parallel
+  {
+    flush_subnormals_to_zero();
+    // 1. Predictor (eq. 12–14).
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < nfree; ++i) {
+      gear_predict(p.position[i], p.velocity[i], p.acceleration[i], p.jerk[i], p.snap[i], dt_);
+      gear_predict(p.rotation[i], p.angular_velocity[i], p.angular_acceleration[i], p.angular_jerk[i],
+                   p.angular_snap[i], dt_);
+      if (!must_build && norm2(p.position[i] - reference[i]) > limit2) {
+#pragma omp atomic write
+        moved = 1;
+      }
+    }
+    // 2. Neighbour list, only when some particle moved more than half the skin.
+#pragma omp single
+    {
+      if (must_build || moved) prepare_neighbours();
+    }
+    // 3. Forces at the predicted state (eq. 15–30).
+    force_loops(stats);
+    // 4. Corrector (eq. 31–34).
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < nfree; ++i) {
+      gear_correct(p.position[i], p.velocity[i], p.acceleration[i], p.jerk[i], p.snap[i], p.force[i] * p.inverse_mass[i],
+                   dt_, gear_);
+      gear_correct(p.rotation[i], p.angular_velocity[i], p.angular_acceleration[i], p.angular_jerk[i],
+                   p.angular_snap[i], p.torque[i] * p.inverse_inertia[i], dt_, gear_);
+    }
+  }
+  stats_ = stats;
   time_ += dt_;
   ++steps_;
 }

@@ -68,6 +68,8 @@ class System {
   void invalidate_neighbours() { list_ = spatial::VerletList{}; }
 
  private:
+  void prepare_neighbours();
+  void force_loops(ForceStatistics& stats);
   struct PairSlot {
     Vec3 force, torque_i, torque_j;
   };
@@ -81,7 +83,7 @@ class System {
   GearCoefficients gear_;
   spatial::VerletList list_;
   std::vector<PairSlot> slots_;
-  std::vector<std::uint8_t> active_;
+  std::vector<ContactModel::PairConstants> pair_constants_;
   ForceStatistics stats_;
   double time_ = 0.0;
   long long steps_ = 0;
