@@ -45,11 +45,17 @@ int main(int argc, char** argv) {
   run->add_option("file", run_file, "scenario file (TOML, SI units)");
   run->add_option("--out,-o", out_dir, "output folder")->capture_default_str();
   run->add_option("--threads,-j", threads, "OpenMP threads (default: all cores)")->check(CLI::Range(1, 1024));
-  run->add_option("--set", overrides, "override a key, e.g. --set time.dt=1e-8 (repeatable)");
+  run->add_option("--set", overrides, "override a key, e.g. --set time.dt=1e-8 (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
   auto* check = app.add_subcommand("check", "validate a scenario and print the resolved scenario; runs nothing");
   check->add_option("file", check_file, "scenario file")->required();
-  check->add_option("--set", check_overrides, "override a key (repeatable)");
+  check->add_option("--set", check_overrides, "override a key (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
   auto* list = app.add_subcommand("list-models", "list the physical models and their scenario keywords");
 

@@ -190,23 +190,26 @@ class ParticleFileAndStaleOutputs(BadInputBase):
         bad = write(work_path("bad_particles.csv"), "this is not a particle file\n")
         self._check_bad_particle_file("malformed_particle_file", bad, "header")
 
-    def test_failed_rerun_does_not_leave_a_stale_summary(self):
-        # BUG (src/slmsim/io/output.cpp:46 prepare_output_directory / runner.cpp:18-19): a run into a
-        # folder that holds an earlier run's outputs does not remove the old summary.json first. When
-        # the new run then stops with bad input (here: a missing particle file, exit 2), the old
-        # summary.json, particles.csv and series.* stay next to the new scenario.resolved.toml, and
-        # summary.json -- meant as the "run completed" marker -- describes a run that is not the one
-        # in the folder. Expected: no summary.json after a failed run.
+    def test_invalid_rerun_leaves_the_earlier_run_untouched(self):
+        # Decision (docs/architecture.md): a scenario that fails validation (exit 2) writes nothing and
+        # removes nothing, so an earlier complete run in the same folder stays complete and consistent.
+        # A run that starts and then stops (physics guard, exit 3) removes the earlier outputs first
+        # (next test).
         out = work_path("out_rerun")
         good = self.scenario("rerun_good", tiny_scenario())
         proc = run(["-q", "run", os.path.basename(good), "--out", out])
         self.assertEqual(proc.returncode, 0, describe(proc))
-        self.assertTrue(os.path.isfile(os.path.join(out, "summary.json")))
+        with open(os.path.join(out, "scenario.resolved.toml")) as f:
+            resolved_before = f.read()
+        with open(os.path.join(out, "summary.json")) as f:
+            summary_before = f.read()
         bad = self.file_scenario("rerun_bad", work_path("no_such_particles.csv"))
         proc = run(["-q", "run", os.path.basename(bad), "--out", out])
         self.assertEqual(proc.returncode, 2, describe(proc))
-        self.assertFalse(os.path.exists(os.path.join(out, "summary.json")),
-                         "a stale summary.json from the earlier run survived a failed run")
+        with open(os.path.join(out, "scenario.resolved.toml")) as f:
+            self.assertEqual(f.read(), resolved_before, "an invalid scenario must not touch the output folder")
+        with open(os.path.join(out, "summary.json")) as f:
+            self.assertEqual(f.read(), summary_before)
 
     def test_physics_guard_exit_3_does_not_leave_a_stale_summary(self):
         # Same BUG as above with a physics guard (exit 3): an unstable Δt explicitly allowed.

@@ -56,6 +56,20 @@ void prepare_output_directory(const fs::path& dir) {
   ::unlink(probe.c_str());
 }
 
+void remove_previous_outputs(const fs::path& dir) {
+  // summary.json first: it is the completion marker of a run.
+  std::error_code ec;
+  fs::remove(dir / "summary.json", ec);
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const std::string ext = entry.path().extension().string();
+    if (!entry.is_regular_file()) continue;
+    if (ext == ".vtu" || ext == ".pvd" || ext == ".vtp" || ext == ".csv" || ext == ".png" || ext == ".tmp" ||
+        name == "scenario.resolved.toml")
+      fs::remove(entry.path(), ec);
+  }
+}
+
 namespace {
 void append_values(std::string& s, const std::vector<double>& v, bool integer) {
   for (std::size_t i = 0; i < v.size(); ++i) {

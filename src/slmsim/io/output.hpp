@@ -16,6 +16,10 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 /// throws slmsim::Error naming the folder otherwise.
 void prepare_output_directory(const std::filesystem::path& dir);
 
+/// Removes the outputs of an earlier run in `dir` (summary.json first, then VTU/PVD/CSV/PNG
+/// files and scenario.resolved.toml), so a failed rerun never leaves a stale, complete-looking folder.
+void remove_previous_outputs(const std::filesystem::path& dir);
+
 /// A named point field (1 or 3 components), the single description used by writers.
 struct Field {
   std::string name;

@@ -1,12 +1,14 @@
 #include "slmsim/io/scenario.hpp"
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <sstream>
 
 #include <fmt/format.h>
 
 #include "slmsim/core/constants.hpp"
+#include "slmsim/io/particle_file.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
 namespace slmsim::io {
@@ -62,6 +64,16 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     if (pb.source == "file") {
       pb.particle_file = p.string("file", "");
       if (pb.particle_file.empty()) p.fail("file", "powder.source = \"file\" needs powder.file (a particles.csv of an earlier run)");
+      // Relative paths are relative to the scenario file's folder.
+      std::filesystem::path f(pb.particle_file);
+      if (f.is_relative() && sc.file.front() != '<') f = std::filesystem::path(sc.file).parent_path() / f;
+      pb.particle_file = f.lexically_normal().string();
+      try {
+        pb.particles = read_particle_file(pb.particle_file);
+      } catch (const Error& e) {
+        p.fail("file", e.what());
+      }
+      if (pb.particles.empty()) p.fail("file", "the particle file holds no particles");
     }
     const std::int64_t count = p.integer("count", 1608, 1, 50'000'000);
     pb.count = static_cast<std::size_t>(count);
@@ -92,6 +104,10 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.initial_temperature = p.positive("temperature", 300.0, "K");
     r_max_all = r.r_max;
     r_min_all = r.r_min;
+    for (const auto& rec : pb.particles) {
+      r_max_all = std::max(r_max_all, rec.radius);
+      r_min_all = std::min(r_min_all, rec.radius);
+    }
     p.finish();
   }
   {

@@ -9,6 +9,7 @@
 #include "slmsim/core/vec3.hpp"
 #include "slmsim/dem/contact.hpp"
 #include "slmsim/dem/powder.hpp"
+#include "slmsim/io/particle_file.hpp"
 #include "slmsim/material/material.hpp"
 
 namespace slmsim::io {
@@ -27,6 +28,7 @@ struct PowderBedSettings {
   material::Material material;
   std::string source = "generate";   // generate | file
   std::string particle_file;
+  std::vector<ParticleRecord> particles;  // loaded from particle_file at validation time
   std::size_t count = 1608;
   dem::RadiusDistribution radii;
   Vec3 container_size{1e-3, 1e-3, 5e-3};

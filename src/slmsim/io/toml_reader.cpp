@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -170,6 +171,10 @@ void TomlReader::finish() const {
 }
 
 toml::table parse_toml_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(fmt::format("{}: {}", path, std::filesystem::exists(path, ec) ? "cannot open the scenario file: not a regular file"
+                                                                             : "cannot open the scenario file: no such file"));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: cannot open the scenario file", path));
   std::ostringstream ss;

@@ -8,18 +8,6 @@
 
 namespace slmsim::laser {
 
-double zohdi_reflectance(double cos_incidence, double n_ratio, double mu_ratio) {
-  const double c = std::clamp(std::fabs(cos_incidence), 0.0, 1.0);
-  const double s2 = std::max(0.0, 1.0 - c * c);
-  const double q2 = n_ratio * n_ratio - s2;
-  if (q2 <= 0.0) return 1.0;  // total internal reflection: s/n̂ ≥ 1
-  const double q = std::sqrt(q2);
-  const double r_perp = (c - q / mu_ratio) / (c + q / mu_ratio);
-  const double a = n_ratio * n_ratio / mu_ratio * c;
-  const double r_par = (a - q) / (a + q);
-  return std::clamp(0.5 * (r_perp * r_perp + r_par * r_par), 0.0, 1.0);
-}
-
 double fresnel_reflectance(double cos_incidence, double n, double kappa) {
   const double c = std::clamp(std::fabs(cos_incidence), 0.0, 1.0);
   const double s2 = std::max(0.0, 1.0 - c * c);

@@ -10,12 +10,27 @@
 //               w = sqrt(N² − s²),  r_s = (c − w)/(c + w),  r_p = (N²c − w)/(N²c + w),
 //               R = (|r_s|² + |r_p|²)/2;  at normal incidence R = ((n−1)² + κ²)/((n+1)² + κ²).
 // θ is the angle between the incoming ray and the outward surface normal (eq. 48).
+#include <algorithm>
+#include <cmath>
 #include <variant>
 
 namespace slmsim::laser {
 
-/// Zohdi reflectance R(cos θ; n̂, μ̂), 0 ≤ R ≤ 1.
-double zohdi_reflectance(double cos_incidence, double n_ratio, double mu_ratio = 1.0);
+/// Zohdi reflectance R(cos θ; n̂, μ̂), 0 ≤ R ≤ 1 (inline: evaluated once per hit).
+inline double zohdi_reflectance(double cos_incidence, double n_ratio, double mu_ratio = 1.0) {
+  const double c = std::clamp(std::fabs(cos_incidence), 0.0, 1.0);
+  const double s2 = std::max(0.0, 1.0 - c * c);
+  const double q2 = n_ratio * n_ratio - s2;
+  if (q2 <= 0.0) return 1.0;  // total internal reflection: s/n̂ ≥ 1
+  const double q = std::sqrt(q2);
+  // r⊥ = A/B, r∥ = C/D; R = (r⊥² + r∥²)/2 = (A²D² + C²B²)/(2B²D²): one division.
+  const double qm = q / mu_ratio;
+  const double A = c - qm, B = c + qm;
+  const double a = n_ratio * n_ratio / mu_ratio * c;
+  const double C = a - q, D = a + q;
+  const double AD = A * D, CB = C * B, BD = B * D;
+  return std::clamp((AD * AD + CB * CB) / (2.0 * BD * BD), 0.0, 1.0);
+}
 /// Unpolarised Fresnel reflectance of a medium with complex index n + iκ, from vacuum.
 double fresnel_reflectance(double cos_incidence, double n, double kappa);
 

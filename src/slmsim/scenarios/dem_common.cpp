@@ -19,7 +19,7 @@ dem::System build_dem_system(const io::PowderBedSettings& pb, std::uint64_t seed
   dem::Particles p;
   double r_max = pb.radii.r_max;
   if (pb.source == "file") {
-    const auto records = io::read_particle_file(pb.particle_file);
+    const auto& records = pb.particles;
     std::vector<io::ParticleRecord> walls;
     for (const auto& r : records) {
       if (r.wall) { walls.push_back(r); continue; }

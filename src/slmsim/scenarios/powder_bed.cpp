@@ -116,7 +116,7 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   s.set("timing.particle_steps_per_second",
         loop_seconds > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / loop_seconds : 0.0);
   s.set("output.frames", frames.frames());
-  s.set("output.pvd", "particles.pvd");
+  if (sc.output.vtu) s.set("output.pvd", "particles.pvd");
   s.set("output.series", "series.csv");
   s.set("output.particles", "particles.csv");
   if (sc.output.plot && plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "powder bed: " + sc.title))

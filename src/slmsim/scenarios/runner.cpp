@@ -2,7 +2,12 @@
 
 #include <omp.h>
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
 #include <cstdlib>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -11,11 +16,14 @@
 #include "slmsim/io/output.hpp"
 #include "slmsim/version.hpp"
 
+extern char** environ;
+
 namespace slmsim::scenarios {
 
 io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   if (options.threads > 0) omp_set_num_threads(options.threads);
   io::prepare_output_directory(options.out_dir);
+  io::remove_previous_outputs(options.out_dir);
   io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
@@ -38,10 +46,22 @@ bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& 
     spdlog::warn("plot skipped: {} not found", script.string());
     return false;
   }
-  const char* python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = fmt::format("{} '{}' '{}' '{}' --title '{}' >/dev/null 2>&1", python, script.string(),
-                                      csv.string(), png.string(), title);
-  if (std::system(cmd.c_str()) != 0) {
+  // Debian's matplotlib lives with /usr/bin/python3; no shell is involved (no quoting issues).
+  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::vector<std::string> args{python, script.string(), csv.string(), png.string(), "--title", title};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  int status = -1;
+  const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc == 0) waitpid(pid, &status, 0);
+  if (rc != 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     spdlog::warn("plot skipped: {} failed (is python3-matplotlib installed?)", script.string());
     return false;
   }

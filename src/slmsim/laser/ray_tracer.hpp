@@ -1,0 +1,156 @@
+#pragma once
+// Ray-tracing laser source (thesis §2.2, §3.4, §4.2; physics.md §1.2).
+//
+// Every Δt_ray a ray set of n parallel rays is created at times t_k = k·Δt_ray. Start points
+// lie in the beam's circular cross-section (radius R, centred on the focal point at t_k),
+// moved back along the beam axis to where the beam enters the domain box. The random numbers
+// of ray i in set k come from RandomStream(seed, ray_position, k·2^32 + i), so a ray set does
+// not depend on thread count or on how the time steps are cut. The set carries the energy
+// E_k = ∫_{t_k}^{t_k+Δt_ray} P dt (= P·Δt_ray for constant power), split as
+//   * uniform_positions_weighted:  uniform points in the disc, E_i ∝ e^{-2ρ²/R²} (Gaussian; eq. 9)
+//   * sampled_positions_equal:     points drawn from the truncated Gaussian, E_i = E_k/n
+// (top-hat beams: uniform points, equal energies). Σ_i E_i = E_k to rounding. Within a set the
+// rays are stored in a coherent order (serpentine 2D bins of the start point) for speed.
+//
+// Rays move at the reduced speed c/k_reduce (eq. 11), so a ray travels c/k_reduce·Δt per
+// step; speed_reduction = 0 selects instantaneous mode (each ray is traced to its end in the
+// step it is created, physics.md §1.2). Collisions are exact along the segment travelled
+// (analytic ray–sphere intersection in a uniform grid with 3D-DDA), so there is no
+// tunnelling, and a ray may reflect several times in one step. At a hit (eq. 42–48) the ray
+// is mirrored at the tangent plane, the absorber receives (1 − R)E (eq. 37) and the ray
+// continues with R·E. A ray ends when its energy drops below min_energy_fraction × its
+// initial energy (the rest is booked as cut off) or when it leaves the domain box (escaped).
+//
+// Energy ledger (J): emitted = absorbed + escaped + in flight + cut off, to rounding; the
+// totals are compensated (Neumaier) sums taken in ray order.
+//
+// Determinism: rays are processed in blocks of fixed size (independent of thread count); each
+// block records its hits (absorber, energy) in ray order; the deposits are then added serially
+// block by block. Results are bitwise identical for any OpenMP thread count.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "slmsim/core/vec3.hpp"
+#include "slmsim/laser/beam.hpp"
+#include "slmsim/laser/geometry.hpp"
+#include "slmsim/laser/reflectance.hpp"
+#include "slmsim/laser/sphere_grid.hpp"
+
+namespace slmsim::laser {
+
+enum class RayEnergyMode {
+  uniform_positions_weighted,  ///< uniform start points, Gaussian energy weights
+  sampled_positions_equal,     ///< Gaussian-sampled start points, equal energies
+};
+
+struct RayTracerSettings {
+  std::size_t rays_per_set = 1000;       // n
+  double set_interval = 1.0e-7;          // Δt_ray (s)
+  std::uint64_t seed = 1;
+  RayEnergyMode energy_mode = RayEnergyMode::uniform_positions_weighted;
+  double speed_reduction = 0.0;          // k_reduce (eq. 11); 0 = instantaneous mode
+  double min_energy_fraction = 1.0e-6;   // a ray ends below this fraction of its initial energy
+  ReflectanceModel reflectance = ZohdiReflectance{};
+  /// Thesis §3.4 shortcut: deposit (1 − R)E at the first hit and drop the reflected part
+  /// (booked as cut off). With StaticReflectance{1 − α} this is "absorptivity α, no reflection".
+  bool absorb_first_hit_only = false;
+  Box domain;                            // rays leaving it escape; empty: absorber bounds + margin
+  double domain_margin = 0.0;            // margin for the automatic domain (0: 2 × max radius)
+  double cell_size = 0.0;                // grid cell (m); 0: 2 × mean radius
+  std::size_t max_hits_per_ray = 100000; // safety stop; remaining energy booked as cut off
+};
+
+/// Cumulative energies (J) since construction; in_flight is the energy of the rays alive now.
+struct EnergyLedger {
+  double emitted = 0.0, absorbed = 0.0, escaped = 0.0, cut_off = 0.0, in_flight = 0.0;
+  std::uint64_t rays_emitted = 0, hits = 0, rays_escaped = 0, rays_cut_off = 0;
+  double imbalance() const { return emitted - (absorbed + escaped + cut_off + in_flight); }
+  double relative_imbalance() const { return emitted > 0.0 ? imbalance() / emitted : 0.0; }
+};
+
+struct Ray {
+  Vec3 position;
+  Vec3 direction;           // unit
+  double energy = 0.0;      // J
+  double min_energy = 0.0;  // J, end threshold
+  std::int64_t last_hit = -1;
+  std::int64_t path = -1;   // index into recorded paths, or −1
+};
+
+class RayTracer {
+ public:
+  explicit RayTracer(RayTracerSettings settings);
+  const RayTracerSettings& settings() const { return settings_; }
+
+  /// (Re)builds the acceleration structure from the absorbers. Call again whenever the
+  /// absorbers moved or changed; the view is copied, it need not outlive the call.
+  void set_absorbers(const AbsorberView& absorbers);
+
+  /// Advances the rays over [t, t + dt): creates the sets with t_k in that interval, moves
+  /// every ray, and writes the energy deposited in each absorber during the step (J) into
+  /// `energy_out` (overwritten; size = absorber count). Divide by dt for a power (eq. 57).
+  void advance(const Beam& beam, double t, double dt, std::span<double> energy_out);
+
+  /// Emits one set of rays for `state` carrying `set_energy` (J), with set index `set_index`
+  /// (RNG key), appended to the live rays. Used by advance(); public for tests and tools.
+  void emit_set(const BeamState& state, double set_energy, std::uint64_t set_index);
+  /// Moves every live ray by `distance` (infinity: to its end), depositing into energy_out
+  /// (added, not overwritten).
+  void propagate(double distance, std::span<double> energy_out);
+
+  const EnergyLedger& ledger() const { return ledger_; }
+  std::size_t live_rays() const { return rays_.size(); }
+  const std::vector<Ray>& rays() const { return rays_; }
+  const Box& domain() const { return domain_; }
+  const SphereGrid& grid() const { return grid_; }
+
+  /// Record the polyline of every ray of set `set_index` (start, each hit, end point).
+  void record_ray_set(std::uint64_t set_index) { record_set_ = static_cast<std::int64_t>(set_index); }
+  const std::vector<std::vector<Vec3>>& recorded_paths() const { return paths_; }
+
+ private:
+  struct Hit {
+    std::uint32_t absorber;
+    double energy;
+  };
+  struct Block {
+    std::vector<Hit> hits;
+    std::vector<std::uint32_t> hit_end;  // per ray: end index into hits
+    std::vector<double> escaped, cut_off;  // per ray
+    std::vector<std::uint8_t> alive;       // per ray
+  };
+  struct CompensatedSum {
+    double sum = 0.0, comp = 0.0;
+    void add(double x);
+    double value() const { return sum + comp; }
+  };
+  template <class Reflectance>
+  void propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin, std::span<double> energy_out);
+  void propagate_from(double distance, std::size_t begin, std::span<double> energy_out);
+  void publish_ledger();
+
+  RayTracerSettings settings_;
+  SphereGrid grid_;
+  Box domain_;
+  bool domain_given_ = false;
+  std::vector<Ray> rays_, next_rays_;
+  std::vector<Block> blocks_;
+  EnergyLedger ledger_;
+  CompensatedSum emitted_, absorbed_, escaped_, cut_off_;
+  std::int64_t record_set_ = -1;
+  std::vector<std::vector<Vec3>> paths_;
+  std::uint64_t next_set_ = 0;
+  std::vector<double> emit_u_, emit_v_, emit_w_;           // emission scratch
+  std::vector<std::uint32_t> emit_key_, emit_slot_;
+  std::vector<std::size_t> emit_bin_;
+  bool started_ = false;
+};
+
+/// Writes polylines as VTK XML PolyData (ASCII .vtp): one line cell per polyline, with a
+/// cell field "ray". Written to "<path>.tmp" and renamed. Throws slmsim::Error on I/O failure.
+void write_ray_paths_vtp(const std::string& path, const std::vector<std::vector<Vec3>>& polylines);
+
+}  // namespace slmsim::laser
