@@ -218,6 +218,7 @@ Scenario read(const toml::table& table, const std::string& file) {
     o.finish();
   }
   if (sc.kind == "powder_bed") read_powder_bed(root, sc);
+  else if (sc.kind == "absorptivity") read_absorptivity(root, sc);
   root.finish();
   std::ostringstream ss;
   ss << "# resolved scenario (all defaults filled in), from " << file << "\n" << toml::toml_formatter(resolved) << "\n";
@@ -227,7 +228,7 @@ Scenario read(const toml::table& table, const std::string& file) {
 
 }  // namespace
 
-std::vector<std::string> scenario_kinds() { return {"powder_bed"}; }
+std::vector<std::string> scenario_kinds() { return {"powder_bed", "absorptivity"}; }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }
 

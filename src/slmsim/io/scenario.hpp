@@ -9,6 +9,7 @@
 #include "slmsim/core/vec3.hpp"
 #include "slmsim/dem/contact.hpp"
 #include "slmsim/dem/powder.hpp"
+#include "slmsim/io/laser_settings.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/material/material.hpp"
 
@@ -56,7 +57,8 @@ struct Scenario {
   std::string title;
   std::uint64_t seed = 1;
   OutputSettings output;
-  PowderBedSettings powder_bed;
+  PowderBedSettings powder_bed;       // kind = "powder_bed"
+  AbsorptivitySettings absorptivity;  // kind = "absorptivity"
   std::string resolved_toml;
 };
 

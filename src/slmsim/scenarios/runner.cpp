@@ -26,6 +26,7 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   io::remove_previous_outputs(options.out_dir);
   io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
+  if (scenario.kind == "absorptivity") return run_absorptivity(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
 }
 

@@ -20,6 +20,7 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options);
 
 // Per-kind runners.
 io::Summary run_powder_bed(const io::Scenario& scenario, const RunOptions& options);
+io::Summary run_absorptivity(const io::Scenario& scenario, const RunOptions& options);
 
 /// Common summary header (version, scenario, threads).
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);
