@@ -82,11 +82,21 @@ class ContactModel {
   /// Per-pair constants that do not change between neighbour-list builds.
   struct PairConstants {
     double radius_sum, reff, eeff, meff, radius_sq_diff;  // radius_sq_diff = r_j² − r_i²
+    double inv_min_radius;                                 // 1/min(r_i, r_j), for the overlap statistics
   };
   static PairConstants pair_constants(double ri, double rj, double inv_mi, double inv_mj, double compliance_i,
                                       double compliance_j) {
     return {ri + rj, ri * rj / (ri + rj), 1.0 / (compliance_i + compliance_j), 1.0 / (inv_mi + inv_mj),
-            rj * rj - ri * ri};
+            rj * rj - ri * ri, 1.0 / (ri < rj ? ri : rj)};
+  }
+  /// The coefficients of the law, for batched (SIMD) evaluation (contact_kernel.hpp).
+  struct Coefficients {
+    double damping_prefactor, rotation_factor, friction, tangential_ratio, tangential_absolute;
+    bool clip_attractive;
+  };
+  Coefficients coefficients() const {
+    return {damping_prefactor_, rotation_factor_, friction_, tangential_ratio_, tangential_absolute_,
+            params_.clip_attractive};
   }
   /// Same law as sphere_sphere() with the pair constants precomputed (the hot loop).
   inline bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi, const Vec3& vj,

@@ -5,6 +5,9 @@
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/fpu.hpp"
+#include "slmsim/dem/contact_kernel.hpp"
+
+#include <omp.h>
 
 namespace slmsim::dem {
 
@@ -35,6 +38,9 @@ void System::prepare_neighbours() {
   list_.build(p.position, p.radius, p.free_count, skin_);
   const std::size_t pairs = list_.pair_count();
   if (slots_.size() < pairs) slots_.resize(pairs);
+  if (contact_buffer_.size() < pairs) contact_buffer_.resize(pairs);
+  pack_.resize(static_cast<std::size_t>(ContactPack::field_count) * pairs);
+  coefficients_ = contact_.coefficients();
   pair_constants_.resize(pairs);
   const auto& first = list_.first();
   const auto& second = list_.second();
@@ -56,22 +62,48 @@ void System::force_loops(ForceStatistics& stats) {
   const std::size_t n = p.size();
   const std::size_t nfree = p.free_count;
   const ContactModel& model = contact_;
+  (void)second;
   std::size_t contacts = 0, wall_contacts = 0;
   double max_ratio = 0.0;
-#pragma omp for schedule(static)
-  for (std::size_t k = 0; k < pairs; ++k) {
-    const std::size_t i = static_cast<std::size_t>(first[k]);
-    const std::size_t j = static_cast<std::size_t>(second[k]);
-    PairForce f;
-    if (model.sphere_sphere(pair_constants_[k], p.position[i], p.position[j], p.velocity[i], p.velocity[j],
-                            p.angular_velocity[i], p.angular_velocity[j], f)) {
-      slots_[k] = {f.force, f.torque_i, f.torque_j};
-      ++contacts;
-      max_ratio = std::max(max_ratio, f.overlap / std::min(p.radius[i], p.radius[j]));
-    } else {
-      slots_[k] = PairSlot{};  // zero: the gather below adds without branching
+  {
+    // Each thread takes a contiguous block of pairs, lists the touching ones (zeroing the
+    // slots of the others) and evaluates them as one vectorised batch.
+    const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t tid = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t begin = pairs * tid / threads, end = pairs * (tid + 1) / threads;
+    std::int32_t* list = contact_buffer_.data() + begin;
+    using P = ContactPack;
+    double* pack = pack_.data() + begin;
+    const std::size_t stride = pairs;
+    const auto field = [&](int f) { return pack + static_cast<std::size_t>(f) * stride; };
+    std::size_t count = 0;
+    for (std::size_t k = begin; k < end; ++k) {
+      const ContactModel::PairConstants& pc = pair_constants_[k];
+      const std::size_t i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
+      const Vec3 d = p.position[i] - p.position[j];
+      if (norm2(d) >= pc.radius_sum * pc.radius_sum) {
+        slots_[k] = PairSlot{};  // zero: the gather below adds without branching
+        continue;
+      }
+      const Vec3 dv = p.velocity[i] - p.velocity[j];
+      const Vec3& wi = p.angular_velocity[i];
+      const Vec3& wj = p.angular_velocity[j];
+      const double values[P::input_count] = {d.x, d.y, d.z, dv.x, dv.y, dv.z, wi.x, wi.y, wi.z, wj.x, wj.y, wj.z,
+                                             pc.radius_sum, pc.reff, pc.eeff, pc.meff, pc.radius_sq_diff,
+                                             pc.inv_min_radius};
+      for (int f = 0; f < P::input_count; ++f) field(f)[count] = values[f];
+      list[count++] = static_cast<std::int32_t>(k);
     }
+    if (count > 0) max_ratio = evaluate_contact_pack(pack, stride, count, coefficients_);
+    for (std::size_t m = 0; m < count; ++m) {
+      PairSlot& slot = slots_[static_cast<std::size_t>(list[m])];
+      slot.force = {field(P::fx)[m], field(P::fy)[m], field(P::fz)[m]};
+      slot.torque_i = {field(P::tix)[m], field(P::tiy)[m], field(P::tiz)[m]};
+      slot.torque_j = {field(P::tjx)[m], field(P::tjy)[m], field(P::tjz)[m]};
+    }
+    contacts = count;
   }
+#pragma omp barrier
 #pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (i >= nfree) {

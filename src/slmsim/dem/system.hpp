@@ -71,8 +71,9 @@ class System {
   void prepare_neighbours();
   void force_loops(ForceStatistics& stats);
   struct PairSlot {
-    Vec3 force, torque_i, torque_j;
+    Vec3 force, torque_i, torque_j;  // 9 contiguous doubles (the batch kernel writes them as such)
   };
+  static_assert(sizeof(Vec3) == 3 * sizeof(double));
   Particles particles_;
   ContactModel contact_;
   std::vector<PlaneWall> walls_;
@@ -84,6 +85,9 @@ class System {
   spatial::VerletList list_;
   std::vector<PairSlot> slots_;
   std::vector<ContactModel::PairConstants> pair_constants_;
+  std::vector<std::int32_t> contact_buffer_;
+  std::vector<double> pack_;  // packed contact data for the vectorised kernel
+  ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;
   long long steps_ = 0;

@@ -1,0 +1,65 @@
+// DEM kernels: one Gear step of the settled thesis bed (1608 particles, ~3500 contacts),
+// the contact-force kernel alone, and the integrator alone; 1 and 2 threads.
+// Reports particle-steps per second ("items_per_second").
+//   build/release/bench/slmsim_bench_dem --benchmark_repetitions=3
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include "slmsim/dem/system.hpp"
+#include "slmsim/io/particle_file.hpp"
+#include "slmsim/material/material.hpp"
+
+using namespace slmsim;
+
+namespace {
+
+dem::System thesis_bed() {
+  const auto records = io::read_particle_file(std::string(SLMSIM_SOURCE_DIR) + "/scenarios/data/thesis_bed_soft.csv");
+  const auto fe = material::preset("iron");
+  // The bed was settled with E/1000; keep that stiffness so it stays at rest with its ~3500 contacts.
+  const double E = 211e9 * 1e-3, nu = fe.poisson_ratio, rho = 7874;
+  dem::Particles p;
+  for (const auto& r : records) p.add(r.position, r.radius, rho, E, nu, 0, false);
+  dem::ContactParameters cp;
+  cp.friction = 0.3;
+  dem::System s(std::move(p), dem::ContactModel(cp), dem::open_box_walls({0, 0, 0}, {1e-3, 1e-3, 5e-3}),
+                (1 - nu * nu) / E, {0, 0, -9.81}, 1e-8, 0.3 * 70e-6);
+  s.initialise_accelerations();
+  for (int k = 0; k < 100; ++k) s.step();
+  return s;
+}
+
+void BM_DemStep(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  auto s = thesis_bed();
+  for (auto _ : state) s.step();
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(s.particles().free_count));
+  state.counters["contacts"] = static_cast<double>(s.statistics().contacts);
+  state.counters["pairs"] = static_cast<double>(s.neighbours().pair_count());
+}
+BENCHMARK(BM_DemStep)->Arg(1)->Arg(2)->UseRealTime();
+
+void BM_ContactForces(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  auto s = thesis_bed();
+  for (auto _ : state) s.evaluate_forces();
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(s.particles().free_count));
+}
+BENCHMARK(BM_ContactForces)->Arg(1)->Arg(2)->UseRealTime();
+
+void BM_GearPredictCorrect(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  auto s = thesis_bed();
+  auto& p = s.particles();
+  const auto k = dem::GearCoefficients::velocity_dependent();
+  for (auto _ : state) {
+    dem::predict(p, 1e-8);
+    dem::correct(p, 1e-8, k);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(p.free_count));
+}
+BENCHMARK(BM_GearPredictCorrect)->Arg(1)->Arg(2)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,171 @@
+#pragma once
+// Thermal DEM (thesis §3.4, eq. 36–41; §1.3 latent heat; physics.md §3.5–3.7). Full notes:
+// docs/thermal_dem.md.
+//
+// Energy balance of particle i, written for the specific enthalpy H_i (J/kg) so that the
+// apparent heat capacity (latent heats of melting and evaporation) is integrated exactly:
+//
+//   m_i dH_i/dt = Σ_j Q_ij + P_i − L_i                                  (eq. 36–37)
+//   Q_ij = H_ij(Θ_i, Θ_j) (Θ_j − Θ_i)        conduction, law in conduction.hpp (eq. 38–40)
+//   P_i                                       absorbed power (W), e.g. Σ_r H_ir of eq. 37
+//   L_i = [h (Θ_i − Θ_env) + εσ (Θ_i⁴ − Θ_env⁴)] πR_i²   surface losses (physics.md §3.7),
+//         only for exposed particles and only when enabled (off by default, as in the thesis)
+//   Θ_i = Θ(H_i)                              exact inverse of H(Θ) = ∫ c_app dΘ
+//
+// Time integration (one call of ThermalModel::step, positions fixed during the step):
+//   trapezoidal (eq. 41 without its misprinted extra Δt):
+//     H^{k+1}_{n+1} = H_n + Δt/(2m) [F(Θ_n) + F(Θ^k_{n+1})] + Δt P/m,   F = ΣQ − L,
+//     H^0_{n+1} from explicit Euler; iterated until max_i |Θ^{k+1} − Θ^k| ≤ tolerance.
+//   explicit_euler: H_{n+1} = H_n + Δt/m [F(Θ_n) + P].
+// Both need Δt · max_i (Σ_j H_ij + L'_i)/C_i < 1 with C_i = m_i c_app(Θ_i): this is the
+// monotone bound of explicit Euler and, by Gershgorin, the contraction bound of the
+// trapezoidal fixed-point iteration (its Jacobian is Δt/2 · C⁻¹(ΣH − H_ij) with row sums
+// Δt ΣH/C). Checked every step (throws slmsim::Error of kind physics).
+//
+// Determinism: each Verlet pair writes its flux into its own slot, each particle gathers its
+// slots in the incident order of the list; reductions are maxima or serial sums, so results
+// are bit-identical for any number of OpenMP threads.
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "slmsim/dem/conduction.hpp"
+#include "slmsim/dem/particles.hpp"
+#include "slmsim/material/material.hpp"
+#include "slmsim/spatial/verlet_list.hpp"
+
+namespace slmsim::dem {
+
+enum class ThermalIntegrator { trapezoidal, explicit_euler };
+
+const char* thermal_integrator_name(ThermalIntegrator integrator);
+
+/// Convection and radiation of exposed ("top-layer") particles, physics.md §3.7.
+struct SurfaceLossParameters {
+  bool enabled = false;                   // the thesis runs without surface losses
+  double convection_coefficient = 40.0;   // h, W/(m² K)
+  double emissivity = 0.30;               // ε in [0, 1]
+  double ambient_temperature = 363.0;     // Θ_env, K
+};
+
+struct ThermalParameters {
+  ConductanceLaw law = ConductanceLaw::thesis;
+  ContactRadiusModel contact_radius = ContactRadiusModel::intersection;
+  ContactConductivity contact_conductivity = ContactConductivity::particle_temperatures;
+  ThermalIntegrator integrator = ThermalIntegrator::trapezoidal;
+  double tolerance = 1e-9;        // K, max |Θ^{k+1} − Θ^k| of the trapezoidal fixed-point iteration
+  int max_iterations = 50;        // trapezoidal corrector passes per step before an Error
+  bool check_stability = true;    // throw when Δt · max ΣH/C ≥ stability_limit
+  double stability_limit = 1.0;   // in (0, 1]; Δt ≤ limit · min C/ΣH
+  double neighbour_skin = 0.0;    // m, skin of the model's own Verlet list (the step overloads without a list)
+  bool accumulate_absorbed_energy = true;  // add P·Δt to Particles::absorbed_energy
+  SurfaceLossParameters surface;
+
+  /// Throws slmsim::Error naming the bad field.
+  void validate() const;
+};
+
+/// Energy ledger of the thermal model (J). Closes as
+///   stored − initial_stored = absorbed + conducted − surface_loss − carried_away
+/// where `conducted` is the sum of all pair fluxes (zero up to rounding: Q_ij = −Q_ji).
+struct ThermalLedger {
+  double initial_stored = 0.0;  // Σ m H at initialise()
+  double stored = 0.0;          // Σ m H of the particles present now
+  double absorbed = 0.0;        // Σ P Δt
+  double conducted = 0.0;       // Σ_i Σ_j Q_ij Δt (≈ 0)
+  double surface_loss = 0.0;    // Σ L Δt (positive: lost to the environment)
+  double carried_away = 0.0;    // Σ m H of particles removed as vapour
+  /// stored change minus what the sources, losses and removals explain.
+  double balance_error() const {
+    return (stored - initial_stored) - (absorbed + conducted - surface_loss - carried_away);
+  }
+};
+
+struct ThermalStepReport {
+  int iterations = 0;            // trapezoidal corrector passes (0 for explicit Euler)
+  double last_change = 0.0;      // K, max |Θ^{k+1} − Θ^k| of the last pass
+  double stability_number = 0.0; // Δt · max_i ΣH_i/C_i at the start of the step (< 1 required)
+  std::size_t contacts = 0;      // touching pairs
+  std::size_t vaporised = 0;     // particles with H ≥ vaporised enthalpy after the step
+};
+
+struct PhaseCounts {
+  std::size_t solid = 0, melting = 0, liquid = 0, evaporating = 0, vapour = 0;
+};
+
+struct StabilityEstimate {
+  double critical_time_step = 0.0;  // s, min_i C_i / (Σ_j H_ij + L'_i); +inf without contacts or losses
+  std::size_t limiting_particle = 0;
+};
+
+struct RemovalReport {
+  std::size_t count = 0;
+  double energy = 0.0;  // J, Σ m H of the removed particles (booked as carried away)
+};
+
+class ThermalModel {
+ public:
+  /// `materials[k]` is the material of particles with Particles::material == k.
+  ThermalModel(ThermalParameters parameters, std::vector<material::Material> materials);
+
+  /// Sets enthalpy and state of every particle from its temperature and starts the ledger
+  /// (initial_stored = Σ m H). Call once before the first step (and after changing
+  /// temperatures by hand).
+  void initialise(Particles& particles);
+
+  /// One thermal step of Δt with the heat sources `power` (W per particle, size = particle
+  /// count, ≥ 0). `list` must be a Verlet list built on the current positions (e.g.
+  /// dem::System::neighbours()); pairs farther apart than r_i + r_j carry no heat.
+  /// `exposed` (optional, size = particle count): 1 for particles with surface losses; when
+  /// empty and losses are enabled, top_layer() is used. On an Error the particles are unchanged.
+  ThermalStepReport step(Particles& particles, const spatial::VerletList& list, std::span<const double> power,
+                         double dt, std::span<const std::uint8_t> exposed = {});
+  /// Same with the model's own Verlet list (rebuilt when some particle moved more than half
+  /// of ThermalParameters::neighbour_skin, or the particle count changed): the thermal-only mode.
+  ThermalStepReport step(Particles& particles, std::span<const double> power, double dt,
+                         std::span<const std::uint8_t> exposed = {});
+
+  /// Particles whose enthalpy reached full vaporisation (state vapour).
+  std::vector<std::uint8_t> vaporised_mask(const Particles& particles) const;
+  /// Removes vaporised particles (Particles::erase_if), books their m·H as carried away and
+  /// returns it. The caller must rebuild its neighbour lists (System::invalidate_neighbours()).
+  RemovalReport remove_vaporised(Particles& particles);
+
+  /// Δt_crit = min_i C_i/(Σ_j H_ij + L'_i) at the current state, L' = dL/dΘ of the surface losses.
+  StabilityEstimate stable_time_step(const Particles& particles, const spatial::VerletList& list,
+                                     std::span<const std::uint8_t> exposed = {}) const;
+  /// Throws slmsim::Error (physics) when dt > stability_limit · Δt_crit, naming the particle.
+  void check_time_step(const Particles& particles, const spatial::VerletList& list, double dt,
+                       std::span<const std::uint8_t> exposed = {}) const;
+
+  PhaseCounts phase_counts(const Particles& particles) const;
+  const ThermalLedger& ledger() const { return ledger_; }
+  const ThermalParameters& parameters() const { return parameters_; }
+  const std::vector<material::Material>& materials() const { return materials_; }
+  const spatial::VerletList& own_neighbours() const { return own_list_; }
+
+ private:
+  void check_particles(const Particles& p) const;
+  void exposure(const Particles& p, std::span<const std::uint8_t> exposed, std::vector<std::uint8_t>& out) const;
+  ThermalParameters parameters_;
+  std::vector<material::Material> materials_;
+  std::vector<double> vaporised_enthalpy_;  // per material
+  ThermalLedger ledger_;
+  spatial::VerletList own_list_;
+  // Scratch (kept to avoid reallocation): per pair and per particle.
+  std::vector<double> geometry_, flux_, conductance_;
+  std::vector<double> h_new_, t_old_, t_new_, k_, q_old_, q_new_, l_old_, l_new_, stability_;
+  std::vector<std::uint8_t> exposed_;
+};
+
+/// Exposed particles: those whose vertical ray upward from the centre meets no other sphere
+/// (Θ-independent, O(N) with a column grid). Use as the surface-loss flags.
+std::vector<std::uint8_t> top_layer(const Particles& particles);
+
+/// Staggered thermo-mechanics: compliance_i = (1 − ν²)/E(Θ_i) from the particle's material,
+/// so hot particles soften. dem::System precomputes pair constants from the compliances at
+/// neighbour-list builds: the caller must refresh them afterwards (see docs/thermal_dem.md).
+void update_compliance_from_temperature(Particles& particles, std::span<const material::Material> materials);
+
+}  // namespace slmsim::dem
