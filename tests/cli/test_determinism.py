@@ -16,13 +16,14 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cliutil  # noqa: E402
 from cliutil import run, describe, listing, tiny_scenario, work_path, write  # noqa: E402
 
-COMMON = ["--set", "time.end=3e-3", "--set", "gravity=[0.0, 0.0, -981.0]", "--set", "output.interval=1e-3",
+# 400 particles: above the size below which the DEM runs its loops serially (kParallelThreshold).
+COMMON = ["--set", "container.size=[1.0e-3, 1.0e-3, 2.0e-3]", "--set", "time.end=3e-3", "--set", "gravity=[0.0, 0.0, -981.0]", "--set", "output.interval=1e-3",
           "--set", "output.plot=false"]
 
 
 class SameResultsForAnyThreadCount(unittest.TestCase):
     def compare(self, name, extra_sets=()):
-        scenario = write(work_path(name + ".toml"), tiny_scenario())
+        scenario = write(work_path(name + ".toml"), tiny_scenario(count=400))
         outs = {}
         for threads in (1, 2):
             out = work_path(f"out_{name}_j{threads}")

@@ -45,3 +45,15 @@ void predict(Particles& p, double dt);
 void correct(Particles& p, double dt, const GearCoefficients& k);
 
 }  // namespace slmsim::dem
+
+namespace slmsim::dem {
+
+/// Flat, vectorisable forms over `n` doubles (3 per particle): the same arithmetic as
+/// gear_predict/gear_correct component by component. Used by System::step inside its
+/// parallel region (orphaned worksharing: call from every thread, or serially).
+void predict_flat(double* x, double* v, double* a, double* b, const double* c, std::size_t n, double dt);
+/// a_new[d] = force[d] * inverse_mass3[d].
+void correct_flat(double* x, double* v, double* a, double* b, double* c, const double* force,
+                  const double* inverse_mass3, std::size_t n, double dt, const GearCoefficients& k);
+
+}  // namespace slmsim::dem

@@ -11,6 +11,12 @@
 
 namespace slmsim::dem {
 
+namespace {
+// Below this many particles a parallel region costs more than it saves (and oversubscribed
+// machines suffer from spinning threads); results are identical either way.
+constexpr std::size_t kParallelThreshold = 256;
+}  // namespace
+
 std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
   return {{lo, {0, 0, 1}}, {lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}}, {hi, {0, -1, 0}}};
 }
@@ -36,6 +42,13 @@ void System::initialise_accelerations() {
 void System::prepare_neighbours() {
   Particles& p = particles_;
   list_.build(p.position, p.radius, p.free_count, skin_);
+  inverse_mass3_.resize(3 * p.size());
+  inverse_inertia3_.resize(3 * p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      inverse_mass3_[3 * i + static_cast<std::size_t>(d)] = p.inverse_mass[i];
+      inverse_inertia3_[3 * i + static_cast<std::size_t>(d)] = p.inverse_inertia[i];
+    }
   const std::size_t pairs = list_.pair_count();
   if (slots_.size() < pairs) slots_.resize(pairs);
   if (contact_buffer_.size() < pairs) contact_buffer_.resize(pairs);
@@ -150,7 +163,7 @@ void System::force_loops(ForceStatistics& stats) {
 void System::evaluate_forces() {
   if (list_.needs_rebuild(particles_.position)) prepare_neighbours();
   ForceStatistics stats;
-#pragma omp parallel
+#pragma omp parallel if (particles_.size() > kParallelThreshold)
   {
     flush_subnormals_to_zero();
     force_loops(stats);
@@ -166,19 +179,25 @@ void System::step() {
   bool must_build = !list_.built_for(p.size());
   int moved = 0;
   ForceStatistics stats;
-#pragma omp parallel
+#pragma omp parallel if (particles_.size() > kParallelThreshold)
   {
     flush_subnormals_to_zero();
     // 1. Predictor (eq. 12–14).
+    const std::size_t n3 = 3 * nfree;
+    if (n3 > 0) {
+      predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3, dt_);
+      predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
+                   &p.angular_snap[0].x, n3, dt_);
+    }
+    if (!must_build) {
+      int local = 0;
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < nfree; ++i) {
-      gear_predict(p.position[i], p.velocity[i], p.acceleration[i], p.jerk[i], p.snap[i], dt_);
-      gear_predict(p.rotation[i], p.angular_velocity[i], p.angular_acceleration[i], p.angular_jerk[i],
-                   p.angular_snap[i], dt_);
-      if (!must_build && norm2(p.position[i] - reference[i]) > limit2) {
+      for (std::size_t i = 0; i < nfree; ++i) local |= norm2(p.position[i] - reference[i]) > limit2;
+      if (local) {
 #pragma omp atomic write
         moved = 1;
       }
+#pragma omp barrier
     }
     // 2. Neighbour list, only when some particle moved more than half the skin.
 #pragma omp single
@@ -188,12 +207,11 @@ void System::step() {
     // 3. Forces at the predicted state (eq. 15–30).
     force_loops(stats);
     // 4. Corrector (eq. 31–34).
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < nfree; ++i) {
-      gear_correct(p.position[i], p.velocity[i], p.acceleration[i], p.jerk[i], p.snap[i], p.force[i] * p.inverse_mass[i],
-                   dt_, gear_);
-      gear_correct(p.rotation[i], p.angular_velocity[i], p.angular_acceleration[i], p.angular_jerk[i],
-                   p.angular_snap[i], p.torque[i] * p.inverse_inertia[i], dt_, gear_);
+    if (n3 > 0) {
+      correct_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x,
+                   &p.force[0].x, inverse_mass3_.data(), n3, dt_, gear_);
+      correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
+                   &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3_.data(), n3, dt_, gear_);
     }
   }
   stats_ = stats;

@@ -86,7 +86,8 @@ class System {
   std::vector<PairSlot> slots_;
   std::vector<ContactModel::PairConstants> pair_constants_;
   std::vector<std::int32_t> contact_buffer_;
-  std::vector<double> pack_;  // packed contact data for the vectorised kernel
+  std::vector<double> pack_;
+  std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector  // packed contact data for the vectorised kernel
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;

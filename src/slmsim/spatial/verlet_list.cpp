@@ -92,7 +92,7 @@ void VerletList::build(const std::vector<Vec3>& x, const std::vector<double>& r,
       }
     }
   };
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 1024)
   for (std::size_t i = 0; i < n; ++i) {
     std::int32_t count = 0;
     visit(i, [&](std::size_t) { ++count; });
@@ -102,7 +102,7 @@ void VerletList::build(const std::vector<Vec3>& x, const std::vector<double>& r,
   const std::size_t pairs = static_cast<std::size_t>(pair_offset_[n]);
   first_.resize(pairs);
   second_.resize(pairs);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 1024)
   for (std::size_t i = 0; i < n; ++i) {
     std::int32_t k = pair_offset_[i];
     std::vector<std::int32_t> local;
@@ -134,7 +134,7 @@ bool VerletList::needs_rebuild(const std::vector<Vec3>& x) const {
   const double limit2 = 0.25 * skin_ * skin_;
   const std::size_t n = x.size();
   int moved = 0;
-#pragma omp parallel for schedule(static) reduction(| : moved)
+#pragma omp parallel for schedule(static) reduction(| : moved) if (n > 1024)
   for (std::size_t i = 0; i < n; ++i)
     if (norm2(x[i] - reference_[i]) > limit2) moved = 1;
   return moved != 0;
