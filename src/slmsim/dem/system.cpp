@@ -15,6 +15,8 @@ namespace {
 // Below this many particles a parallel region costs more than it saves (and oversubscribed
 // machines suffer from spinning threads); results are identical either way.
 constexpr std::size_t kParallelThreshold = 256;
+// Number of fixed pair chunks (each with its own force accumulators).
+constexpr std::size_t kPairChunks = 16;
 }  // namespace
 
 std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
@@ -50,7 +52,6 @@ void System::prepare_neighbours() {
       inverse_inertia3_[3 * i + static_cast<std::size_t>(d)] = p.inverse_inertia[i];
     }
   const std::size_t pairs = list_.pair_count();
-  if (slots_.size() < pairs) slots_.resize(pairs);
   if (contact_buffer_.size() < pairs) contact_buffer_.resize(pairs);
   pack_.resize(static_cast<std::size_t>(ContactPack::field_count) * pairs);
   coefficients_ = contact_.coefficients();
@@ -62,6 +63,34 @@ void System::prepare_neighbours() {
     pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i], p.inverse_mass[j],
                                                       p.compliance[i], p.compliance[j]);
   }
+  // Fixed pair chunks (their number depends on the pair count only, never on the thread count).
+  const std::size_t chunks = pairs == 0 ? 0 : std::min<std::size_t>(kPairChunks, (pairs + 255) / 256);
+  chunk_begin_.assign(chunks + 1, 0);
+  chunk_lo_.assign(chunks, 0);
+  chunk_offset_.assign(chunks + 1, 0);
+  for (std::size_t c = 0; c <= chunks; ++c) chunk_begin_[c] = chunks ? pairs * c / chunks : 0;
+  for (std::size_t c = 0; c < chunks; ++c) {
+    std::int32_t lo = first[chunk_begin_[c]], hi = lo;
+    for (std::size_t k = chunk_begin_[c]; k < chunk_begin_[c + 1]; ++k) hi = std::max(hi, second[k]);
+    chunk_lo_[c] = lo;
+    chunk_offset_[c + 1] = chunk_offset_[c] + static_cast<std::size_t>(hi - lo + 1);
+  }
+  accumulators_.assign(6 * chunk_offset_[chunks], 0.0);
+  // Per particle, the chunks whose range covers it (in chunk order).
+  particle_chunk_offset_.assign(p.size() + 1, 0);
+  for (std::size_t c = 0; c < chunks; ++c)
+    for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
+         i < static_cast<std::size_t>(chunk_lo_[c]) + (chunk_offset_[c + 1] - chunk_offset_[c]); ++i)
+      ++particle_chunk_offset_[i + 1];
+  for (std::size_t i = 0; i < p.size(); ++i) particle_chunk_offset_[i + 1] += particle_chunk_offset_[i];
+  particle_chunks_.assign(particle_chunk_offset_[p.size()], 0);
+  {
+    std::vector<std::size_t> fill(particle_chunk_offset_.begin(), particle_chunk_offset_.end() - 1);
+    for (std::size_t c = 0; c < chunks; ++c)
+      for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
+           i < static_cast<std::size_t>(chunk_lo_[c]) + (chunk_offset_[c + 1] - chunk_offset_[c]); ++i)
+        particle_chunks_[fill[i]++] = static_cast<std::int32_t>(c);
+  }
 }
 
 // Called by every thread of an enclosing parallel region (orphaned worksharing), or serially.
@@ -70,34 +99,32 @@ void System::force_loops(ForceStatistics& stats) {
   const std::size_t pairs = list_.pair_count();
   const auto& first = list_.first();
   const auto& second = list_.second();
-  const auto& offset = list_.incident_offset();
-  const auto& incident = list_.incident();
   const std::size_t n = p.size();
   const std::size_t nfree = p.free_count;
   const ContactModel& model = contact_;
-  (void)second;
   std::size_t contacts = 0, wall_contacts = 0;
   double max_ratio = 0.0;
-  {
-    // Each thread takes a contiguous block of pairs, lists the touching ones (zeroing the
-    // slots of the others) and evaluates them as one vectorised batch.
-    const std::size_t threads = static_cast<std::size_t>(omp_get_num_threads());
-    const std::size_t tid = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t begin = pairs * tid / threads, end = pairs * (tid + 1) / threads;
+  // 1. Pair forces. The pairs are cut into fixed chunks; each chunk lists its touching pairs,
+  //    evaluates them as one vectorised batch and adds the forces, in pair order, into its
+  //    own accumulators (a window of particle indices). No chunk shares memory with another.
+  using P = ContactPack;
+  const std::size_t chunks = chunk_lo_.size();
+  const std::size_t stride = pairs;
+#pragma omp for schedule(static)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const std::size_t begin = chunk_begin_[c], end = chunk_begin_[c + 1];
+    const std::size_t lo = static_cast<std::size_t>(chunk_lo_[c]);
+    double* acc = accumulators_.data() + 6 * chunk_offset_[c];
+    std::fill(acc, acc + 6 * (chunk_offset_[c + 1] - chunk_offset_[c]), 0.0);
     std::int32_t* list = contact_buffer_.data() + begin;
-    using P = ContactPack;
     double* pack = pack_.data() + begin;
-    const std::size_t stride = pairs;
     const auto field = [&](int f) { return pack + static_cast<std::size_t>(f) * stride; };
     std::size_t count = 0;
     for (std::size_t k = begin; k < end; ++k) {
       const ContactModel::PairConstants& pc = pair_constants_[k];
       const std::size_t i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
       const Vec3 d = p.position[i] - p.position[j];
-      if (norm2(d) >= pc.radius_sum * pc.radius_sum) {
-        slots_[k] = PairSlot{};  // zero: the gather below adds without branching
-        continue;
-      }
+      if (norm2(d) >= pc.radius_sum * pc.radius_sum) continue;
       const Vec3 dv = p.velocity[i] - p.velocity[j];
       const Vec3& wi = p.angular_velocity[i];
       const Vec3& wj = p.angular_velocity[j];
@@ -107,16 +134,30 @@ void System::force_loops(ForceStatistics& stats) {
       for (int f = 0; f < P::input_count; ++f) field(f)[count] = values[f];
       list[count++] = static_cast<std::int32_t>(k);
     }
-    if (count > 0) max_ratio = evaluate_contact_pack(pack, stride, count, coefficients_);
+    if (count > 0) max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, stride, count, coefficients_));
+    const double* FX = field(P::fx);
+    const double* FY = field(P::fy);
+    const double* FZ = field(P::fz);
+    const double* TI[3] = {field(P::tix), field(P::tiy), field(P::tiz)};
+    const double* TJ[3] = {field(P::tjx), field(P::tjy), field(P::tjz)};
     for (std::size_t m = 0; m < count; ++m) {
-      PairSlot& slot = slots_[static_cast<std::size_t>(list[m])];
-      slot.force = {field(P::fx)[m], field(P::fy)[m], field(P::fz)[m]};
-      slot.torque_i = {field(P::tix)[m], field(P::tiy)[m], field(P::tiz)[m]};
-      slot.torque_j = {field(P::tjx)[m], field(P::tjy)[m], field(P::tjz)[m]};
+      const std::size_t k = static_cast<std::size_t>(list[m]);
+      double* ai = acc + 6 * (static_cast<std::size_t>(first[k]) - lo);
+      double* aj = acc + 6 * (static_cast<std::size_t>(second[k]) - lo);
+      ai[0] += FX[m];
+      ai[1] += FY[m];
+      ai[2] += FZ[m];
+      aj[0] -= FX[m];
+      aj[1] -= FY[m];
+      aj[2] -= FZ[m];
+      for (int d = 0; d < 3; ++d) {
+        ai[3 + d] += TI[d][m];
+        aj[3 + d] += TJ[d][m];
+      }
     }
-    contacts = count;
+    contacts += count;
   }
-#pragma omp barrier
+  // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and the walls.
 #pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (i >= nfree) {
@@ -126,16 +167,11 @@ void System::force_loops(ForceStatistics& stats) {
     }
     Vec3 force = p.mass[i] * gravity_;
     Vec3 torque{};
-    for (std::int32_t e = offset[i]; e < offset[i + 1]; ++e) {
-      const std::int32_t entry = incident[static_cast<std::size_t>(e)];
-      const std::size_t k = static_cast<std::size_t>(entry >> 1);
-      if ((entry & 1) == 0) {
-        force += slots_[k].force;
-        torque += slots_[k].torque_i;
-      } else {
-        force -= slots_[k].force;
-        torque += slots_[k].torque_j;
-      }
+    for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
+      const std::size_t c = static_cast<std::size_t>(particle_chunks_[e]);
+      const double* a = accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
+      force += Vec3{a[0], a[1], a[2]};
+      torque += Vec3{a[3], a[4], a[5]};
     }
     for (const PlaneWall& w : walls_) {
       PairForce f;

@@ -83,7 +83,10 @@ class System {
   double skin_ = 0.0;
   GearCoefficients gear_;
   spatial::VerletList list_;
-  std::vector<PairSlot> slots_;
+  // Fixed pair chunks with private force/torque accumulators (6 doubles per covered particle).
+  std::vector<std::size_t> chunk_begin_, chunk_offset_, particle_chunk_offset_;
+  std::vector<std::int32_t> chunk_lo_, particle_chunks_;
+  std::vector<double> accumulators_;
   std::vector<ContactModel::PairConstants> pair_constants_;
   std::vector<std::int32_t> contact_buffer_;
   std::vector<double> pack_;

@@ -9,6 +9,8 @@
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/fpu.hpp"
 
+#include <omp.h>
+
 namespace slmsim::dem {
 
 const char* conductance_law_name(ConductanceLaw law) {
@@ -58,6 +60,7 @@ ThermalModel::ThermalModel(ThermalParameters parameters, std::vector<material::M
   for (const auto& m : materials_) {
     require(m.density(m.reference_temperature) > 0.0, "thermal: material '" + m.name + "' needs a positive density");
     vaporised_enthalpy_.push_back(m.vaporised_enthalpy());
+    phases_.push_back(PhaseThresholds::of(m));
   }
 }
 
@@ -73,7 +76,7 @@ void ThermalModel::check_particles(const Particles& p) const {
         << materials_.size() << " material(s) were given";
       throw Error(s.str());
     }
-    require(p.mass[i] > 0.0, "thermal: particle masses must be positive");
+    if (!(p.mass[i] > 0.0)) throw Error("thermal: particle masses must be positive");
   }
 }
 
@@ -111,63 +114,6 @@ void ThermalModel::exposure(const Particles& p, std::span<const std::uint8_t> ex
 
 namespace {
 
-// Flux pass: every contact pair k writes H_k and the heat flow into its first particle,
-// H_k (Θ_j − Θ_i), into its own slot. Orphaned worksharing (called inside a parallel region).
-template <bool Thesis, bool MeanTemperature>
-void flux_pass(std::size_t pairs, const std::int32_t* first, const std::int32_t* second, const double* geometry,
-               const double* temperature, const double* conductivity, const std::int32_t* material_of,
-               const material::Material* materials, double* flux, double* conductance) {
-#pragma omp for schedule(static)
-  for (std::size_t k = 0; k < pairs; ++k) {
-    const double g = geometry[k];
-    if (g == 0.0) {
-      flux[k] = 0.0;
-      conductance[k] = 0.0;
-      continue;
-    }
-    const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
-    double ki, kj;
-    if constexpr (MeanTemperature) {
-      const double mean = 0.5 * (temperature[i] + temperature[j]);
-      ki = materials[material_of[i]].conductivity(mean);
-      kj = material_of[j] == material_of[i] ? ki : materials[material_of[j]].conductivity(mean);
-    } else {
-      ki = conductivity[i];
-      kj = conductivity[j];
-    }
-    double kappa;
-    if constexpr (Thesis) {
-      kappa = 0.5 * (ki + kj);  // eq. 38, K_ij: arithmetic mean
-    } else {
-      const double s = ki + kj;
-      kappa = s > 0.0 ? ki * kj / s : 0.0;  // series constriction resistances
-    }
-    const double h = g * kappa;
-    conductance[k] = h;
-    flux[k] = h * (temperature[j] - temperature[i]);
-  }
-}
-
-void dispatch_flux_pass(const ThermalParameters& prm, std::size_t pairs, const std::int32_t* first,
-                        const std::int32_t* second, const double* geometry, const double* temperature,
-                        const double* conductivity, const std::int32_t* material_of,
-                        const material::Material* materials, double* flux, double* conductance) {
-  const bool thesis = prm.law == ConductanceLaw::thesis;
-  const bool mean = prm.contact_conductivity == ContactConductivity::mean_temperature;
-  if (thesis && mean)
-    flux_pass<true, true>(pairs, first, second, geometry, temperature, conductivity, material_of, materials, flux,
-                          conductance);
-  else if (thesis)
-    flux_pass<true, false>(pairs, first, second, geometry, temperature, conductivity, material_of, materials, flux,
-                           conductance);
-  else if (mean)
-    flux_pass<false, true>(pairs, first, second, geometry, temperature, conductivity, material_of, materials, flux,
-                           conductance);
-  else
-    flux_pass<false, false>(pairs, first, second, geometry, temperature, conductivity, material_of, materials, flux,
-                            conductance);
-}
-
 // Surface loss L (W, positive = lost) and its derivative dL/dΘ of one exposed particle.
 inline double surface_loss(const SurfaceLossParameters& s, double radius, double t) {
   const double area = constants::pi * radius * radius;
@@ -185,11 +131,234 @@ void check_list(const Particles& p, const spatial::VerletList& list) {
           "thermal: the neighbour list was built for another particle count; rebuild it after removing particles");
 }
 
+// Below this many particles a step runs on one thread: the work per pass is then smaller than
+// the cost of the barriers. Either way the arithmetic is the same (thread-count independent).
+constexpr std::size_t parallel_threshold = 512;
+constexpr std::size_t slot_stride = 8;  // doubles per thread slot (one cache line)
+
+struct StepContext {
+  std::size_t n = 0, pairs = 0;
+  const std::int32_t *first, *second, *offset, *incident, *material_of;
+  const material::Material* mats;
+  const PhaseThresholds* phases;
+  const Vec3* position;
+  const double *radius, *mass, *power;
+  const std::uint8_t* exposed;
+  double *enthalpy, *temperature, *absorbed;
+  std::uint8_t* state;
+  const ThermalParameters* prm;
+  double dt;
+  // scratch, per pair and per particle
+  double *geometry, *t_a, *t_b, *k_a, *k_b, *h_new, *q_old, *q_new, *l_old, *l_new, *stability;
+  double *stability_slots, *change_slots;  // per thread, change_slots has two parities
+  // results
+  std::size_t contacts = 0, vaporised = 0;
+  int iterations = 0;
+  double change = 0.0, max_stability = 0.0;
+  bool unstable = false, failed = false;
+};
+
+// Conduction into particle i, Σ_j H_ij (Θ_j − Θ_i), and Σ_j H_ij, gathered over the incident
+// pairs of the Verlet list in their fixed order. Each pair is evaluated from both sides with
+// operands that commute exactly (½(k_i + k_j), k_i k_j/(k_i + k_j), Θ_j − Θ_i = −(Θ_i − Θ_j)),
+// so Q_ij = −Q_ji bit for bit.
+template <bool Thesis, bool MeanTemperature>
+inline double conduction_into(const StepContext& c, std::size_t i, const double* t, const double* k,
+                              double& conductance_sum) {
+  double q = 0.0, hs = 0.0;
+  const double ti = t[i];
+  for (std::int32_t e = c.offset[i]; e < c.offset[i + 1]; ++e) {
+    const std::int32_t entry = c.incident[e];
+    const auto pair = static_cast<std::size_t>(entry >> 1);
+    const double g = c.geometry[pair];
+    if (g == 0.0) continue;  // within the skin, not touching
+    const auto j = static_cast<std::size_t>((entry & 1) == 0 ? c.second[pair] : c.first[pair]);
+    double ki, kj;
+    if constexpr (MeanTemperature) {
+      const double mean = 0.5 * (ti + t[j]);
+      ki = c.mats[c.material_of[i]].conductivity(mean);
+      kj = c.material_of[j] == c.material_of[i] ? ki : c.mats[c.material_of[j]].conductivity(mean);
+    } else {
+      ki = k[i];
+      kj = k[j];
+    }
+    double kappa;
+    if constexpr (Thesis) {
+      kappa = 0.5 * (ki + kj);  // eq. 38: K_ij, arithmetic mean
+    } else {
+      const double sum = ki + kj;
+      kappa = sum > 0.0 ? ki * kj / sum : 0.0;  // series constriction resistances
+    }
+    const double h = g * kappa;
+    hs += h;
+    q += h * (t[j] - ti);
+  }
+  conductance_sum = hs;
+  return q;
+}
+
+inline double max_over_threads(const double* slots, int threads) {
+  double m = 0.0;
+  for (int t = 0; t < threads; ++t) m = std::max(m, slots[static_cast<std::size_t>(t) * slot_stride]);
+  return m;
+}
+
+template <bool Thesis, bool MeanTemperature>
+void run_step(StepContext& c) {
+  const ThermalParameters& prm = *c.prm;
+  const std::size_t n = c.n, pairs = c.pairs;
+  const double dt = c.dt;
+  const bool trapezoidal = prm.integrator == ThermalIntegrator::trapezoidal;
+  const bool losses = prm.surface.enabled;
+  const bool particle_k = !MeanTemperature;
+  std::size_t contacts = 0, vaporised = 0;
+  int iterations = 0;
+  double change = 0.0, max_stability = 0.0;
+  bool unstable = false, failed = false;
+
+#pragma omp parallel if (n >= parallel_threshold)
+  {
+    flush_subnormals_to_zero();
+    const int threads = omp_get_num_threads();
+    const std::size_t slot = static_cast<std::size_t>(omp_get_thread_num()) * slot_stride;
+    // 1. Contact geometry (eq. 39–40), once per step: positions are fixed during a step.
+#pragma omp for schedule(static) reduction(+ : contacts) nowait
+    for (std::size_t k = 0; k < pairs; ++k) {
+      const auto i = static_cast<std::size_t>(c.first[k]), j = static_cast<std::size_t>(c.second[k]);
+      const double d = norm(c.position[i] - c.position[j]);
+      c.geometry[k] = conductance_geometry(prm.law, prm.contact_radius, c.radius[i], c.radius[j], d);
+      if (c.geometry[k] > 0.0) ++contacts;
+    }
+    // 2. Θ_n = Θ(H_n) and k(Θ_n).
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& m = c.mats[c.material_of[i]];
+      const double t = m.temperature_from_enthalpy(c.enthalpy[i]);
+      c.t_a[i] = t;
+      if (particle_k) c.k_a[i] = m.conductivity(t);
+    }
+    // 3. Fluxes at Θ_n; stability number Δt (ΣH + L')/C; explicit Euler, which is the result
+    //    of explicit_euler and the start H^0 of the trapezoidal iteration.
+    double local_stability = 0.0;
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& m = c.mats[c.material_of[i]];
+      double hs;
+      const double q = conduction_into<Thesis, MeanTemperature>(c, i, c.t_a, c.k_a, hs);
+      const double t = c.t_a[i];
+      double l = 0.0;
+      if (losses && c.exposed[i]) {
+        l = surface_loss(prm.surface, c.radius[i], t);
+        hs += surface_loss_derivative(prm.surface, c.radius[i], t);
+      }
+      const double capacity = c.mass[i] * m.apparent_heat_capacity()(t);
+      const double s = capacity > 0.0 ? dt * hs / capacity : std::numeric_limits<double>::infinity();
+      c.stability[i] = s;
+      local_stability = std::max(local_stability, s);
+      c.q_old[i] = q;
+      c.l_old[i] = l;
+      c.q_new[i] = q;
+      c.l_new[i] = l;
+      const double h = c.enthalpy[i] + dt / c.mass[i] * (q - l + c.power[i]);
+      c.h_new[i] = h;
+      const double tn = m.temperature_from_enthalpy(h);
+      c.t_b[i] = tn;
+      if (particle_k) c.k_b[i] = m.conductivity(tn);
+    }
+    c.stability_slots[slot] = local_stability;
+#pragma omp barrier
+    const double stability_number = max_over_threads(c.stability_slots, threads);
+    const bool stop = prm.check_stability && !(stability_number < prm.stability_limit);
+    // 4. Trapezoidal fixed-point iteration (eq. 41 without the misprinted extra Δt), Jacobi
+    //    style between two temperature buffers; one barrier per pass.
+    double* t_cur = c.t_b;
+    double* t_next = c.t_a;
+    double* k_cur = c.k_b;
+    double* k_next = c.k_a;
+    int passes = 0;
+    double last_change = 0.0;
+    bool done = stop || !trapezoidal;
+    while (!done) {
+      double local_change = 0.0;
+#pragma omp for schedule(static) nowait
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto& m = c.mats[c.material_of[i]];
+        double hs;
+        const double q = conduction_into<Thesis, MeanTemperature>(c, i, t_cur, k_cur, hs);
+        const double l = losses && c.exposed[i] ? surface_loss(prm.surface, c.radius[i], t_cur[i]) : 0.0;
+        const double h = c.enthalpy[i] + 0.5 * dt / c.mass[i] * ((c.q_old[i] - c.l_old[i]) + (q - l)) +
+                         dt / c.mass[i] * c.power[i];
+        c.h_new[i] = h;
+        c.q_new[i] = q;
+        c.l_new[i] = l;
+        const double t = m.temperature_from_enthalpy(h);
+        t_next[i] = t;
+        if (particle_k) k_next[i] = m.conductivity(t);
+        local_change = std::max(local_change, std::abs(t - t_cur[i]));
+      }
+      double* slots = c.change_slots + static_cast<std::size_t>(passes % 2) * slot_stride * 256;
+      slots[slot] = local_change;
+#pragma omp barrier
+      last_change = max_over_threads(slots, threads);
+      ++passes;
+      std::swap(t_cur, t_next);
+      std::swap(k_cur, k_next);
+      done = last_change <= prm.tolerance || passes >= prm.max_iterations;
+    }
+    const bool diverged = trapezoidal && !stop && last_change > prm.tolerance;
+    // 5. Commit (only when the step is valid, so an Error leaves the particles unchanged).
+    if (!stop && !diverged) {
+#pragma omp for schedule(static) reduction(+ : vaporised)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double h = c.h_new[i];
+        c.enthalpy[i] = h;
+        c.temperature[i] = t_cur[i];
+        const material::Phase phase = c.phases[c.material_of[i]].phase(h);
+        c.state[i] = static_cast<std::uint8_t>(phase);
+        if (phase == material::Phase::vapour) ++vaporised;
+        if (prm.accumulate_absorbed_energy) c.absorbed[i] += c.power[i] * dt;
+        // Per-particle energies of the step, summed serially by the caller.
+        if (trapezoidal) {
+          c.q_old[i] = 0.5 * dt * (c.q_old[i] + c.q_new[i]);
+          c.l_old[i] = 0.5 * dt * (c.l_old[i] + c.l_new[i]);
+        } else {
+          c.q_old[i] = dt * c.q_old[i];
+          c.l_old[i] = dt * c.l_old[i];
+        }
+      }
+    }
+#pragma omp single
+    {
+      max_stability = stability_number;
+      unstable = stop;
+      failed = diverged;
+      iterations = passes;
+      change = last_change;
+    }
+  }
+  c.contacts = contacts;
+  c.vaporised = vaporised;
+  c.iterations = iterations;
+  c.change = change;
+  c.max_stability = max_stability;
+  c.unstable = unstable;
+  c.failed = failed;
+}
+
 }  // namespace
 
 ThermalStepReport ThermalModel::step(Particles& particles, std::span<const double> power, double dt,
                                      std::span<const std::uint8_t> exposed) {
-  if (own_list_.needs_rebuild(particles.position))
+  // Same criterion as VerletList::needs_rebuild, checked serially (cheaper than a parallel
+  // region for the small systems of the thermal-only mode).
+  bool rebuild = !own_list_.built_for(particles.size());
+  if (!rebuild) {
+    const auto& reference = own_list_.reference();
+    const double limit2 = 0.25 * own_list_.skin() * own_list_.skin();
+    for (std::size_t i = 0; i < particles.size() && !rebuild; ++i)
+      rebuild = norm2(particles.position[i] - reference[i]) > limit2;
+  }
+  if (rebuild)
     own_list_.build(particles.position, particles.radius, particles.free_count, parameters_.neighbour_skin);
   return step(particles, own_list_, power, dt, exposed);
 }
@@ -208,182 +377,109 @@ ThermalStepReport ThermalModel::step(Particles& p, const spatial::VerletList& li
     }
   check_particles(p);
   check_list(p, list);
-  exposure(p, exposed, exposed_);
+  if (parameters_.surface.enabled && exposed.empty()) {
+    // top_layer() only when the positions changed since it was last computed.
+    bool same = exposure_positions_.size() == n;
+    for (std::size_t i = 0; i < n && same; ++i) {
+      const Vec3 d = p.position[i] - exposure_positions_[i];
+      same = d.x == 0.0 && d.y == 0.0 && d.z == 0.0 && exposure_radii_[i] == p.radius[i];
+    }
+    if (!same) {
+      exposed_ = top_layer(p);
+      exposure_positions_ = p.position;
+      exposure_radii_ = p.radius;
+    }
+  } else {
+    exposure(p, exposed, exposed_);
+    exposure_positions_.clear();
+  }
 
   const std::size_t pairs = list.pair_count();
   geometry_.resize(pairs);
-  flux_.resize(pairs);
-  conductance_.resize(pairs);
-  for (auto* v : {&h_new_, &t_old_, &t_new_, &k_, &q_old_, &q_new_, &l_old_, &l_new_, &stability_}) v->resize(n);
-  std::vector<double>& q_old = q_old_;  // conduction into i at Θ_n (W)
-  std::vector<double>& q_new = q_new_;  // conduction into i at the latest iterate
-  std::vector<double>& l_old = l_old_;  // surface loss at Θ_n (W)
-  std::vector<double>& l_new = l_new_;
-  std::vector<double>& stability = stability_;
+  for (auto* v : {&h_new_, &t_a_, &t_b_, &k_a_, &k_b_, &q_old_, &q_new_, &l_old_, &l_new_, &stability_}) v->resize(n);
+  const std::size_t max_threads = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+  require(max_threads <= 256, "thermal: at most 256 OpenMP threads are supported");
+  slots_.resize(3 * 256 * slot_stride);
 
-  const ThermalParameters& prm = parameters_;
-  const material::Material* mats = materials_.data();
-  const std::int32_t* first = list.first().data();
-  const std::int32_t* second = list.second().data();
-  const std::int32_t* offset = list.incident_offset().data();
-  const std::int32_t* incident = list.incident().data();
-  const std::int32_t* material_of = p.material.data();
-  const bool trapezoidal = prm.integrator == ThermalIntegrator::trapezoidal;
-  const bool losses = prm.surface.enabled;
-  const bool particle_k = prm.contact_conductivity == ContactConductivity::particle_temperatures;
+  StepContext c;
+  c.n = n;
+  c.pairs = pairs;
+  c.first = list.first().data();
+  c.second = list.second().data();
+  c.offset = list.incident_offset().data();
+  c.incident = list.incident().data();
+  c.material_of = p.material.data();
+  c.mats = materials_.data();
+  c.phases = phases_.data();
+  c.position = p.position.data();
+  c.radius = p.radius.data();
+  c.mass = p.mass.data();
+  c.power = power.data();
+  c.exposed = exposed_.data();
+  c.enthalpy = p.enthalpy.data();
+  c.temperature = p.temperature.data();
+  c.absorbed = p.absorbed_energy.data();
+  c.state = p.state.data();
+  c.prm = &parameters_;
+  c.dt = dt;
+  c.geometry = geometry_.data();
+  c.t_a = t_a_.data();
+  c.t_b = t_b_.data();
+  c.k_a = k_a_.data();
+  c.k_b = k_b_.data();
+  c.h_new = h_new_.data();
+  c.q_old = q_old_.data();
+  c.q_new = q_new_.data();
+  c.l_old = l_old_.data();
+  c.l_new = l_new_.data();
+  c.stability = stability_.data();
+  c.stability_slots = slots_.data();
+  c.change_slots = slots_.data() + 256 * slot_stride;
 
-  double max_stability = 0.0;
-  double change = 0.0;
-  bool unstable = false, converged = !trapezoidal;
-  int iterations = 0;
-  std::size_t contacts = 0;
+  const bool thesis = parameters_.law == ConductanceLaw::thesis;
+  const bool mean = parameters_.contact_conductivity == ContactConductivity::mean_temperature;
+  if (thesis && mean) run_step<true, true>(c);
+  else if (thesis) run_step<true, false>(c);
+  else if (mean) run_step<false, true>(c);
+  else run_step<false, false>(c);
 
-  // Gathers the conduction slots of particle i in the incident order (fixed, thread-independent).
-  const auto gather = [&](std::size_t i, double& heat, double& conductance_sum) {
-    double q = 0.0, hs = 0.0;
-    for (std::int32_t e = offset[i]; e < offset[i + 1]; ++e) {
-      const std::int32_t entry = incident[e];
-      const std::size_t k = static_cast<std::size_t>(entry >> 1);
-      q += (entry & 1) == 0 ? flux_[k] : -flux_[k];
-      hs += conductance_[k];
-    }
-    heat = q;
-    conductance_sum = hs;
-  };
-  const auto update_temperature = [&](std::size_t i, double h) {
-    const auto& m = mats[material_of[i]];
-    const double t = m.temperature_from_enthalpy(h);
-    t_new_[i] = t;
-    if (particle_k) k_[i] = m.conductivity(t);
-  };
-
-#pragma omp parallel
-  {
-    flush_subnormals_to_zero();
-    // 1. Contact geometry (eq. 39–40), once per step: positions are fixed during the step.
-#pragma omp for schedule(static) reduction(+ : contacts)
-    for (std::size_t k = 0; k < pairs; ++k) {
-      const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
-      const double d = norm(p.position[i] - p.position[j]);
-      geometry_[k] = conductance_geometry(prm.law, prm.contact_radius, p.radius[i], p.radius[j], d);
-      if (geometry_[k] > 0.0) ++contacts;
-    }
-    // 2. Θ_n and k(Θ_n) from the enthalpy.
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto& m = mats[material_of[i]];
-      const double t = m.temperature_from_enthalpy(p.enthalpy[i]);
-      t_old_[i] = t;
-      if (particle_k) k_[i] = m.conductivity(t);
-    }
-    // 3. Fluxes at Θ_n, gathered; stability number Δt (ΣH + L')/C.
-    dispatch_flux_pass(prm, pairs, first, second, geometry_.data(), t_old_.data(), k_.data(), material_of, mats,
-                       flux_.data(), conductance_.data());
-#pragma omp for schedule(static) reduction(max : max_stability)
-    for (std::size_t i = 0; i < n; ++i) {
-      double q, hs;
-      gather(i, q, hs);
-      const double t = t_old_[i];
-      double l = 0.0;
-      if (losses && exposed_[i]) {
-        l = surface_loss(prm.surface, p.radius[i], t);
-        hs += surface_loss_derivative(prm.surface, p.radius[i], t);
-      }
-      const double capacity = p.mass[i] * mats[material_of[i]].apparent_heat_capacity()(t);
-      stability[i] = capacity > 0.0 ? dt * hs / capacity : std::numeric_limits<double>::infinity();
-      max_stability = std::max(max_stability, stability[i]);
-      q_old[i] = q;
-      l_old[i] = l;
-    }
-#pragma omp single
-    unstable = prm.check_stability && !(max_stability < prm.stability_limit);
-    // 4. Explicit Euler (the result for explicit_euler, the start H^0 of the trapezoidal iteration).
-    if (!unstable) {
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
-        const double h = p.enthalpy[i] + dt / p.mass[i] * (q_old[i] - l_old[i] + power[i]);
-        h_new_[i] = h;
-        update_temperature(i, h);
-        q_new[i] = q_old[i];
-        l_new[i] = l_old[i];
-      }
-      // 5. Trapezoidal fixed-point iteration (eq. 41, without the misprinted extra Δt).
-      while (!converged) {
-        dispatch_flux_pass(prm, pairs, first, second, geometry_.data(), t_new_.data(), k_.data(), material_of,
-                           mats, flux_.data(), conductance_.data());
-#pragma omp single
-        change = 0.0;
-#pragma omp for schedule(static) reduction(max : change)
-        for (std::size_t i = 0; i < n; ++i) {
-          double q, hs;
-          gather(i, q, hs);
-          const double l = losses && exposed_[i] ? surface_loss(prm.surface, p.radius[i], t_new_[i]) : 0.0;
-          const double h =
-              p.enthalpy[i] + 0.5 * dt / p.mass[i] * ((q_old[i] - l_old[i]) + (q - l)) + dt / p.mass[i] * power[i];
-          const double t_previous = t_new_[i];
-          h_new_[i] = h;
-          q_new[i] = q;
-          l_new[i] = l;
-          update_temperature(i, h);
-          change = std::max(change, std::abs(t_new_[i] - t_previous));
-        }
-#pragma omp single
-        {
-          ++iterations;
-          if (change <= prm.tolerance || iterations >= prm.max_iterations) converged = true;
-        }
-      }
-    }
-  }
-
-  if (unstable) {
-    const auto it = std::max_element(stability.begin(), stability.end());
-    const std::size_t i = static_cast<std::size_t>(it - stability.begin());
+  if (c.unstable) {
+    const auto it = std::max_element(stability_.begin(), stability_.end());
+    const std::size_t i = static_cast<std::size_t>(it - stability_.begin());
     std::ostringstream s;
-    s << "thermal: time step " << dt << " s is too large for heat conduction: particle " << i << " (id "
-      << (i < p.id.size() ? p.id[i] : -1) << ", Θ = " << t_old_[i] << " K) has Δt·ΣH/C = " << *it
-      << " ≥ " << prm.stability_limit << "; use Δt < " << dt * prm.stability_limit / *it
+    s << "thermal: time step " << dt << " s is too large for heat conduction: particle " << i << " (id " << p.id[i]
+      << ", Θ = " << p.temperature[i] << " K) has Δt·ΣH/C = " << *it << " ≥ " << parameters_.stability_limit
+      << "; use Δt < " << dt * parameters_.stability_limit / *it
       << " s (the explicit step and the trapezoidal fixed-point iteration need Δt < min C/ΣH)";
     throw Error(s.str(), ErrorKind::physics);
   }
-  if (trapezoidal && change > prm.tolerance) {
+  if (c.failed) {
     std::ostringstream s;
-    s << "thermal: the trapezoidal iteration did not converge in " << prm.max_iterations
-      << " passes (last max |ΔΘ| = " << change << " K > tolerance " << prm.tolerance
+    s << "thermal: the trapezoidal iteration did not converge in " << parameters_.max_iterations
+      << " passes (last max |ΔΘ| = " << c.change << " K > tolerance " << parameters_.tolerance
       << " K); reduce the time step or raise max_iterations";
     throw Error(s.str(), ErrorKind::physics);
   }
 
-  // 6. Commit and book the ledger (serial sums in particle order: thread-count independent).
-  ThermalStepReport report;
-  report.iterations = iterations;
-  report.last_change = change;
-  report.stability_number = max_stability;
-  report.contacts = contacts;
+  // Ledger: serial sums in particle order (thread-count independent).
   double absorbed = 0.0, conducted = 0.0, lost = 0.0, stored = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    const auto& m = materials_[static_cast<std::size_t>(material_of[i])];
-    p.enthalpy[i] = h_new_[i];
-    p.temperature[i] = t_new_[i];
-    const material::Phase phase = m.phase_from_enthalpy(h_new_[i]);
-    p.state[i] = static_cast<std::uint8_t>(phase);
-    if (phase == material::Phase::vapour) ++report.vaporised;
-    const double e = power[i] * dt;
-    if (prm.accumulate_absorbed_energy) p.absorbed_energy[i] += e;
-    absorbed += e;
-    if (trapezoidal) {
-      conducted += 0.5 * dt * (q_old[i] + q_new[i]);
-      lost += 0.5 * dt * (l_old[i] + l_new[i]);
-    } else {
-      conducted += dt * q_old[i];
-      lost += dt * l_old[i];
-    }
-    stored += p.mass[i] * h_new_[i];
+    absorbed += power[i] * dt;
+    conducted += q_old_[i];
+    lost += l_old_[i];
+    stored += p.mass[i] * p.enthalpy[i];
   }
   ledger_.absorbed += absorbed;
   ledger_.conducted += conducted;
   ledger_.surface_loss += lost;
   ledger_.stored = stored;
+
+  ThermalStepReport report;
+  report.iterations = c.iterations;
+  report.last_change = c.change;
+  report.stability_number = c.max_stability;
+  report.contacts = c.contacts;
+  report.vaporised = c.vaporised;
   return report;
 }
 
@@ -539,8 +635,8 @@ void update_compliance_from_temperature(Particles& p, std::span<const material::
   require(p.compliance.size() == n && p.temperature.size() == n && p.material.size() == n,
           "update_compliance_from_temperature: particle fields have inconsistent sizes");
   for (std::size_t i = 0; i < n; ++i)
-    require(p.material[i] >= 0 && static_cast<std::size_t>(p.material[i]) < materials.size(),
-            "update_compliance_from_temperature: a particle's material index is out of range");
+    if (p.material[i] < 0 || static_cast<std::size_t>(p.material[i]) >= materials.size())
+      throw Error("update_compliance_from_temperature: a particle's material index is out of range");
   int bad = 0;
 #pragma omp parallel for schedule(static) reduction(| : bad)
   for (std::size_t i = 0; i < n; ++i) {

@@ -104,6 +104,24 @@ struct RemovalReport {
   double energy = 0.0;  // J, Σ m H of the removed particles (booked as carried away)
 };
 
+/// Enthalpy thresholds of the phases of one material (material::Material::phase_from_enthalpy
+/// with the four enthalpies evaluated once).
+struct PhaseThresholds {
+  double melting_start = 0.0, melting_end = 0.0, boiling_start = 0.0, vaporised = 0.0;  // J/kg
+  static PhaseThresholds of(const material::Material& m) {
+    return {m.enthalpy(m.melting_temperature - 0.5 * m.melting_interval),
+            m.enthalpy(m.melting_temperature + 0.5 * m.melting_interval),
+            m.enthalpy(m.boiling_temperature - 0.5 * m.boiling_interval), m.vaporised_enthalpy()};
+  }
+  material::Phase phase(double h) const {
+    if (h < melting_start) return material::Phase::solid;
+    if (h < melting_end) return material::Phase::melting;
+    if (h < boiling_start) return material::Phase::liquid;
+    if (h < vaporised) return material::Phase::evaporating;
+    return material::Phase::vapour;
+  }
+};
+
 class ThermalModel {
  public:
   /// `materials[k]` is the material of particles with Particles::material == k.
@@ -118,7 +136,8 @@ class ThermalModel {
   /// count, ≥ 0). `list` must be a Verlet list built on the current positions (e.g.
   /// dem::System::neighbours()); pairs farther apart than r_i + r_j carry no heat.
   /// `exposed` (optional, size = particle count): 1 for particles with surface losses; when
-  /// empty and losses are enabled, top_layer() is used. On an Error the particles are unchanged.
+  /// empty and losses are enabled, top_layer() is used (recomputed only when positions change).
+  /// On an Error the particles are unchanged.
   ThermalStepReport step(Particles& particles, const spatial::VerletList& list, std::span<const double> power,
                          double dt, std::span<const std::uint8_t> exposed = {});
   /// Same with the model's own Verlet list (rebuilt when some particle moved more than half
@@ -154,9 +173,12 @@ class ThermalModel {
   ThermalLedger ledger_;
   spatial::VerletList own_list_;
   // Scratch (kept to avoid reallocation): per pair and per particle.
-  std::vector<double> geometry_, flux_, conductance_;
-  std::vector<double> h_new_, t_old_, t_new_, k_, q_old_, q_new_, l_old_, l_new_, stability_;
+  std::vector<PhaseThresholds> phases_;     // per material
+  std::vector<double> geometry_;
+  std::vector<double> h_new_, t_a_, t_b_, k_a_, k_b_, q_old_, q_new_, l_old_, l_new_, stability_, slots_;
   std::vector<std::uint8_t> exposed_;
+  std::vector<Vec3> exposure_positions_;  // positions at the last top_layer() evaluation
+  std::vector<double> exposure_radii_;
 };
 
 /// Exposed particles: those whose vertical ray upward from the centre meets no other sphere
