@@ -3,6 +3,7 @@
 //   slmsim run [FILE] [--out DIR] [--threads N] [--set key=value ...]   run a scenario (default: built-in bed)
 //   slmsim check FILE [--set key=value ...]                             validate, print the resolved scenario
 //   slmsim list-models                                                  the models and their keywords
+//   slmsim scanpath inspect FILE [--nominal-power W]                    summary of a scan-path file
 //
 // Exit status: 0 success, 2 bad input (file, key, line named), 3 a physics guard stopped the run.
 #include <CLI/CLI.hpp>
@@ -10,10 +11,13 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <iostream>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/interrupt.hpp"
 #include "slmsim/io/scenario.hpp"
+#include "slmsim/laser/scan_path.hpp"  // scanpath subcommand
 #include "slmsim/scenarios/models.hpp"
 #include "slmsim/scenarios/runner.hpp"
 #include "slmsim/version.hpp"
@@ -57,7 +61,28 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
+  long long stop_at_step = -1;
+  run->add_option("--stop-at-step", stop_at_step, "write a checkpoint after this step and stop (as on SIGINT)")
+      ->group("");  // hidden: used by the restart tests
+
+  std::string resume_dir;
+  int resume_threads = 0;
+  auto* resume = app.add_subcommand("resume", "continue an interrupted run from the newest valid checkpoint in DIR");
+  resume->add_option("dir", resume_dir, "output folder of the interrupted run")->required();
+  resume->add_option("--threads,-j", resume_threads, "OpenMP threads")->check(CLI::Range(1, 1024));
+
   auto* list = app.add_subcommand("list-models", "list the physical models and their scenario keywords");
+
+  // --- scanpath subcommand (laser module, issue 3) ---
+  std::string scanpath_file;
+  double scanpath_nominal_power = 0.0;
+  auto* scanpath = app.add_subcommand("scanpath", "scan-path files (six-column segment format, docs/laser.md)");
+  scanpath->require_subcommand(1);
+  auto* scanpath_inspect = scanpath->add_subcommand("inspect", "print total time, energy, bounding box, longest jump");
+  scanpath_inspect->add_option("file", scanpath_file, "scan-path file")->required();
+  scanpath_inspect->add_option("--nominal-power", scanpath_nominal_power,
+                               "W; needed by 'units mm' files (power given as a fraction)");
+  // --- end scanpath subcommand ---
 
   try {
     app.parse(argc, argv);
@@ -72,23 +97,45 @@ int main(int argc, char** argv) {
       std::cout << slmsim::scenarios::models_table();
       return 0;
     }
+    if (*scanpath_inspect) {  // scanpath subcommand
+      const auto path = slmsim::laser::read_scan_path(scanpath_file, scanpath_nominal_power);
+      std::cout << slmsim::laser::format_summary(slmsim::laser::summarize(path));
+      return 0;
+    }
     if (*check) {
       const auto sc = slmsim::io::load_scenario(check_file, check_overrides);
       std::cout << sc.resolved_toml;
       std::cerr << fmt::format("{}: valid {} scenario\n", check_file, sc.kind);
       return 0;
     }
-    if (*run) {
-      const auto sc = run_file.empty() ? slmsim::io::default_scenario(overrides)
-                                       : slmsim::io::load_scenario(run_file, overrides);
+    if (*run || *resume) {
       slmsim::scenarios::RunOptions opt;
+      slmsim::io::Scenario sc;
+      if (*resume) {
+        opt.resume = true;
+        out_dir = resume_dir;
+        threads = resume_threads;
+        sc = slmsim::io::load_scenario((std::filesystem::path(resume_dir) / "scenario.resolved.toml").string());
+      } else {
+        sc = run_file.empty() ? slmsim::io::default_scenario(overrides) : slmsim::io::load_scenario(run_file, overrides);
+      }
       opt.out_dir = out_dir;
       opt.threads = threads;
       opt.progress = !quiet;
+      opt.stop_at_step = stop_at_step;
       opt.command_line = join_args(argc, argv);
       spdlog::info("slmsim {} (git {}): {} scenario '{}' from {} -> {}", slmsim::version_string,
                    slmsim::git_revision, sc.kind, sc.title, sc.file, out_dir);
-      slmsim::scenarios::run(sc, opt);
+      slmsim::install_interrupt_handlers();
+      try {
+        slmsim::scenarios::run(sc, opt);
+      } catch (const slmsim::scenarios::Interrupted& i) {
+        std::cerr << fmt::format("slmsim: {}; checkpoint written to {}\nresume with: slmsim resume {}\n",
+                                 i.signal_number ? fmt::format("interrupted by signal {}", i.signal_number)
+                                                 : std::string("stopped as requested (--stop-at-step)"),
+                                 i.checkpoint, out_dir);
+        return i.signal_number ? 128 + i.signal_number : 0;
+      }
       spdlog::info("outputs in {}/ (summary.json, series.csv, particles.pvd, scenario.resolved.toml)", out_dir);
       return 0;
     }

@@ -73,3 +73,47 @@ void Particles::erase_if(const std::vector<std::uint8_t>& remove) {
 }
 
 }  // namespace slmsim::dem
+
+namespace slmsim::dem {
+
+void Particles::serialize(BinaryWriter& w) const {
+  for (const auto* v : {&position, &velocity, &acceleration, &jerk, &snap, &rotation, &angular_velocity,
+                        &angular_acceleration, &angular_jerk, &angular_snap, &force, &torque})
+    w.put_vector(*v);
+  for (const auto* v : {&radius, &mass, &inverse_mass, &inverse_inertia, &compliance, &temperature, &enthalpy,
+                        &absorbed_energy})
+    w.put_vector(*v);
+  w.put_vector(id);
+  w.put_vector(material);
+  w.put_vector(wall);
+  w.put_vector(state);
+  w.put<std::uint64_t>(free_count);
+}
+
+Particles Particles::deserialize(BinaryReader& r) {
+  Particles p;
+  for (auto* v : {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
+                  &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
+    *v = r.get_vector<Vec3>();
+  for (auto* v : {&p.radius, &p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature, &p.enthalpy,
+                  &p.absorbed_energy})
+    *v = r.get_vector<double>();
+  p.id = r.get_vector<std::int32_t>();
+  p.material = r.get_vector<std::int32_t>();
+  p.wall = r.get_vector<std::uint8_t>();
+  p.state = r.get_vector<std::uint8_t>();
+  p.free_count = r.get<std::uint64_t>();
+  const std::size_t n = p.radius.size();
+  bool ok = p.free_count <= n && p.id.size() == n && p.material.size() == n && p.wall.size() == n &&
+            p.state.size() == n;
+  for (const auto* v : {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
+                        &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
+    ok = ok && v->size() == n;
+  for (const auto* v : {&p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature, &p.enthalpy,
+                        &p.absorbed_energy})
+    ok = ok && v->size() == n;
+  require(ok, "checkpoint: inconsistent particle arrays");
+  return p;
+}
+
+}  // namespace slmsim::dem

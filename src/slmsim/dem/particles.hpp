@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/vec3.hpp"
 
 namespace slmsim::dem {
@@ -38,6 +39,9 @@ struct Particles {
   void add(const Vec3& x, double r, double density, double youngs_modulus, double poisson_ratio,
            std::int32_t material_index, bool fixed, double initial_temperature = 300.0);
   void reserve(std::size_t n);
+  /// Every field, bit for bit (checkpoints).
+  void serialize(BinaryWriter& w) const;
+  static Particles deserialize(BinaryReader& r);
   /// Removes the particles flagged in `remove` (keeps order); used for vaporised particles.
   void erase_if(const std::vector<std::uint8_t>& remove);
 };

@@ -41,9 +41,33 @@ void System::initialise_accelerations() {
   for (std::size_t i = 0; i < particles_.free_count; ++i) particles_.acceleration[i] = gravity_;
 }
 
-void System::prepare_neighbours() {
+void System::serialize(BinaryWriter& w) const {
+  particles_.serialize(w);
+  w.put(time_);
+  w.put<std::int64_t>(steps_);
+  w.put<std::uint8_t>(list_.built_for(particles_.size()) ? 1 : 0);
+  w.put_vector(list_.reference());
+  w.put<std::uint64_t>(list_.builds());
+}
+
+void System::restore(BinaryReader& r) {
+  particles_ = Particles::deserialize(r);
+  time_ = r.get<double>();
+  steps_ = r.get<std::int64_t>();
+  const bool built = r.get<std::uint8_t>() != 0;
+  const auto reference = r.get_vector<Vec3>();
+  const auto builds = r.get<std::uint64_t>();
+  list_ = spatial::VerletList{};
+  if (built) {
+    require(reference.size() == particles_.size(), "checkpoint: neighbour-list reference does not match the particles");
+    prepare_neighbours(&reference);
+    list_.set_builds(builds);
+  }
+}
+
+void System::prepare_neighbours(const std::vector<Vec3>* reference) {
   Particles& p = particles_;
-  list_.build(p.position, p.radius, p.free_count, skin_);
+  list_.build(reference ? *reference : p.position, p.radius, p.free_count, skin_);
   inverse_mass3_.resize(3 * p.size());
   inverse_inertia3_.resize(3 * p.size());
   for (std::size_t i = 0; i < p.size(); ++i)

@@ -64,11 +64,15 @@ class System {
   double wall_compliance() const { return wall_compliance_; }
   /// Initialises the Gear accelerations to gravity (r₂ consistent with the forces at t = 0).
   void initialise_accelerations();
+  /// State for checkpoints: particles, time, step count and the neighbour list's reference
+  /// positions (the list is rebuilt from them, so a resumed run continues bit for bit).
+  void serialize(BinaryWriter& w) const;
+  void restore(BinaryReader& r);
   /// Call after particles were added or removed.
   void invalidate_neighbours() { list_ = spatial::VerletList{}; }
 
  private:
-  void prepare_neighbours();
+  void prepare_neighbours(const std::vector<Vec3>* reference = nullptr);
   void force_loops(ForceStatistics& stats);
   struct PairSlot {
     Vec3 force, torque_i, torque_j;  // 9 contiguous doubles (the batch kernel writes them as such)

@@ -22,9 +22,10 @@
 // trapezoidal fixed-point iteration (its Jacobian is Δt/2 · C⁻¹(ΣH − H_ij) with row sums
 // Δt ΣH/C). Checked every step (throws slmsim::Error of kind physics).
 //
-// Determinism: each Verlet pair writes its flux into its own slot, each particle gathers its
-// slots in the incident order of the list; reductions are maxima or serial sums, so results
-// are bit-identical for any number of OpenMP threads.
+// Determinism: the contact geometry of each Verlet pair goes into its own slot; each particle
+// gathers its pairs in the incident order of the list, evaluating Q_ij with operands that
+// commute exactly, so Q_ij = −Q_ji bit for bit; reductions are maxima or serial sums, so results
+// are bit-identical for any number of OpenMP threads (tested for 1 and 2).
 #include <cstdint>
 #include <span>
 #include <string>

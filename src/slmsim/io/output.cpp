@@ -65,7 +65,7 @@ void remove_previous_outputs(const fs::path& dir) {
     const std::string ext = entry.path().extension().string();
     if (!entry.is_regular_file()) continue;
     if (ext == ".vtu" || ext == ".pvd" || ext == ".vtp" || ext == ".csv" || ext == ".png" || ext == ".tmp" ||
-        name == "scenario.resolved.toml")
+        name == "scenario.resolved.toml" || (name.rfind("checkpoint_", 0) == 0 && ext == ".bin"))
       fs::remove(entry.path(), ec);
   }
 }
@@ -147,6 +147,31 @@ void PvdSeries::write_frame(double time, const std::vector<Vec3>& points, const 
     fmt::format_to(std::back_inserter(pvd), "<DataSet timestep=\"{:.10g}\" part=\"0\" file=\"{}\"/>\n", times_[i], files_[i]);
   pvd += "</Collection>\n</VTKFile>\n";
   write_file_atomic(dir_ / (base_ + ".pvd"), pvd);
+}
+
+void PvdSeries::serialize(BinaryWriter& w) const {
+  w.put_vector(times_);
+  w.put<std::uint64_t>(files_.size());
+  for (const auto& f : files_) w.put_string(f);
+}
+
+void PvdSeries::restore(BinaryReader& r) {
+  times_ = r.get_vector<double>();
+  const auto n = r.get<std::uint64_t>();
+  if (n != times_.size()) throw Error("checkpoint: inconsistent frame list");
+  files_.clear();
+  for (std::uint64_t k = 0; k < n; ++k) files_.push_back(r.get_string());
+}
+
+void CsvSeries::serialize(BinaryWriter& w) const {
+  w.put<std::uint64_t>(rows_.size());
+  for (const auto& row : rows_) w.put_string(row);
+}
+
+void CsvSeries::restore(BinaryReader& r) {
+  const auto n = r.get<std::uint64_t>();
+  rows_.clear();
+  for (std::uint64_t k = 0; k < n; ++k) rows_.push_back(r.get_string());
 }
 
 CsvSeries::CsvSeries(fs::path path, std::vector<std::string> columns)

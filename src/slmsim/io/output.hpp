@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/vec3.hpp"
 
 namespace slmsim::io {
@@ -42,6 +43,8 @@ class PvdSeries {
   /// Writes frame `k` as BASE_00000k.vtu and updates BASE.pvd.
   void write_frame(double time, const std::vector<Vec3>& points, const std::vector<Field>& fields);
   std::size_t frames() const { return times_.size(); }
+  void serialize(BinaryWriter& w) const;
+  void restore(BinaryReader& r);
   const std::vector<std::string>& files() const { return files_; }
 
  private:
@@ -59,6 +62,8 @@ class CsvSeries {
   void add_row(const std::vector<double>& values);
   void flush() const;
   std::size_t rows() const { return rows_.size(); }
+  void serialize(BinaryWriter& w) const;
+  void restore(BinaryReader& r);
   const std::vector<std::string>& columns() const { return columns_; }
 
  private:

@@ -1,8 +1,8 @@
 #include "slmsim/io/scenario.hpp"
 
 #include <algorithm>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -14,6 +14,11 @@
 namespace slmsim::io {
 
 namespace {
+
+// Largest generated powder bed (also the most records a particle file may hold).
+constexpr std::int64_t kMaxParticles = 1'000'000;
+// Largest container, in cells of one particle diameter (2 r_max) per edge.
+constexpr double kMaxContainerCells = 1e7;
 
 const std::string kDefaultScenario = R"(# Built-in default: a small iron powder bed with reduced stiffness (E/1000) that settles
 # in about a minute on two cores. Run it with `slmsim run`; see docs/scenarios.md.
@@ -66,7 +71,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
       if (pb.particle_file.empty()) p.fail("file", "powder.source = \"file\" needs powder.file (a particles.csv of an earlier run)");
       // Relative paths are relative to the scenario file's folder.
       std::filesystem::path f(pb.particle_file);
-      if (f.is_relative() && sc.file.front() != '<') f = std::filesystem::path(sc.file).parent_path() / f;
+      if (f.is_relative() && !sc.file.empty() && sc.file.front() != '<') f = std::filesystem::path(sc.file).parent_path() / f;
       pb.particle_file = f.lexically_normal().string();
       try {
         pb.particles = read_particle_file(pb.particle_file);
@@ -75,7 +80,8 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
       }
       if (pb.particles.empty()) p.fail("file", "the particle file holds no particles");
     }
-    const std::int64_t count = p.integer("count", 1608, 1, 50'000'000);
+    // Bounded before anything is allocated: a bed of a million particles needs about a GiB.
+    const std::int64_t count = p.integer("count", 1608, 1, kMaxParticles);
     pb.count = static_cast<std::size_t>(count);
     const std::string dist = p.choice("distribution", "uniform", {"uniform", "normal", "lognormal"});
     auto& r = pb.radii;
@@ -117,8 +123,30 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
       c.fail("size", "all three edge lengths must be positive (m)");
     if (std::min(pb.container_size.x, pb.container_size.y) < 2 * r_max_all)
       c.fail("size", "the container must be wider than one particle diameter (2 r_max)");
+    // The neighbour grid and the packing analysis bin the container into cells of one particle
+    // diameter: bound their number before anything is allocated.
+    {
+      const auto cells = [&](double length) { return std::floor(length / (2.0 * r_max_all)) + 1.0; };
+      const double n = cells(pb.container_size.x) * cells(pb.container_size.y) * cells(pb.container_size.z);
+      if (!(n <= kMaxContainerCells))
+        c.fail("size", fmt::format("the container is {:.3g} particle diameters (2 r_max = {:g} m) in volume; accepted: "
+                                   "at most {:g}",
+                                   n, 2.0 * r_max_all, kMaxContainerCells));
+    }
     pb.walls = c.choice("walls", "planes", {"planes", "particles"});
-    if (pb.walls == "particles") pb.wall_particle_radius = c.positive("wall_particle_radius", r_max_all, "m");
+    if (pb.walls == "particles") {
+      pb.wall_particle_radius = c.positive("wall_particle_radius", r_max_all, "m");
+      // The floor and four sides are tiled with wall particles: bound their number before allocation.
+      const auto per_edge = [&](double length) { return std::ceil(length / (2.0 * pb.wall_particle_radius)) + 1.0; };
+      const double nx = per_edge(pb.container_size.x), ny = per_edge(pb.container_size.y),
+                   nz = per_edge(pb.container_size.z);
+      const double walls = nx * ny + 2.0 * nz * (nx + ny);
+      if (!(walls <= static_cast<double>(kMaxParticles)))
+        c.fail("walls", fmt::format("the container walls would need {:.3g} wall particles of radius {:g} m (at most {}); "
+                                    "use walls = \"planes\", a larger container.wall_particle_radius or a smaller "
+                                    "container.size",
+                                    walls, pb.wall_particle_radius, kMaxParticles));
+    }
     c.finish();
   }
   {
@@ -189,6 +217,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     dem::LatticeFill f = pb.fill;
     f.lo = {0, 0, 0};
     f.hi = pb.container_size;
+    // No overflow in the lattice shape: the container was bounded to kMaxContainerCells above.
     const std::size_t cap = dem::lattice_capacity(f, r_max_all);
     if (pb.count > cap) {
       auto p = root.table("powder");
@@ -216,6 +245,13 @@ Scenario read(const toml::table& table, const std::string& file) {
     sc.output.plot = o.boolean("plot", true);
     sc.output.progress = o.boolean("progress", true);
     o.finish();
+  }
+  {
+    auto c = root.table("checkpoint");
+    sc.checkpoint.every_steps = c.integer("every_steps", 0, 0, std::numeric_limits<std::int64_t>::max());
+    sc.checkpoint.wall_interval = c.non_negative("wall_interval", 600.0, "s of wall time (0: off)");
+    sc.checkpoint.on_signal = c.boolean("on_signal", true);
+    c.finish();
   }
   if (sc.kind == "powder_bed") read_powder_bed(root, sc);
   else if (sc.kind == "absorptivity") read_absorptivity(root, sc);
@@ -245,6 +281,13 @@ Scenario load_scenario(const std::string& file, const std::vector<std::string>& 
   toml::table t = parse_toml_file(file);
   for (const auto& o : overrides) apply_override(t, o);
   return read(t, file);
+}
+
+Scenario load_scenario_text(const std::string& text, const std::string& name,
+                            const std::vector<std::string>& overrides) {
+  toml::table t = parse_toml_text(text, name);
+  for (const auto& o : overrides) apply_override(t, o);
+  return read(t, name);
 }
 
 Scenario default_scenario(const std::vector<std::string>& overrides) {

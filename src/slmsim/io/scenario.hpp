@@ -23,6 +23,12 @@ struct OutputSettings {
   bool progress = true;
 };
 
+struct CheckpointSettings {
+  std::int64_t every_steps = 0;     // 0: off
+  double wall_interval = 600.0;     // s of wall time between checkpoints (0: off)
+  bool on_signal = true;            // SIGINT/SIGTERM write a checkpoint and stop
+};
+
 struct PowderBedSettings {
   std::string material_name = "iron";
   double youngs_modulus_scale = 1.0;
@@ -57,6 +63,7 @@ struct Scenario {
   std::string title;
   std::uint64_t seed = 1;
   OutputSettings output;
+  CheckpointSettings checkpoint;
   PowderBedSettings powder_bed;       // kind = "powder_bed"
   AbsorptivitySettings absorptivity;  // kind = "absorptivity"
   std::string resolved_toml;
@@ -64,6 +71,10 @@ struct Scenario {
 
 /// Reads and validates a scenario file; `overrides` are "key=value" strings (--set).
 Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
+/// Same, from TOML text already in memory; `name` stands for the file in messages and relative
+/// paths (powder.file, bed.file) are resolved against its folder. Used by the fuzz targets.
+Scenario load_scenario_text(const std::string& text, const std::string& name,
+                            const std::vector<std::string>& overrides = {});
 /// The built-in default scenario (a small powder bed that settles in about a minute).
 Scenario default_scenario(const std::vector<std::string>& overrides = {});
 const std::string& default_scenario_text();

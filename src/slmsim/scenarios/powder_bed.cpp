@@ -9,7 +9,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "slmsim/core/binary.hpp"
+#include "slmsim/core/interrupt.hpp"
 #include "slmsim/core/progress.hpp"
+#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/dem/packing.hpp"
 #include "slmsim/dem/powder.hpp"
 #include "slmsim/dem/system.hpp"
@@ -31,16 +34,45 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   spdlog::info("powder bed: {} free particles, {} wall particles, Δt = {:g} s (stable limit {:.3g} s)", p.free_count,
                p.size() - p.free_count, pb.dt, pb.stable_dt);
 
-  // 2. Outputs.
+  // 2. Outputs, and the state a checkpoint carries.
   io::PvdSeries frames(opt.out_dir, "particles");
   io::CsvSeries series(opt.out_dir / "series.csv", dem_series_columns());
   const auto write_frame = [&] {
     if (sc.output.vtu) frames.write_frame(system.time(), p.position, particle_fields(p));
   };
-  const double initial_potential = system.diagnostics().potential_energy;
-  system.evaluate_forces();
-  write_frame();
-  series.add_row(dem_series_row(system));
+  double initial_potential = 0.0;
+  double quiet_since = -1.0;
+  const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
+  const auto checkpoint_payload = [&] {
+    BinaryWriter w;
+    w.put_string("powder_bed");
+    w.put(scenario_hash);
+    system.serialize(w);
+    frames.serialize(w);
+    series.serialize(w);
+    w.put(initial_potential);
+    w.put(quiet_since);
+    return w.bytes();
+  };
+  if (opt.resume) {
+    const auto payload = load_newest_checkpoint(opt.out_dir);
+    BinaryReader r(payload.data(), payload.size(), "checkpoint");
+    if (r.get_string() != "powder_bed") throw Error("checkpoint: not a powder_bed run");
+    if (r.get<std::uint64_t>() != scenario_hash)
+      throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
+                              opt.out_dir.string()));
+    system.restore(r);
+    frames.restore(r);
+    series.restore(r);
+    initial_potential = r.get<double>();
+    quiet_since = r.get<double>();
+    spdlog::info("resumed at step {} (t = {:g} s)", system.step_count(), system.time());
+  } else {
+    initial_potential = system.diagnostics().potential_energy;
+    system.evaluate_forces();
+    write_frame();
+    series.add_row(dem_series_row(system));
+  }
 
   // 3. Loop.
   const long long steps_per_row = std::max(1LL, std::llround(sc.output.series_interval / pb.dt));
@@ -48,10 +80,10 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   const long long steps_per_check = std::max(1LL, std::llround(pb.settle_check_interval / pb.dt));
   const long long max_steps = std::llround(pb.end_time / pb.dt);
   Progress progress("powder_bed", pb.end_time, opt.progress && sc.output.progress);
-  double quiet_since = -1.0;
   bool settled = false;
   double settle_time = 0.0;
   const auto loop_start = std::chrono::steady_clock::now();
+  auto last_checkpoint = loop_start;
   const long long first_step = system.step_count();
   while (system.step_count() < max_steps) {
     system.step();
@@ -73,6 +105,22 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
         }
       } else {
         quiet_since = -1.0;
+      }
+    }
+    // Checkpoints: every N steps, every T seconds of wall time, and on SIGINT/SIGTERM.
+    const int signal_number = sc.checkpoint.on_signal ? interrupt_signal() : 0;
+    const bool stop = signal_number != 0 || s == opt.stop_at_step;
+    const bool by_steps = sc.checkpoint.every_steps > 0 && s % sc.checkpoint.every_steps == 0;
+    const bool by_wall = sc.checkpoint.wall_interval > 0 && (s & 255) == 0 &&
+                         std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
+                             sc.checkpoint.wall_interval;
+    if (stop || by_steps || by_wall) {
+      series.flush();
+      const auto file = io::write_checkpoint(opt.out_dir, s, checkpoint_payload());
+      last_checkpoint = std::chrono::steady_clock::now();
+      if (stop) {
+        progress.finish(system.time(), s);
+        throw Interrupted{signal_number, file.string()};
       }
     }
     progress.update(system.time(), s, fmt::format("{} contacts", system.statistics().contacts));

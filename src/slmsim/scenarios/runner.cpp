@@ -7,12 +7,16 @@
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/binary.hpp"
+#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/version.hpp"
 
@@ -23,11 +27,40 @@ namespace slmsim::scenarios {
 io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   if (options.threads > 0) omp_set_num_threads(options.threads);
   io::prepare_output_directory(options.out_dir);
-  io::remove_previous_outputs(options.out_dir);
-  io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
+  if (!options.resume) {
+    io::remove_previous_outputs(options.out_dir);
+    io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
+  } else {
+    std::error_code ec;
+    std::filesystem::remove(options.out_dir / "summary.json", ec);
+  }
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
   if (scenario.kind == "absorptivity") return run_absorptivity(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
+}
+
+std::string load_newest_checkpoint(const std::filesystem::path& dir) {
+  const auto files = io::list_checkpoints(dir);
+  if (files.empty()) throw Error(fmt::format("{}: no checkpoint to resume from (checkpoint_*.bin)", dir.string()));
+  for (const auto& f : files) {
+    try {
+      auto payload = io::read_checkpoint(f);
+      spdlog::info("resuming from {}", f.string());
+      return payload;
+    } catch (const Error& e) {
+      spdlog::warn("{}; trying the previous checkpoint", e.what());
+    }
+  }
+  throw Error(fmt::format("{}: no valid checkpoint (all {} are corrupt or truncated)", dir.string(), files.size()));
+}
+
+std::uint64_t scenario_fingerprint(const io::Scenario& sc, const RunOptions& opt) {
+  if (!opt.resume) return fnv1a64(sc.resolved_toml.data(), sc.resolved_toml.size());
+  std::ifstream in(opt.out_dir / "scenario.resolved.toml", std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  return fnv1a64(text.data(), text.size());
 }
 
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options) {

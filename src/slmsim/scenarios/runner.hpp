@@ -1,5 +1,6 @@
 #pragma once
 // One runner per scenario kind: builds the parts from a Scenario and drives the loop.
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -13,6 +14,14 @@ struct RunOptions {
   int threads = 0;          // 0: OpenMP default
   bool progress = true;
   std::string command_line; // echoed into summary.json
+  bool resume = false;      // continue from the newest valid checkpoint in out_dir
+  long long stop_at_step = -1;  // test hook: behave as if interrupted after this step
+};
+
+/// Thrown by a runner that stopped on a signal after writing a checkpoint.
+struct Interrupted {
+  int signal_number;
+  std::string checkpoint;
 };
 
 /// Runs the scenario, writes all outputs into options.out_dir, returns the summary.
@@ -21,6 +30,14 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options);
 // Per-kind runners.
 io::Summary run_powder_bed(const io::Scenario& scenario, const RunOptions& options);
 io::Summary run_absorptivity(const io::Scenario& scenario, const RunOptions& options);
+
+/// Payload of the newest valid checkpoint in `dir`; a corrupt or truncated newest one is
+/// reported and the previous one is used. Throws slmsim::Error if none is valid.
+std::string load_newest_checkpoint(const std::filesystem::path& dir);
+
+/// Hash of the scenario.resolved.toml text of this run (the file on disk when resuming), stored in
+/// checkpoints so that a resume refuses an edited scenario.
+std::uint64_t scenario_fingerprint(const io::Scenario& scenario, const RunOptions& options);
 
 /// Common summary header (version, scenario, threads).
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);

@@ -29,6 +29,7 @@ class VerletList {
   const std::vector<std::int32_t>& incident_offset() const { return incident_offset_; }
   const std::vector<std::int32_t>& incident() const { return incident_; }
   std::size_t builds() const { return builds_; }
+  void set_builds(std::size_t b) { builds_ = b; }
   /// Positions at the last build (for the half-skin displacement test).
   const std::vector<Vec3>& reference() const { return reference_; }
   bool built_for(std::size_t n) const { return builds_ > 0 && reference_.size() == n; }

@@ -1,0 +1,145 @@
+#!/usr/bin/env python3
+"""Checkpoint and restart (issue 7).
+
+- N steps in one go give bit-identical results to N/2 steps, a checkpoint and N/2 more after a
+  restart in a new process (also with a different thread count).
+- SIGINT writes a checkpoint, exits 130 with a message saying how to resume; the resumed run ends
+  bit-identical to the uninterrupted one.
+- SIGKILL while a checkpoint is being written: resume falls back to the previous checkpoint.
+- A corrupt newest checkpoint is rejected with a clear message and the previous one is used.
+- An edited scenario.resolved.toml is refused on resume (exit 2).
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cliutil  # noqa: E402
+from cliutil import run, describe, tiny_scenario, work_path, write  # noqa: E402
+
+SETS = ["--set", "container.size=[1.0e-3, 1.0e-3, 2.0e-3]", "--set", "gravity=[0.0, 0.0, -981.0]",
+        "--set", "time.end=4e-3", "--set", "settle.enabled=false", "--set", "output.interval=1e-3",
+        "--set", "output.plot=false"]
+STEPS = 40000
+
+
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+class Restart(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.scenario = write(work_path("restart.toml"), tiny_scenario(count=400))
+        cls.full = work_path("full")
+        proc = run(["-q", "run", cls.scenario, "--out", cls.full] + SETS)
+        assert proc.returncode == 0, describe(proc)
+
+    def assert_same_as_full(self, out):
+        for name in ("particles.csv", "series.csv", "particles.pvd"):
+            self.assertEqual(read(os.path.join(self.full, name)), read(os.path.join(out, name)), name)
+        vtus = sorted(f for f in os.listdir(self.full) if f.endswith(".vtu"))
+        self.assertEqual(vtus, sorted(f for f in os.listdir(out) if f.endswith(".vtu")))
+        for v in vtus:
+            self.assertEqual(read(os.path.join(self.full, v)), read(os.path.join(out, v)), v)
+
+    def test_split_run_is_bit_identical(self):
+        for threads in ("1", "2"):
+            out = work_path("split" + threads)
+            proc = run(["-q", "run", self.scenario, "--out", out, "--stop-at-step", str(STEPS // 2)] + SETS)
+            self.assertEqual(proc.returncode, 0, describe(proc))
+            self.assertIn("resume with: slmsim resume", proc.stderr)
+            self.assertFalse(os.path.exists(os.path.join(out, "summary.json")))
+            proc = run(["-q", "resume", out, "--threads", threads])
+            self.assertEqual(proc.returncode, 0, describe(proc))
+            self.assertTrue(os.path.exists(os.path.join(out, "summary.json")))
+            self.assert_same_as_full(out)
+
+    def test_sigint_writes_checkpoint_and_resume_finishes_identically(self):
+        out = work_path("sigint")
+        p = subprocess.Popen([cliutil.SLMSIM, "-q", "run", self.scenario, "--out", out] + SETS
+                             + ["--set", "time.end=0.02"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(1.0)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        self.assertEqual(p.returncode, 130, err)
+        self.assertIn("interrupted by signal 2", err)
+        self.assertIn("resume with: slmsim resume", err)
+        proc = run(["-q", "resume", out])
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        # Reference: the same scenario uninterrupted.
+        ref = work_path("sigint_ref")
+        proc = run(["-q", "run", self.scenario, "--out", ref] + SETS + ["--set", "time.end=0.02"])
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertEqual(read(os.path.join(ref, "particles.csv")), read(os.path.join(out, "particles.csv")))
+        self.assertEqual(read(os.path.join(ref, "series.csv")), read(os.path.join(out, "series.csv")))
+
+    def test_sigkill_during_checkpoint_write_falls_back_to_previous(self):
+        out = work_path("sigkill")
+        env = dict(os.environ, SLMSIM_TEST_CHECKPOINT_PAUSE="30")
+        p = subprocess.Popen([cliutil.SLMSIM, "-q", "run", self.scenario, "--out", out] + SETS
+                             + ["--set", "checkpoint.every_steps=10000"], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        deadline = time.time() + 60
+        while time.time() < deadline:  # wait for the second checkpoint to be half written
+            if any(f.endswith(".bin.tmp") for f in os.listdir(out)) if os.path.isdir(out) else False:
+                break
+            time.sleep(0.05)
+        p.send_signal(signal.SIGKILL)
+        p.communicate()
+        files = sorted(os.listdir(out))
+        self.assertIn("checkpoint_000000010000.bin", files)
+        self.assertTrue(any(f.endswith(".bin.tmp") for f in files), files)
+        proc = run(["-q", "resume", out])
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assert_same_as_full(out)
+
+    def test_corrupt_newest_checkpoint_is_rejected(self):
+        out = work_path("corrupt")
+        proc = run(["-q", "run", self.scenario, "--out", out, "--stop-at-step", "30000"] + SETS
+                   + ["--set", "checkpoint.every_steps=10000"])
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        newest = os.path.join(out, "checkpoint_000000030000.bin")
+        data = bytearray(read(newest))
+        data[len(data) // 2] ^= 0xFF
+        with open(newest, "wb") as f:
+            f.write(data)
+        proc = run(["resume", out])
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertIn("checksum mismatch", proc.stderr)
+        self.assertIn("previous checkpoint", proc.stderr)
+        self.assert_same_as_full(out)
+        # Truncated too: both corrupt -> clear error, exit 2.
+        out2 = work_path("truncated")
+        proc = run(["-q", "run", self.scenario, "--out", out2, "--stop-at-step", "10000"] + SETS)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        ck = os.path.join(out2, "checkpoint_000000010000.bin")
+        with open(ck, "r+b") as f:
+            f.truncate(os.path.getsize(ck) // 3)
+        proc = run(["resume", out2])
+        self.assertEqual(proc.returncode, 2, describe(proc))
+        self.assertIn("truncated", proc.stderr)
+        self.assertIn("no valid checkpoint", proc.stderr)
+
+    def test_edited_scenario_is_refused(self):
+        out = work_path("edited")
+        proc = run(["-q", "run", self.scenario, "--out", out, "--stop-at-step", "1000"] + SETS)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        with open(os.path.join(out, "scenario.resolved.toml"), "a") as f:
+            f.write("\n# edited\n")
+        proc = run(["resume", out])
+        self.assertEqual(proc.returncode, 2, describe(proc))
+        self.assertIn("changed after the checkpoint", proc.stderr)
+
+    def test_resume_without_checkpoint(self):
+        proc = run(["resume", self.full])
+        self.assertEqual(proc.returncode, 2, describe(proc))
+        self.assertIn("no checkpoint", proc.stderr)
+
+
+if __name__ == "__main__":
+    cliutil.main()
