@@ -41,6 +41,18 @@ void System::initialise_accelerations() {
   for (std::size_t i = 0; i < particles_.free_count; ++i) particles_.acceleration[i] = gravity_;
 }
 
+void System::refresh_pair_constants() {
+  if (!list_.built_for(particles_.size())) return;
+  const Particles& p = particles_;
+  const auto& first = list_.first();
+  const auto& second = list_.second();
+  for (std::size_t k = 0; k < list_.pair_count(); ++k) {
+    const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
+    pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i], p.inverse_mass[j],
+                                                      p.compliance[i], p.compliance[j]);
+  }
+}
+
 void System::serialize(BinaryWriter& w) const {
   particles_.serialize(w);
   w.put(time_);

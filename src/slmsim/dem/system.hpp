@@ -68,6 +68,9 @@ class System {
   /// positions (the list is rebuilt from them, so a resumed run continues bit for bit).
   void serialize(BinaryWriter& w) const;
   void restore(BinaryReader& r);
+  /// Recomputes the per-pair contact constants (E*, m*, ...) after particle properties changed
+  /// (e.g. a temperature-dependent Young's modulus), without rebuilding the neighbour list.
+  void refresh_pair_constants();
   /// Call after particles were added or removed.
   void invalidate_neighbours() { list_ = spatial::VerletList{}; }
 

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "slmsim/core/constants.hpp"
+#include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
@@ -52,6 +53,31 @@ dem::DampingModel damping_from(const std::string& s) {
   if (s == "tsuji") return dem::DampingModel::tsuji;
   return dem::DampingModel::thesis;
 }
+
+}  // namespace
+
+void read_contact(TomlReader& c, dem::ContactParameters& cp) {
+  cp.damping = damping_from(c.choice("damping", "thesis", {"thesis", "tsuji", "none"}));
+  if (cp.damping == dem::DampingModel::thesis) {
+    cp.damping_ratio = c.number("damping_ratio", 0.7, "ζ in [0, 1)");
+    if (cp.damping_ratio < 0 || cp.damping_ratio >= 1) c.fail("damping_ratio", "accepted: ζ in [0, 1)");
+  } else if (cp.damping == dem::DampingModel::tsuji) {
+    cp.restitution = c.number("restitution", 0.5, "e in (0, 1]");
+    if (cp.restitution <= 0 || cp.restitution > 1) c.fail("restitution", "accepted: e in (0, 1]");
+  }
+  cp.friction = c.non_negative("friction", 0.5, "(Coulomb coefficient μ)");
+  if (auto g = c.optional_number("tangential_damping", "γ_t in kg/s")) {
+    if (*g < 0) c.fail("tangential_damping", "must not be negative (kg/s)");
+    cp.tangential_damping = *g;
+  } else {
+    cp.tangential_damping_ratio = c.non_negative("tangential_damping_ratio", 1.0, "(factor on the normal damping)");
+  }
+  cp.rotation_in_relative_velocity =
+      c.choice("tangential_velocity", "contact_point", {"contact_point", "translational"}) == "contact_point";
+  cp.clip_attractive = c.boolean("clip_attractive", false);
+}
+
+namespace {
 
 void read_powder_bed(TomlReader& root, Scenario& sc) {
   PowderBedSettings& pb = sc.powder_bed;
@@ -152,6 +178,9 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
   {
     auto f = root.table("fill");
     pb.fill.bottom = f.non_negative("bottom", 0.0, "m");
+    if (!(pb.fill.bottom < pb.container_size.z))
+      f.fail("bottom", fmt::format("{:g} m is not below the container top (container.size z = {:g} m)", pb.fill.bottom,
+                                   pb.container_size.z));
     pb.fill.gap = f.non_negative("gap", 0.02, "(fraction of 2 r_max)");
     pb.fill.jitter = f.number("jitter", 0.5, "a number in [0, 1]");
     if (pb.fill.jitter < 0 || pb.fill.jitter > 1) f.fail("jitter", "accepted: a number in [0, 1]");
@@ -159,25 +188,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
   }
   {
     auto c = root.table("contact");
-    auto& cp = pb.contact;
-    cp.damping = damping_from(c.choice("damping", "thesis", {"thesis", "tsuji", "none"}));
-    if (cp.damping == dem::DampingModel::thesis) {
-      cp.damping_ratio = c.number("damping_ratio", 0.7, "ζ in [0, 1)");
-      if (cp.damping_ratio < 0 || cp.damping_ratio >= 1) c.fail("damping_ratio", "accepted: ζ in [0, 1)");
-    } else if (cp.damping == dem::DampingModel::tsuji) {
-      cp.restitution = c.number("restitution", 0.5, "e in (0, 1]");
-      if (cp.restitution <= 0 || cp.restitution > 1) c.fail("restitution", "accepted: e in (0, 1]");
-    }
-    cp.friction = c.non_negative("friction", 0.5, "(Coulomb coefficient μ)");
-    if (auto g = c.optional_number("tangential_damping", "γ_t in kg/s")) {
-      if (*g < 0) c.fail("tangential_damping", "must not be negative (kg/s)");
-      cp.tangential_damping = *g;
-    } else {
-      cp.tangential_damping_ratio = c.non_negative("tangential_damping_ratio", 1.0, "(factor on the normal damping)");
-    }
-    cp.rotation_in_relative_velocity =
-        c.choice("tangential_velocity", "contact_point", {"contact_point", "translational"}) == "contact_point";
-    cp.clip_attractive = c.boolean("clip_attractive", false);
+    read_contact(c, pb.contact);
     c.finish();
   }
   pb.gravity = root.vec3("gravity", {0, 0, -9.81});
@@ -255,6 +266,7 @@ Scenario read(const toml::table& table, const std::string& file) {
   }
   if (sc.kind == "powder_bed") read_powder_bed(root, sc);
   else if (sc.kind == "absorptivity") read_absorptivity(root, sc);
+  else if (sc.kind == "laser_dem") read_laser_dem(root, sc);
   root.finish();
   std::ostringstream ss;
   ss << "# resolved scenario (all defaults filled in), from " << file << "\n" << toml::toml_formatter(resolved) << "\n";
@@ -264,7 +276,7 @@ Scenario read(const toml::table& table, const std::string& file) {
 
 }  // namespace
 
-std::vector<std::string> scenario_kinds() { return {"powder_bed", "absorptivity"}; }
+std::vector<std::string> scenario_kinds() { return {"powder_bed", "absorptivity", "laser_dem"}; }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }
 

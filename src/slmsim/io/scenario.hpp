@@ -9,6 +9,7 @@
 #include "slmsim/core/vec3.hpp"
 #include "slmsim/dem/contact.hpp"
 #include "slmsim/dem/powder.hpp"
+#include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/laser_settings.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/material/material.hpp"
@@ -66,6 +67,7 @@ struct Scenario {
   CheckpointSettings checkpoint;
   PowderBedSettings powder_bed;       // kind = "powder_bed"
   AbsorptivitySettings absorptivity;  // kind = "absorptivity"
+  LaserDemSettings laser_dem;         // kind = "laser_dem"
   std::string resolved_toml;
 };
 

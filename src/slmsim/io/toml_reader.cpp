@@ -175,16 +175,22 @@ toml::table parse_toml_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(fmt::format("{}: {}", path, std::filesystem::exists(path, ec) ? "cannot open the scenario file: not a regular file"
                                                                              : "cannot open the scenario file: no such file"));
+  // Refuse an oversized file before reading it into memory.
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxScenarioBytes) throw Error(fmt::format("{}: scenario file larger than 64 MiB", path));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: cannot open the scenario file", path));
   std::ostringstream ss;
   ss << in.rdbuf();
-  const std::string text = ss.str();
-  if (text.size() > (64u << 20)) throw Error(fmt::format("{}: scenario file larger than 64 MiB", path));
+  return parse_toml_text(ss.str(), path);
+}
+
+toml::table parse_toml_text(const std::string& text, const std::string& name) {
+  if (text.size() > kMaxScenarioBytes) throw Error(fmt::format("{}: scenario file larger than 64 MiB", name));
   try {
-    return toml::parse(std::string_view(text), std::string_view(path));
+    return toml::parse(std::string_view(text), std::string_view(name));
   } catch (const toml::parse_error& e) {
-    throw Error(fmt::format("{}:{}:{}: malformed TOML: {}", path, e.source().begin.line, e.source().begin.column,
+    throw Error(fmt::format("{}:{}:{}: malformed TOML: {}", name, e.source().begin.line, e.source().begin.column,
                             e.description()));
   }
 }
@@ -209,7 +215,9 @@ void apply_override(toml::table& root, const std::string& assignment) {
     const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     if (part.empty()) throw Error(fmt::format("--set '{}': empty key component", assignment));
     if (dot == std::string::npos) {
-      if (ok) t->insert_or_assign(part, *parsed.get("v"));
+      // The value parsed as TOML only when it defined exactly "v" (else it is taken as a string).
+      const toml::node* v = ok && parsed.size() == 1 ? parsed.get("v") : nullptr;
+      if (v) t->insert_or_assign(part, *v);
       else t->insert_or_assign(part, value);
       return;
     }

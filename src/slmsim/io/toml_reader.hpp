@@ -4,6 +4,7 @@
 // ("unknown key"), reported with file, key path and line. Physics code never sees TOML.
 #include <toml++/toml.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/vec3.hpp"
+#include "slmsim/dem/contact.hpp"
 
 namespace slmsim::io {
 
@@ -47,8 +49,15 @@ class TomlReader {
   toml::table empty_;
 };
 
+/// Reads the keys of a [contact] table (shared by the DEM scenario kinds).
+void read_contact(TomlReader& table, dem::ContactParameters& contact);
+
 /// Parses a TOML file; throws slmsim::Error "FILE:LINE:COL: ..." on malformed input.
 toml::table parse_toml_file(const std::string& path);
+/// Parses TOML text already in memory; `name` stands for the file in messages.
+toml::table parse_toml_text(const std::string& text, const std::string& name);
+/// Largest scenario file accepted (bytes).
+inline constexpr std::size_t kMaxScenarioBytes = std::size_t{64} << 20;
 /// Applies "a.b.c=value" overrides (value parsed as TOML, else taken as a string).
 void apply_override(toml::table& root, const std::string& assignment);
 

@@ -36,6 +36,7 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   }
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
   if (scenario.kind == "absorptivity") return run_absorptivity(scenario, options);
+  if (scenario.kind == "laser_dem") return run_laser_dem(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
 }
 
