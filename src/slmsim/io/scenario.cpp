@@ -267,6 +267,7 @@ Scenario read(const toml::table& table, const std::string& file) {
   if (sc.kind == "powder_bed") read_powder_bed(root, sc);
   else if (sc.kind == "absorptivity") read_absorptivity(root, sc);
   else if (sc.kind == "laser_dem") read_laser_dem(root, sc);
+  else if (sc.kind == "otm_thermal") read_otm_thermal(root, sc);
   root.finish();
   std::ostringstream ss;
   ss << "# resolved scenario (all defaults filled in), from " << file << "\n" << toml::toml_formatter(resolved) << "\n";
@@ -276,7 +277,7 @@ Scenario read(const toml::table& table, const std::string& file) {
 
 }  // namespace
 
-std::vector<std::string> scenario_kinds() { return {"powder_bed", "absorptivity", "laser_dem"}; }
+std::vector<std::string> scenario_kinds() { return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal"}; }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }
 

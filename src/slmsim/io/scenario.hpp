@@ -11,6 +11,7 @@
 #include "slmsim/dem/powder.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/laser_settings.hpp"
+#include "slmsim/io/otm_settings.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/material/material.hpp"
 
@@ -68,6 +69,7 @@ struct Scenario {
   PowderBedSettings powder_bed;       // kind = "powder_bed"
   AbsorptivitySettings absorptivity;  // kind = "absorptivity"
   LaserDemSettings laser_dem;         // kind = "laser_dem"
+  OtmThermalSettings otm_thermal;     // kind = "otm_thermal"
   std::string resolved_toml;
 };
 

@@ -37,6 +37,7 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
   if (scenario.kind == "absorptivity") return run_absorptivity(scenario, options);
   if (scenario.kind == "laser_dem") return run_laser_dem(scenario, options);
+  if (scenario.kind == "otm_thermal") return run_otm_thermal(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
 }
 
