@@ -8,6 +8,7 @@
 #include <limits>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
@@ -19,6 +20,12 @@ namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr std::size_t block_size = 256;  // rays per work block (fixed: keeps results thread-count independent)
+constexpr std::size_t sum_block = 4096;  // values per partial sum in the deterministic blocked sums
+
+bool box_holds(const Box& outer, const Box& inner) {
+  return !outer.empty() && !inner.empty() && outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
+         outer.lo.z <= inner.lo.z && outer.hi.x >= inner.hi.x && outer.hi.y >= inner.hi.y && outer.hi.z >= inner.hi.z;
+}
 
 }  // namespace
 
@@ -58,6 +65,7 @@ void RayTracer::set_absorbers(const AbsorberView& absorbers) {
       domain_.hi += Vec3{m, m, m};
     }
   }
+  domain_holds_grid_ = box_holds(domain_, grid_.bounds());
 }
 
 void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_t set_index) {
@@ -77,17 +85,33 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
   const bool record = record_set_ >= 0 && static_cast<std::uint64_t>(record_set_) == set_index;
   if (record) paths_.clear();
 
-  // 1. Start points in the beam plane (u, v) and weights, ray i from its own random stream.
+  // Coherent order: a 2D bin (about one grid cell) of the start point, rows in serpentine
+  // order. Neighbouring rays then walk the same cells (cache and branch friendly); the order
+  // depends only on the set, never on the thread count.
+  double h = grid_.cell_count() > 0 ? grid_.cell_size() : R / 8.0;
+  std::size_t nb1 = static_cast<std::size_t>(std::ceil(2.0 * R / h));
+  while (nb1 * nb1 > 4 * n + 16) {
+    h *= 1.5;
+    nb1 = static_cast<std::size_t>(std::ceil(2.0 * R / h));
+  }
+  nb1 = std::max<std::size_t>(nb1, 1);
+  const double inv_h = 1.0 / h;
+  const int nb1i = static_cast<int>(nb1);  // nb1² ≤ 4n + 16 < 2^34, so nb1 < 2^17
+
+  // 1. Start points in the beam plane (u, v), weights and bin keys; ray i from its own random
+  //    stream (parallel; each value depends only on (seed, set, i)).
   emit_u_.resize(n);
   emit_v_.resize(n);
   emit_w_.resize(n);
+  emit_key_.resize(n);
   const long nl = static_cast<long>(n);
   const std::uint64_t seed = settings_.seed;
-#pragma omp parallel for schedule(static) if (n > 4096)
+  const bool par = n > 4096;
+#pragma omp parallel for schedule(static) if (par)
   for (long il = 0; il < nl; ++il) {
     const std::size_t i = static_cast<std::size_t>(il);
     RandomStream rs(seed, RngPurpose::ray_position, (set_index << 32) + i);
-    double u, v, w = 1.0;
+    double u, v;
     if (sampled) {
       // Inverse CDF of the truncated Gaussian e^{-2ρ²/R²}, ρ ≤ R.
       const double rho = std::sqrt(-0.5 * R2 * std::log1p(-rs.uniform() * one_minus_e2));
@@ -99,56 +123,76 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
         u = R * (2.0 * rs.uniform() - 1.0);
         v = R * (2.0 * rs.uniform() - 1.0);
       } while (u * u + v * v > R2);
-      if (weighted) w = std::exp(-2.0 * (u * u + v * v) / R2);
     }
     emit_u_[i] = u;
     emit_v_[i] = v;
-    emit_w_[i] = w;
+    // (signed conversions: double → unsigned 64-bit is a slow branchy sequence without AVX-512)
+    const int bx = std::min(nb1i - 1, static_cast<int>(std::max(0.0, (u + R) * inv_h)));
+    const int by = std::min(nb1i - 1, static_cast<int>(std::max(0.0, (v + R) * inv_h)));
+    emit_key_[i] = static_cast<std::uint32_t>(by * nb1i + ((by & 1) ? nb1i - 1 - bx : bx));
   }
-  // 2. Energies (serial, in index order): E_i = E_k w_i / Σw; the last ray takes the remainder
-  //    E_k − Σ_{i<n} E_i (compensated), so the exact sum of the set is E_k to one rounding.
+  // 2. Energies: E_i = E_k w_i / Σw for i < n − 1; the last ray takes the remainder
+  //    E_k − Σ_{i<n−1} E_i (compensated), so the exact sum of the set is E_k to one rounding.
+  //    Σw and Σ E_i are blocked sums (fixed blocks of sum_block, combined in order): the same
+  //    numbers for any thread count.
+  const std::size_t nsb = (n + sum_block - 1) / sum_block;
+  emit_partial_.assign(nsb, CompensatedSum{});
+  const long nsbl = static_cast<long>(nsb);
+  if (weighted) {  // w_i = e^{−2ρ²/R²} (eq. 9 shape) and the block sums of w
+    const double* __restrict U = emit_u_.data();
+    const double* __restrict V = emit_v_.data();
+    double* __restrict W = emit_w_.data();
+    const double k2 = -2.0 / R2;
+#pragma omp parallel for schedule(static) if (par)
+    for (long bl = 0; bl < nsbl; ++bl) {
+      const std::size_t b = static_cast<std::size_t>(bl);
+      const std::size_t i0 = b * sum_block, i1 = std::min(n, i0 + sum_block);
+      for (std::size_t i = i0; i < i1; ++i) W[i] = std::exp(k2 * (U[i] * U[i] + V[i] * V[i]));
+      double part = 0.0;
+      for (std::size_t i = i0; i < i1; ++i) part += W[i];
+      emit_partial_[b].sum = part;
+    }
+  }
   double wsum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) wsum += emit_w_[i];
+  if (weighted) {
+    for (std::size_t b = 0; b < nsb; ++b) wsum += emit_partial_[b].sum;
+  } else {
+    wsum = static_cast<double>(n);
+  }
+  const double equal = set_energy / static_cast<double>(n);
+#pragma omp parallel for schedule(static) if (par)
+  for (long bl = 0; bl < nsbl; ++bl) {
+    const std::size_t b = static_cast<std::size_t>(bl);
+    CompensatedSum part;
+    for (std::size_t i = b * sum_block, e = std::min(n - 1, i + sum_block); i < e; ++i) {
+      const double ei = weighted ? set_energy * (emit_w_[i] / wsum) : equal;
+      emit_w_[i] = ei;
+      part.add(ei);
+    }
+    emit_partial_[b] = part;
+  }
   CompensatedSum partial;
-  for (std::size_t i = 0; i < n; ++i) {
-    emit_w_[i] = (i + 1 < n) ? set_energy * (emit_w_[i] / wsum) : std::max(0.0, set_energy - partial.value());
-    partial.add(emit_w_[i]);
-  }
-  // 3. Coherent order: counting sort by a 2D bin (about one grid cell) of the start point, rows
-  //    in serpentine order. Neighbouring rays then walk the same cells (cache and branch
-  //    friendly); the order depends only on the set, never on the thread count.
-  double h = grid_.cell_count() > 0 ? grid_.cell_size() : R / 8.0;
-  std::size_t nb1 = static_cast<std::size_t>(std::ceil(2.0 * R / h));
-  while (nb1 * nb1 > 4 * n + 16) {
-    h *= 1.5;
-    nb1 = static_cast<std::size_t>(std::ceil(2.0 * R / h));
-  }
-  nb1 = std::max<std::size_t>(nb1, 1);
+  for (std::size_t b = 0; b < nsb; ++b) partial.add(emit_partial_[b]);
+  emit_w_[n - 1] = std::max(0.0, set_energy - partial.value());
+  // 3. Counting sort by bin key (serial, stable: index order within a bin).
   emit_bin_.assign(nb1 * nb1 + 1, 0);
-  emit_key_.resize(n);
-  const double inv_h = 1.0 / h;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t bx = std::min(nb1 - 1, static_cast<std::size_t>(std::max(0.0, (emit_u_[i] + R) * inv_h)));
-    const std::size_t by = std::min(nb1 - 1, static_cast<std::size_t>(std::max(0.0, (emit_v_[i] + R) * inv_h)));
-    const std::size_t key = by * nb1 + ((by & 1) ? nb1 - 1 - bx : bx);
-    emit_key_[i] = static_cast<std::uint32_t>(key);
-    ++emit_bin_[key + 1];
-  }
+  for (std::size_t i = 0; i < n; ++i) ++emit_bin_[emit_key_[i] + 1];
   for (std::size_t b = 0; b + 1 < emit_bin_.size(); ++b) emit_bin_[b + 1] += emit_bin_[b];
   const std::size_t first = rays_.size();
   rays_.resize(first + n);
-  emit_slot_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) emit_slot_[i] = static_cast<std::uint32_t>(emit_bin_[emit_key_[i]]++);
-  // 4. Rays, moved back along the axis to where the beam enters the domain. A ray that never
-  //    enters keeps its start point; propagate() books it as escaped.
+  emit_slot_.resize(n);  // emit_slot_[slot] = index of the ray stored at that slot
+  for (std::size_t i = 0; i < n; ++i) emit_slot_[emit_bin_[emit_key_[i]]++] = static_cast<std::uint32_t>(i);
+  // 4. Rays (written in slot order), moved back along the axis to where the beam enters the
+  //    domain. A ray that never enters keeps its start point; propagate() books it as escaped.
   const Box domain = domain_;
   const Vec3 focal = state.focal_point;
   const double min_fraction = settings_.min_energy_fraction;
   Ray* out = rays_.data() + first;
-#pragma omp parallel for schedule(static) if (n > 4096)
-  for (long il = 0; il < nl; ++il) {
-    const std::size_t i = static_cast<std::size_t>(il);
-    Ray& ray = out[emit_slot_[i]];
+#pragma omp parallel for schedule(static) if (par)
+  for (long jl = 0; jl < nl; ++jl) {
+    const std::size_t j = static_cast<std::size_t>(jl);
+    const std::size_t i = emit_slot_[j];
+    Ray& ray = out[j];
     ray.position = focal + e1 * emit_u_[i] + e2 * emit_v_[i];
     ray.direction = d;
     ray.energy = emit_w_[i];
@@ -158,12 +202,15 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
     double s0, s1;
     if (clip_to_box(domain, ray.position, d, s0, s1) && s1 >= 0.0) ray.position = ray.position + d * s0;
   }
-  for (std::size_t k = 0; k < n; ++k) {
-    Ray& ray = out[k];
-    emitted_.add(ray.energy);
-    if (record) {
-      ray.path = static_cast<std::int64_t>(paths_.size());
-      paths_.push_back({ray.position});
+  // Emitted energy: the compensated Σ_{i<n−1} E_i plus the last ray, i.e. exactly the rays created.
+  emitted_.add(partial);
+  emitted_.add(emit_w_[n - 1]);
+  in_flight_.add(partial);  // the new rays are in flight: exactly the energies just created
+  in_flight_.add(emit_w_[n - 1]);
+  if (record) {
+    for (std::size_t k = 0; k < n; ++k) {
+      out[k].path = static_cast<std::int64_t>(paths_.size());
+      paths_.push_back({out[k].position});
     }
   }
   ledger_.rays_emitted += n;
@@ -181,45 +228,55 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const bool first_only = settings_.absorb_first_hit_only;
   const std::size_t max_hits = settings_.max_hits_per_ray;
   const Box domain = domain_;
+  const bool fast_domain = domain_holds_grid_;  // every hit lies in the domain: test it only on a miss
   const SphereGrid& grid = grid_;
   Ray* rays = rays_.data();
   std::vector<std::vector<Vec3>>& paths = paths_;
 
+  // 1. Trace (parallel over fixed blocks of rays).
 #pragma omp parallel for schedule(dynamic, 1) if (nb > 1)
   for (std::size_t b = 0; b < nb; ++b) {
     Block& blk = blocks_[b];
     const std::size_t r0 = begin + b * block_size, r1 = std::min(nr, r0 + block_size);
     blk.hits.clear();
-    blk.hit_end.resize(r1 - r0);
-    blk.escaped.resize(r1 - r0);
-    blk.cut_off.resize(r1 - r0);
-    blk.alive.resize(r1 - r0);
+    blk.absorbed = blk.escaped = blk.cut_off = CompensatedSum{};
+    blk.rays_escaped = blk.rays_cut_off = 0;
+    std::size_t alive_count = 0;
     for (std::size_t r = r0; r < r1; ++r) {
       Ray& ray = rays[r];
-      const std::size_t k = r - r0;
-      double escaped = 0.0, cut = 0.0;
       bool alive = true;
       double remaining = distance;
       std::size_t nhits = 0;
       Vec3 p = ray.position, d = ray.direction;
       double e = ray.energy;
       std::int64_t last = ray.last_hit;
+      const double e_min = ray.min_energy;
+      const std::int64_t path = ray.path;
+      if (!is_finite(p)) {
+        blk.escaped.add(e);
+        ++blk.rays_escaped;
+        continue;
+      }
       for (;;) {
-        double te0, te1;
+        double te0 = 0.0, te1 = inf;
         const Vec3 inv_d{1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
-        if (!is_finite(p) || !clip_to_box_inv(domain, p, inv_d, te0, te1) || te1 < 0.0) {
-          escaped = e;
-          alive = false;
-          break;
+        double t_max = remaining;
+        if (!fast_domain) {
+          if (!clip_to_box_inv(domain, p, inv_d, te0, te1) || te1 < 0.0) {
+            alive = false;
+            break;
+          }
+          t_max = std::min(remaining, te1);
         }
-        const double t_dom = te1;
         double t;
         Vec3 centre;
-        const std::int64_t id = grid.first_hit(p, d, inv_d, std::min(remaining, t_dom), last, t, centre);
+        const std::int64_t id = grid.first_hit(p, d, inv_d, t_max, last, t, centre);
         if (id < 0) {
-          if (t_dom <= remaining) {
-            p = p + d * t_dom;
-            escaped = e;
+          // No absorber within reach: leave the domain or travel the rest of the step.
+          if (fast_domain && !(clip_to_box_inv(domain, p, inv_d, te0, te1) && te1 >= 0.0)) {
+            alive = false;
+          } else if (te1 <= remaining) {
+            p = p + d * te1;
             alive = false;
           } else {
             p = p + d * remaining;
@@ -228,68 +285,94 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         }
         p = p + d * t;
         remaining -= t;
-        const std::size_t a = static_cast<std::size_t>(id);
         const Vec3 pc = p - centre;
         const Vec3 n = pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45 (normalised: |p − c| = r only to rounding)
-        const double cos_i = -dot(d, n);                         // eq. 48
+        const double cos_i = -dot(d, n);                    // eq. 48
         const double R = reflectance(cos_i);
         const double e_reflected = R * e;
-        blk.hits.push_back({static_cast<std::uint32_t>(a), e - e_reflected});  // eq. 37
+        const double e_absorbed = e - e_reflected;  // eq. 37
+        blk.hits.push_back({static_cast<std::uint32_t>(id), e_absorbed});
+        blk.absorbed.add(e_absorbed);
         e = e_reflected;
         d = reflect(d, n);  // eq. 44–47 (|n| = 1 to rounding, so |d| stays 1 to rounding)
         last = id;
-        if (ray.path >= 0) paths[static_cast<std::size_t>(ray.path)].push_back(p);
+        if (path >= 0) paths[static_cast<std::size_t>(path)].push_back(p);
         ++nhits;
-        if (first_only || e < ray.min_energy || nhits >= max_hits || e == 0.0) {
-          cut = e;
+        if (first_only || e < e_min || nhits >= max_hits || e == 0.0) {
+          if (e > 0.0) {
+            blk.cut_off.add(e);
+            ++blk.rays_cut_off;
+          }
+          e = -1.0;  // marks "ended, already booked"
           alive = false;
           break;
         }
       }
-      if (ray.path >= 0) {
-        auto& poly = paths[static_cast<std::size_t>(ray.path)];
+      if (!alive && e >= 0.0) {  // escaped (energy e leaves the domain)
+        if (e > 0.0) {
+          blk.escaped.add(e);
+          ++blk.rays_escaped;
+        }
+      }
+      if (path >= 0) {
+        auto& poly = paths[static_cast<std::size_t>(path)];
         if (is_finite(p) && !(poly.back() == p)) poly.push_back(p);
       }
-      ray.position = p;
-      ray.direction = d;
-      ray.energy = alive ? e : 0.0;
-      ray.last_hit = last;
-      blk.hit_end[k] = static_cast<std::uint32_t>(blk.hits.size());
-      blk.escaped[k] = escaped;
-      blk.cut_off[k] = cut;
-      blk.alive[k] = alive ? 1 : 0;
+      if (alive) {  // compact the live rays to the front of the block (write index ≤ read index)
+        Ray& dst = rays[r0 + alive_count++];
+        dst.position = p;
+        dst.direction = d;
+        dst.energy = e;
+        dst.min_energy = e_min;
+        dst.last_hit = last;
+        dst.path = path;
+      }
+    }
+    blk.alive = alive_count;
+  }
+
+  // 2. Deposits in ray order; each thread owns a range of absorbers and adds only into it,
+  //    so every absorber sees its hits in the same order for any thread count.
+  std::size_t total_hits = 0;
+  for (std::size_t b = 0; b < nb; ++b) total_hits += blocks_[b].hits.size();
+  const std::size_t na = energy_out.size();
+  double* out = energy_out.data();
+  const Block* blocks = blocks_.data();
+#pragma omp parallel if (total_hits > 32768 && na > 64)
+  {
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t tid = static_cast<std::size_t>(omp_get_thread_num());
+    const std::uint32_t lo = static_cast<std::uint32_t>(na * tid / nt);
+    const std::uint32_t width = static_cast<std::uint32_t>(na * (tid + 1) / nt) - lo;
+    for (std::size_t b = 0; b < nb; ++b) {
+      const Hit* hits = blocks[b].hits.data();
+      const std::size_t nh = blocks[b].hits.size();
+      if (nt == 1) {
+        for (std::size_t k = 0; k < nh; ++k) out[hits[k].absorber] += hits[k].energy;
+      } else {
+        for (std::size_t k = 0; k < nh; ++k)
+          if (hits[k].absorber - lo < width) out[hits[k].absorber] += hits[k].energy;
+      }
     }
   }
 
-  // Serial merge in ray order: deposits and ledger are independent of the thread count.
-  next_rays_.clear();
-  next_rays_.insert(next_rays_.end(), rays_.begin(), rays_.begin() + static_cast<std::ptrdiff_t>(begin));
+  // 3. Ledger (block partials in block order) and the live rays moved together (in order).
+  std::size_t kept = begin;
   for (std::size_t b = 0; b < nb; ++b) {
     const Block& blk = blocks_[b];
-    const std::size_t r0 = begin + b * block_size, r1 = std::min(nr, r0 + block_size);
-    std::uint32_t h = 0;
-    for (std::size_t r = r0; r < r1; ++r) {
-      const std::size_t k = r - r0;
-      for (; h < blk.hit_end[k]; ++h) {
-        energy_out[blk.hits[h].absorber] += blk.hits[h].energy;
-        absorbed_.add(blk.hits[h].energy);
-      }
-      ledger_.hits += blk.hit_end[k] - (k == 0 ? 0u : blk.hit_end[k - 1]);
-      if (blk.alive[k]) {
-        next_rays_.push_back(rays_[r]);
-      } else {
-        if (blk.escaped[k] > 0.0) {
-          escaped_.add(blk.escaped[k]);
-          ++ledger_.rays_escaped;
-        }
-        if (blk.cut_off[k] > 0.0) {
-          cut_off_.add(blk.cut_off[k]);
-          ++ledger_.rays_cut_off;
-        }
-      }
-    }
+    absorbed_.add(blk.absorbed);
+    escaped_.add(blk.escaped);
+    cut_off_.add(blk.cut_off);
+    ledger_.hits += blk.hits.size();
+    ledger_.rays_escaped += blk.rays_escaped;
+    ledger_.rays_cut_off += blk.rays_cut_off;
+    const std::size_t r0 = begin + b * block_size;
+    if (blk.alive > 0 && r0 != kept) std::move(rays_.begin() + static_cast<std::ptrdiff_t>(r0),
+                                               rays_.begin() + static_cast<std::ptrdiff_t>(r0 + blk.alive),
+                                               rays_.begin() + static_cast<std::ptrdiff_t>(kept));
+    kept += blk.alive;
   }
-  rays_.swap(next_rays_);
+  rays_.resize(kept);
 }
 
 void RayTracer::propagate(double distance, std::span<double> energy_out) { propagate_from(distance, 0, energy_out); }
@@ -298,13 +381,31 @@ void RayTracer::propagate_from(double distance, std::size_t begin, std::span<dou
   require(energy_out.size() == grid_.sphere_count(), "ray tracer: output span size differs from absorber count");
   require(distance >= 0.0, "ray propagation distance must be >= 0");
   std::visit([&](const auto& model) { propagate_impl(model, distance, begin, energy_out); }, settings_.reflectance);
+  recount_in_flight();
   publish_ledger();
 }
 
+void RayTracer::recount_in_flight() {
+  // A blocked compensated sum over the live rays (fixed blocks, combined in order): the same
+  // for any thread count; O(live rays), nothing in instantaneous mode.
+  const std::size_t n = rays_.size();
+  const std::size_t nsb = (n + sum_block - 1) / sum_block;
+  ledger_partial_.assign(nsb, CompensatedSum{});
+  const long nsbl = static_cast<long>(nsb);
+  const Ray* rays = rays_.data();
+#pragma omp parallel for schedule(static) if (nsb > 4)
+  for (long bl = 0; bl < nsbl; ++bl) {
+    const std::size_t b = static_cast<std::size_t>(bl);
+    CompensatedSum part;
+    for (std::size_t i = b * sum_block, e = std::min(n, i + sum_block); i < e; ++i) part.add(rays[i].energy);
+    ledger_partial_[b] = part;
+  }
+  in_flight_ = CompensatedSum{};
+  for (std::size_t b = 0; b < nsb; ++b) in_flight_.add(ledger_partial_[b]);
+}
+
 void RayTracer::publish_ledger() {
-  CompensatedSum flight;
-  for (const Ray& r : rays_) flight.add(r.energy);
-  ledger_.in_flight = flight.value();
+  ledger_.in_flight = in_flight_.value();
   ledger_.emitted = emitted_.value();
   ledger_.absorbed = absorbed_.value();
   ledger_.escaped = escaped_.value();

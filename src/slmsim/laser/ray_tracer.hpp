@@ -25,12 +25,15 @@
 // totals are compensated (Neumaier) sums taken in ray order.
 //
 // Determinism: rays are processed in blocks of fixed size (independent of thread count); each
-// block records its hits (absorber, energy) in ray order; the deposits are then added serially
-// block by block. Results are bitwise identical for any OpenMP thread count.
+// block records its hits (absorber, energy) in ray order and its partial ledger; the deposits
+// are then added in ray order by threads that each own a range of absorbers, and the block
+// partials are combined in block order. Results are bitwise identical for any thread count.
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "slmsim/core/vec3.hpp"
@@ -80,6 +83,26 @@ struct Ray {
   std::int64_t path = -1;   // index into recorded paths, or −1
 };
 
+/// Allocator whose default construction leaves the memory as it is: resizing the ray store
+/// then costs no writes (emit_set fills every field). Other constructions are the usual ones.
+template <class T>
+struct UninitializedAllocator : std::allocator<T> {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <class U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* /*p*/) noexcept {}
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
 class RayTracer {
  public:
   explicit RayTracer(RayTracerSettings settings);
@@ -101,9 +124,10 @@ class RayTracer {
   /// (added, not overwritten).
   void propagate(double distance, std::span<double> energy_out);
 
+  /// The ledger, current after every call (a reference to the tracer's live ledger).
   const EnergyLedger& ledger() const { return ledger_; }
   std::size_t live_rays() const { return rays_.size(); }
-  const std::vector<Ray>& rays() const { return rays_; }
+  std::span<const Ray> rays() const { return {rays_.data(), rays_.size()}; }
   const Box& domain() const { return domain_; }
   const SphereGrid& grid() const { return grid_; }
 
@@ -116,36 +140,48 @@ class RayTracer {
     std::uint32_t absorber;
     double energy;
   };
-  struct Block {
-    std::vector<Hit> hits;
-    std::vector<std::uint32_t> hit_end;  // per ray: end index into hits
-    std::vector<double> escaped, cut_off;  // per ray
-    std::vector<std::uint8_t> alive;       // per ray
-  };
   struct CompensatedSum {
     double sum = 0.0, comp = 0.0;
     void add(double x);
+    void add(const CompensatedSum& other) {
+      add(other.sum);
+      add(other.comp);
+    }
     double value() const { return sum + comp; }
+  };
+  /// One work block of block_size consecutive rays: its hits in ray order and its partial
+  /// ledger (compensated, in ray order); alive rays are compacted to the block's front.
+  struct Block {
+    std::vector<Hit> hits;
+    CompensatedSum absorbed, escaped, cut_off;
+    std::uint64_t rays_escaped = 0, rays_cut_off = 0;
+    std::size_t alive = 0;
   };
   template <class Reflectance>
   void propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin, std::span<double> energy_out);
   void propagate_from(double distance, std::size_t begin, std::span<double> energy_out);
+  /// Recounts the in-flight energy over the live rays (blocked, deterministic).
+  void recount_in_flight();
   void publish_ledger();
 
   RayTracerSettings settings_;
   SphereGrid grid_;
   Box domain_;
   bool domain_given_ = false;
-  std::vector<Ray> rays_, next_rays_;
+  bool domain_holds_grid_ = false;  // domain ⊇ grid bounds: hits need no domain test
+  std::vector<Ray, UninitializedAllocator<Ray>> rays_;
   std::vector<Block> blocks_;
   EnergyLedger ledger_;
+  std::vector<CompensatedSum> ledger_partial_;
   CompensatedSum emitted_, absorbed_, escaped_, cut_off_;
+  CompensatedSum in_flight_;  // Σ energy of the live rays (recounted after propagation)
   std::int64_t record_set_ = -1;
   std::vector<std::vector<Vec3>> paths_;
   std::uint64_t next_set_ = 0;
   std::vector<double> emit_u_, emit_v_, emit_w_;           // emission scratch
   std::vector<std::uint32_t> emit_key_, emit_slot_;
   std::vector<std::size_t> emit_bin_;
+  std::vector<CompensatedSum> emit_partial_;
   bool started_ = false;
 };
 
