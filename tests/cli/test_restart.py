@@ -135,6 +135,22 @@ class Restart(unittest.TestCase):
         self.assertEqual(proc.returncode, 2, describe(proc))
         self.assertIn("changed after the checkpoint", proc.stderr)
 
+    def test_laser_dem_with_rays_in_flight_is_bit_identical(self):
+        # Reduced-speed rays: at the checkpoint hundreds of rays are in flight between particles.
+        track = os.path.join(cliutil.SOURCE, "scenarios", "laser_dem_track.toml")
+        sets = ["--set", "output.plot=false", "--set", "output.interval=2e-4", "--set", "time.end=9e-4",
+                "--set", "beam.duration=9e-4"]
+        full, split = work_path("track_full"), work_path("track_split")
+        proc = run(["-q", "run", track, "--out", full, "--threads", "1"] + sets, timeout=600)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        proc = run(["-q", "run", track, "--out", split, "--stop-at-step", "450", "--threads", "2"] + sets, timeout=600)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        proc = run(["resume", split, "--threads", "1"], timeout=600)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertRegex(proc.stderr, r"[1-9][0-9]* rays in flight")
+        for name in ["series.csv", "particles.pvd"] + sorted(f for f in os.listdir(full) if f.endswith(".vtu")):
+            self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
+
     def test_resume_without_checkpoint(self):
         proc = run(["resume", self.full])
         self.assertEqual(proc.returncode, 2, describe(proc))

@@ -41,6 +41,18 @@ void System::initialise_accelerations() {
   for (std::size_t i = 0; i < particles_.free_count; ++i) particles_.acceleration[i] = gravity_;
 }
 
+void System::set_dt(double dt) {
+  require(dt > 0.0, "time step must be positive");
+  dt_ = dt;
+}
+
+void System::scale_stiffness(double factor) {
+  require(factor > 0.0, "stiffness factor must be positive");
+  for (double& c : particles_.compliance) c /= factor;
+  wall_compliance_ /= factor;
+  refresh_pair_constants();
+}
+
 void System::refresh_pair_constants() {
   if (!list_.built_for(particles_.size())) return;
   const Particles& p = particles_;

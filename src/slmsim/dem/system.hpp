@@ -62,6 +62,10 @@ class System {
   double dt() const { return dt_; }
   Vec3 gravity() const { return gravity_; }
   double wall_compliance() const { return wall_compliance_; }
+  /// Changes the time step (the Gear state holds unscaled derivatives, so it stays valid).
+  void set_dt(double dt);
+  /// Multiplies every particle's and the walls' Young's modulus by `factor` (compliance / factor).
+  void scale_stiffness(double factor);
   /// Initialises the Gear accelerations to gravity (r₂ consistent with the forces at t = 0).
   void initialise_accelerations();
   /// State for checkpoints: particles, time, step count and the neighbour list's reference

@@ -161,6 +161,8 @@ class ThermalModel {
 
   PhaseCounts phase_counts(const Particles& particles) const;
   const ThermalLedger& ledger() const { return ledger_; }
+  /// Restores the ledger of a checkpoint (the particle fields hold the rest of the state).
+  void restore_ledger(const ThermalLedger& ledger) { ledger_ = ledger; }
   const ThermalParameters& parameters() const { return parameters_; }
   const std::vector<material::Material>& materials() const { return materials_; }
   const spatial::VerletList& own_neighbours() const { return own_list_; }

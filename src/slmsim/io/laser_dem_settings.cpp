@@ -14,13 +14,6 @@ namespace slmsim::io {
 
 namespace {
 
-std::string relative_to(const std::string& scenario_file, const std::string& path) {
-  std::filesystem::path f(path);
-  if (f.is_relative() && !scenario_file.empty() && scenario_file.front() != '<')
-    f = std::filesystem::path(scenario_file).parent_path() / f;
-  return f.lexically_normal().string();
-}
-
 laser::ReflectanceModel read_reflectance(TomlReader& r) {
   const std::string model = r.choice("reflectance", "zohdi", {"zohdi", "static", "fresnel"});
   if (model == "zohdi") {
@@ -41,7 +34,7 @@ laser::ReflectanceModel read_reflectance(TomlReader& r) {
 
 }  // namespace
 
-laser::Beam read_beam(TomlReader& b, const Vec3& default_focal_point, const std::string& scenario_file,
+laser::Beam read_beam(TomlReader& b, const Vec3& default_focal_point, const std::string& /*scenario_file*/,
                       double* pulse_duration) {
   laser::Beam beam;
   const double power = b.number("power", 100.0, "a power ≥ 0 in W");
@@ -62,11 +55,11 @@ laser::Beam read_beam(TomlReader& b, const Vec3& default_focal_point, const std:
     if (norm(d) == 0) b.fail("track_end", "a moving beam needs beam.track_end different from beam.focal_point");
     beam.path = laser::straight_tracks(beam.focal_point, normalized(d), norm(d), speed, power);
   }
-  const std::string path = b.string("scan_path", "");
+  const std::string path = b.file_path("scan_path");
   if (!path.empty()) {
     if (speed > 0) b.fail("scan_path", "give either beam.speed/track_end or beam.scan_path, not both");
     try {
-      beam.path = laser::read_scan_path(relative_to(scenario_file, path), power);
+      beam.path = laser::read_scan_path(path, power);
     } catch (const Error& e) {
       b.fail("scan_path", e.what());
     }
@@ -107,9 +100,8 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   {
     auto b = root.table("bed");
-    ld.bed_file = b.string("file", "");
+    ld.bed_file = b.file_path("file");
     if (ld.bed_file.empty()) b.fail("file", "a laser_dem scenario needs bed.file (the particles.csv of a settled bed)");
-    ld.bed_file = relative_to(sc.file, ld.bed_file);
     try {
       ld.particles = read_particle_file(ld.bed_file);
     } catch (const Error& e) {

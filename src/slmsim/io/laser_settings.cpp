@@ -55,12 +55,8 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
   laser::Box bed_box;
   {
     auto bed = root.table("bed");
-    a.bed_file = bed.string("file", "");
+    a.bed_file = bed.file_path("file");  // relative to the scenario file's folder
     if (a.bed_file.empty()) bed.fail("file", "an absorptivity scenario needs bed.file (a particles.csv of a settled bed)");
-    // Relative paths are relative to the scenario file's folder.
-    std::filesystem::path f(a.bed_file);
-    if (f.is_relative() && !sc.file.empty() && sc.file.front() != '<') f = std::filesystem::path(sc.file).parent_path() / f;
-    a.bed_file = f.lexically_normal().string();
     std::vector<ParticleRecord> all;
     try {
       all = read_particle_file(a.bed_file);

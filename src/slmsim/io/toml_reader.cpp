@@ -112,6 +112,21 @@ std::string TomlReader::string(const std::string& key, const std::string& fallba
   return v;
 }
 
+std::string TomlReader::file_path(const std::string& key) {
+  const toml::node* n = node(key);
+  if (!n) return {};
+  const auto v = n->value_exact<std::string>();
+  if (!v) fail(key, "expected a file path (a string)");
+  if (v->empty()) fail(key, "the file path is empty");
+  std::filesystem::path f(*v);
+  if (f.is_relative() && !file_.empty() && file_.front() != '<') f = std::filesystem::path(file_).parent_path() / f;
+  std::error_code ec;
+  const auto absolute = std::filesystem::absolute(f, ec);
+  const std::string out = (ec ? f : absolute).lexically_normal().string();
+  if (resolved_) resolved_->insert_or_assign(key, out);
+  return out;
+}
+
 std::string TomlReader::choice(const std::string& key, const std::string& fallback,
                                const std::vector<std::string>& accepted) {
   const std::string v = string(key, fallback);

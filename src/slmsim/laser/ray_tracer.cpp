@@ -404,6 +404,40 @@ void RayTracer::recount_in_flight() {
   for (std::size_t b = 0; b < nsb; ++b) in_flight_.add(ledger_partial_[b]);
 }
 
+void RayTracer::serialize(BinaryWriter& w) const {
+  static_assert(std::is_trivially_copyable_v<Ray>);
+  w.put<std::uint64_t>(rays_.size());
+  for (const Ray& r : rays_) w.put(r);
+  for (const CompensatedSum* c : {&emitted_, &absorbed_, &escaped_, &cut_off_, &in_flight_}) {
+    w.put(c->sum);
+    w.put(c->comp);
+  }
+  w.put(ledger_.rays_emitted);
+  w.put(ledger_.hits);
+  w.put(ledger_.rays_escaped);
+  w.put(ledger_.rays_cut_off);
+  w.put(next_set_);
+  w.put<std::uint8_t>(started_ ? 1 : 0);
+}
+
+void RayTracer::restore(BinaryReader& r) {
+  const auto n = r.get<std::uint64_t>();
+  if (n > (std::uint64_t{1} << 40)) throw Error("checkpoint: implausible number of rays in flight");
+  rays_.clear();
+  for (std::uint64_t k = 0; k < n; ++k) rays_.push_back(r.get<Ray>());
+  for (CompensatedSum* c : {&emitted_, &absorbed_, &escaped_, &cut_off_, &in_flight_}) {
+    c->sum = r.get<double>();
+    c->comp = r.get<double>();
+  }
+  ledger_.rays_emitted = r.get<std::uint64_t>();
+  ledger_.hits = r.get<std::uint64_t>();
+  ledger_.rays_escaped = r.get<std::uint64_t>();
+  ledger_.rays_cut_off = r.get<std::uint64_t>();
+  next_set_ = r.get<std::uint64_t>();
+  started_ = r.get<std::uint8_t>() != 0;
+  publish_ledger();
+}
+
 void RayTracer::publish_ledger() {
   ledger_.in_flight = in_flight_.value();
   ledger_.emitted = emitted_.value();

@@ -36,6 +36,7 @@
 #include <utility>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/vec3.hpp"
 #include "slmsim/laser/beam.hpp"
 #include "slmsim/laser/geometry.hpp"
@@ -125,6 +126,10 @@ class RayTracer {
   void propagate(double distance, std::span<double> energy_out);
 
   /// The ledger, current after every call (a reference to the tracer's live ledger).
+  /// Rays in flight, the ledger sums and the ray-set counter (checkpoints). The absorbers and
+  /// settings are not included: restore() on a tracer built with the same settings and absorbers.
+  void serialize(BinaryWriter& w) const;
+  void restore(BinaryReader& r);
   const EnergyLedger& ledger() const { return ledger_; }
   std::size_t live_rays() const { return rays_.size(); }
   std::span<const Ray> rays() const { return {rays_.data(), rays_.size()}; }

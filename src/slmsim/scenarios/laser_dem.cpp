@@ -11,7 +11,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/interrupt.hpp"
+#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/core/progress.hpp"
 #include "slmsim/dem/system.hpp"
 #include "slmsim/dem/thermal.hpp"
@@ -86,7 +88,7 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
                        {"time", "emitted", "absorbed", "reflected_out", "in_flight", "cut_off", "stored_change",
                         "carried_away", "surface_loss", "max_temperature", "mean_temperature", "solid", "melting",
                         "liquid", "evaporating", "removed"});
-  std::size_t removed_total = 0;
+  std::uint64_t removed_total = 0;
   double max_temperature_ever = 0.0;
   const auto row = [&](double t) {
     const auto& L = thermal.ledger();
@@ -123,8 +125,59 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
     fields.push_back(std::move(peak));
     frames.write_frame(t, p.position, fields);
   };
-  write_frame(0.0);
-  row(0.0);
+  // Checkpoint state: particles (or the DEM system), the thermal ledger, rays in flight, the
+  // runner's counters and the output series.
+  long long first_step = 0;
+  const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
+  const auto checkpoint_payload = [&](long long step) {
+    BinaryWriter w;
+    w.put_string("laser_dem");
+    w.put(scenario_hash);
+    w.put<std::int64_t>(step);
+    if (mechanics) system->serialize(w);
+    else p.serialize(w);
+    w.put(thermal.ledger());
+    if (tracer) tracer->serialize(w);
+    w.put(emitted);
+    w.put(volumetric_unabsorbed);
+    w.put<std::uint64_t>(removed_total);
+    w.put(max_temperature_ever);
+    w.put_vector(peak_by_id);
+    frames.serialize(w);
+    series.serialize(w);
+    return w.bytes();
+  };
+  if (opt.resume) {
+    const auto payload = load_newest_checkpoint(opt.out_dir);
+    BinaryReader r(payload.data(), payload.size(), "checkpoint");
+    if (r.get_string() != "laser_dem") throw Error("checkpoint: not a laser_dem run");
+    if (r.get<std::uint64_t>() != scenario_hash)
+      throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
+                              opt.out_dir.string()));
+    first_step = r.get<std::int64_t>();
+    if (mechanics) system->restore(r);
+    else p = dem::Particles::deserialize(r);
+    thermal.restore_ledger(r.get<dem::ThermalLedger>());
+    if (tracer) {
+      tracer->set_absorbers(absorbers(p));
+      tracer->restore(r);
+    }
+    emitted = r.get<double>();
+    volumetric_unabsorbed = r.get<double>();
+    removed_total = r.get<std::uint64_t>();
+    max_temperature_ever = r.get<double>();
+    peak_by_id = r.get_vector<double>();
+    frames.restore(r);
+    series.restore(r);
+    energy.assign(p.size(), 0.0);
+    power.assign(p.size(), 0.0);
+    spdlog::info("resumed at step {} (t = {:g} s), {} rays in flight", first_step,
+                 static_cast<double>(first_step) * ld.dt, tracer ? tracer->live_rays() : 0);
+  } else {
+    write_frame(0.0);
+    row(0.0);
+  }
+  CheckpointClock checkpoints(sc.checkpoint, opt.stop_at_step);
 
   // 4. Loop.
   const long long steps = std::llround(ld.end_time / ld.dt);
@@ -136,7 +189,7 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   const auto clock = [] { return std::chrono::steady_clock::now(); };
   const auto since = [&](auto t0) { return std::chrono::duration<double>(clock() - t0).count(); };
   const auto loop_start = clock();
-  for (long long s = 0; s < steps; ++s) {
+  for (long long s = first_step; s < steps; ++s) {
     const double t = static_cast<double>(s) * ld.dt;
     if (mechanics) {
       const auto t0 = clock();
@@ -188,7 +241,15 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
-    if (interrupt_signal() != 0) throw Error("interrupted (laser_dem runs have no checkpoints yet; rerun)", ErrorKind::physics);
+    if (const auto d = checkpoints.check(s + 1); d.write) {
+      series.flush();
+      const auto file = io::write_checkpoint(opt.out_dir, s + 1, checkpoint_payload(s + 1));
+      checkpoints.written();
+      if (d.stop) {
+        progress.finish(t1, s + 1);
+        throw Interrupted{d.signal_number, file.string()};
+      }
+    }
     progress.update(t1, s + 1, fmt::format("T_max {:.0f} K", max_temperature_ever));
   }
   progress.finish(ld.end_time, steps);

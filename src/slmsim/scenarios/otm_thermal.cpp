@@ -1,10 +1,210 @@
+// Meshfree OTM thermal solver heated by a laser (thesis §4.1–4.4, Table 1).
+//
+// Stages: 1. discretise the body (lattice nodes, material points with exact volumes) and build
+// the LME shape functions, 2. the heat source: rays absorbed in the material points' detection
+// spheres (eq. 55–57) or the volumetric Beer–Lambert source on the points (eq. 5–10),
+// 3. the loop: laser power per point -> implicit thermal step (Newton, CG),
+// 4. outputs: VTU of the material points, CSV energy ledger, summary.json (Table 1 quantities).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "slmsim/core/interrupt.hpp"
+#include "slmsim/core/progress.hpp"
+#include "slmsim/io/output.hpp"
+#include "slmsim/laser/ray_tracer.hpp"
+#include "slmsim/laser/volumetric_source.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/lme.hpp"
+#include "slmsim/otm/thermal_solver.hpp"
 #include "slmsim/scenarios/runner.hpp"
 
 namespace slmsim::scenarios {
 
 io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
+  const io::OtmThermalSettings& o = sc.otm_thermal;
+  const auto clock = [] { return std::chrono::steady_clock::now(); };
+  const auto since = [&](auto t0) { return std::chrono::duration<double>(clock() - t0).count(); };
+  const auto wall_start = clock();
+
+  // 1. Discretisation and shape functions.
+  otm::Discretisation d = otm::generate(o.body, o.generator);
+  const otm::ShapeFunctions sf = otm::build_shape_functions(d.points.positions, d.nodes.positions, d.spacing, o.lme);
+  otm::ThermalSolver solver(d, sf, o.material, o.solver);
+  std::size_t fixed = 0;
+  if (o.dirichlet)
+    for (std::size_t a = 0; a < d.nodes.size(); ++a)
+      if (d.nodes.positions[a].z <= o.dirichlet_below_z) {
+        solver.fix_node(a, o.dirichlet_temperature);
+        ++fixed;
+      }
+  const std::size_t np = d.points.size();
+  const double total_mass = d.points.total_mass();
+  const double initial_stored = solver.stored_energy();
+
+  // 2. Heat source.
+  std::vector<double> radii(np, o.detection_radius), equivalent(np);
+  for (std::size_t p = 0; p < np; ++p) equivalent[p] = std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
+  std::optional<laser::RayTracer> tracer;
+  std::optional<laser::VolumetricSource> volumetric;
+  std::optional<laser::SurfaceHeight> surface;
+  if (o.source == "rays") {
+    tracer.emplace(o.rays);
+    tracer->set_absorbers({d.points.positions, radii, d.points.volume});
+  } else {
+    volumetric.emplace(o.volumetric);
+    surface = laser::SurfaceHeight::from_absorbers({d.points.positions, equivalent, d.points.volume});
+  }
+  std::vector<double> energy(np), power(np), absorbed_per_point(np, 0.0);
+  double emitted = 0.0, volumetric_lost = 0.0, uncorrected_power_max = 0.0, correction_max = 1.0;
+
+  // 3. Outputs.
+  io::PvdSeries frames(opt.out_dir, "points");
+  io::CsvSeries series(opt.out_dir / "series.csv", {"time", "emitted", "absorbed", "stored_change", "dirichlet",
+                                                    "imbalance", "max_temperature", "mean_temperature",
+                                                    "min_temperature", "newton_iterations", "cg_iterations"});
+  double max_temperature_ever = 0.0;
+  int newton_total = 0, cg_total = 0, newton_max = 0;
+  const auto stats = [&] {
+    double tmax = -1e300, tmin = 1e300, tm = 0.0;
+    for (std::size_t p = 0; p < np; ++p) {
+      tmax = std::max(tmax, d.points.temperature[p]);
+      tmin = std::min(tmin, d.points.temperature[p]);
+      tm += d.points.mass[p] * d.points.temperature[p];
+    }
+    return std::array<double, 3>{tmax, tm / total_mass, tmin};
+  };
+  const auto row = [&](double t, int newton, int cg) {
+    const auto st = stats();
+    max_temperature_ever = std::max(max_temperature_ever, st[0]);
+    const auto& L = solver.ledger();
+    series.add_row({t, emitted, L.absorbed, L.stored, L.dirichlet, L.imbalance(), st[0], st[1], st[2],
+                    static_cast<double>(newton), static_cast<double>(cg)});
+  };
+  const auto write_frame = [&](double t) {
+    if (!sc.output.vtu) return;
+    std::vector<io::Field> fields;
+    fields.push_back({"temperature", 1, false, d.points.temperature});
+    fields.push_back({"volume", 1, false, d.points.volume});
+    fields.push_back({"absorbed_energy", 1, false, absorbed_per_point});
+    std::vector<double> phase(np);
+    for (std::size_t p = 0; p < np; ++p)
+      phase[p] = static_cast<double>(o.material.phase_from_enthalpy(o.material.enthalpy(d.points.temperature[p])));
+    fields.push_back({"phase", 1, true, phase});
+    frames.write_frame(t, d.points.positions, fields);
+  };
+  write_frame(0.0);
+  row(0.0, 0, 0);
+
+  // 4. Loop.
+  const long long steps = std::llround(o.end_time / o.dt);
+  const long long steps_per_row = std::max(1LL, std::llround(sc.output.series_interval / o.dt));
+  const long long steps_per_frame = sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / o.dt)) : 0;
+  Progress progress("otm_thermal", o.end_time, opt.progress && sc.output.progress);
+  double seconds_laser = 0, seconds_thermal = 0;
+  int newton_row = 0, cg_row = 0;
+  for (long long s = 0; s < steps; ++s) {
+    const double t = static_cast<double>(s) * o.dt;
+    auto t0 = clock();
+    if (tracer) {
+      // Eq. 56/57: H_p = Σ E_r (1 − R) over the rays detected by point p in this step; r_p V_p = H_p/Δt.
+      tracer->advance(o.beam, t, o.dt, energy);
+      emitted = tracer->ledger().emitted;
+      for (std::size_t p = 0; p < np; ++p) power[p] = energy[p] / o.dt;
+    } else {
+      const double step_energy = o.beam.energy(t, t + o.dt);
+      laser::BeamState state = o.beam.state(t + 0.5 * o.dt);
+      state.power = step_energy / o.dt;
+      std::fill(power.begin(), power.end(), 0.0);
+      if (step_energy > 0) {
+        const auto dep = volumetric->evaluate(state, {d.points.positions, equivalent, d.points.volume}, *surface, power);
+        volumetric_lost += step_energy - dep.deposited_power * o.dt;
+        uncorrected_power_max = std::max(uncorrected_power_max, dep.uncorrected_power);
+        correction_max = std::max(correction_max, dep.correction_factor);
+      }
+      emitted += step_energy;
+    }
+    for (std::size_t p = 0; p < np; ++p) absorbed_per_point[p] += power[p] * o.dt;
+    seconds_laser += since(t0);
+    t0 = clock();
+    const auto rep = solver.step(o.dt, power);
+    seconds_thermal += since(t0);
+    newton_total += rep.newton_iterations;
+    newton_max = std::max(newton_max, rep.newton_iterations);
+    cg_total += rep.linear_iterations;
+    newton_row += rep.newton_iterations;
+    cg_row += rep.linear_iterations;
+    max_temperature_ever = std::max(max_temperature_ever, stats()[0]);
+    const double t1 = static_cast<double>(s + 1) * o.dt;
+    if ((s + 1) % steps_per_row == 0) {
+      row(t1, newton_row, cg_row);
+      newton_row = cg_row = 0;
+    }
+    if (steps_per_frame > 0 && (s + 1) % steps_per_frame == 0) {
+      write_frame(t1);
+      series.flush();
+    }
+    if (interrupt_signal() != 0) throw Error("interrupted (otm_thermal runs have no checkpoints yet; rerun)", ErrorKind::physics);
+    progress.update(t1, s + 1, fmt::format("T_max {:.0f} K", max_temperature_ever));
+  }
+  progress.finish(o.end_time, steps);
+  if (steps % steps_per_row != 0) row(o.end_time, newton_row, cg_row);
+  series.flush();
+  if (steps_per_frame == 0 || steps % steps_per_frame != 0) write_frame(o.end_time);
+
+  // 5. Summary (Table 1 quantities and the energy ledger).
+  const auto& L = solver.ledger();
+  const auto st = stats();
+  const double h0 = initial_stored / total_mass;  // mean specific enthalpy at the start
+  const double analytical = o.material.temperature_from_enthalpy(h0 + (L.absorbed + L.dirichlet) / total_mass);
   io::Summary s;
   describe_run(s, sc, opt);
+  s.set("discretisation.nodes", d.nodes.size());
+  s.set("discretisation.material_points", np);
+  s.set("discretisation.spacing", d.spacing);
+  s.set("discretisation.body_volume", d.body_volume);
+  s.set("discretisation.volume_sum", d.points.total_volume());
+  s.set("discretisation.mass", total_mass);
+  s.set("discretisation.support_radius", sf.support_radius);
+  s.set("discretisation.mean_neighbours", static_cast<double>(sf.nodes.size()) / static_cast<double>(np));
+  s.set("discretisation.dirichlet_nodes", fixed);
+  s.set("energy.emitted", emitted);
+  s.set("energy.absorbed", L.absorbed);
+  s.set("energy.reflected_out", tracer ? tracer->ledger().escaped + tracer->ledger().cut_off : volumetric_lost);
+  s.set("energy.in_flight", tracer ? tracer->ledger().in_flight : 0.0);
+  s.set("energy.stored_change", L.stored);
+  s.set("energy.dirichlet", L.dirichlet);
+  s.set("energy.balance_error", L.imbalance());
+  s.set("energy.balance_error_relative", L.absorbed > 0 ? L.imbalance() / L.absorbed : 0.0);
+  if (tracer) s.set("energy.laser_ledger_relative_imbalance", tracer->ledger().relative_imbalance());
+  if (volumetric) {
+    s.set("energy.volumetric_uncorrected_power", uncorrected_power_max);
+    s.set("energy.volumetric_correction_factor", correction_max);
+  }
+  s.set("result.source", o.source);
+  s.set("result.analytical_end_temperature", analytical);
+  s.set("result.end_temperature", st[1]);
+  s.set("result.end_temperature_min", st[2]);
+  s.set("result.end_temperature_max", st[0]);
+  s.set("result.end_temperature_relative_error", (st[1] - analytical) / analytical);
+  s.set("result.max_temperature", max_temperature_ever);
+  s.set("result.steps", static_cast<std::int64_t>(steps));
+  s.set("result.newton_iterations", newton_total);
+  s.set("result.max_newton_iterations", newton_max);
+  s.set("result.cg_iterations", cg_total);
+  s.set("timing.laser_seconds", seconds_laser);
+  s.set("timing.thermal_seconds", seconds_thermal);
+  s.set("timing.per_step_thermal", seconds_thermal / static_cast<double>(std::max(steps, 1LL)));
+  s.set("timing.total_seconds", since(wall_start));
+  s.set("output.frames", frames.frames());
+  if (sc.output.vtu) s.set("output.pvd", "points.pvd");
+  s.set("output.series", "series.csv");
+  if (sc.output.plot && plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_thermal: " + sc.title))
+    s.set("output.plot", "series.png");
   s.write(opt.out_dir / "summary.json");
   return s;
 }

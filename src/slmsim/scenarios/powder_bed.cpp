@@ -28,7 +28,15 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   const auto wall_start = std::chrono::steady_clock::now();
 
   // 1. Particles and walls.
-  dem::System system = build_dem_system(pb, sc.seed);
+  const bool presettle = pb.presettle_scale > 0 && !opt.resume;
+  io::PowderBedSettings stage = pb;
+  if (pb.presettle_scale > 0) {  // the system starts soft; a resumed run restores its own state
+    stage.youngs_modulus_scale *= pb.presettle_scale;
+    stage.dt = pb.presettle_dt;
+  }
+  dem::System system = build_dem_system(stage, sc.seed);
+  bool soft_stage = pb.presettle_scale > 0;
+  double soft_stage_end = 0.0;
   dem::Particles& p = system.particles();
   const Vec3 lo{0, 0, 0}, hi = pb.container_size;
   spdlog::info("powder bed: {} free particles, {} wall particles, Δt = {:g} s (stable limit {:.3g} s)", p.free_count,
@@ -48,6 +56,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     w.put_string("powder_bed");
     w.put(scenario_hash);
     system.serialize(w);
+    w.put<std::uint8_t>(soft_stage ? 1 : 0);
+    w.put(soft_stage_end);
     frames.serialize(w);
     series.serialize(w);
     w.put(initial_potential);
@@ -62,6 +72,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
       throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
                               opt.out_dir.string()));
     system.restore(r);
+    soft_stage = r.get<std::uint8_t>() != 0;
+    soft_stage_end = r.get<double>();
     frames.restore(r);
     series.restore(r);
     initial_potential = r.get<double>();
@@ -75,52 +87,63 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   }
 
   // 3. Loop.
-  const long long steps_per_row = std::max(1LL, std::llround(sc.output.series_interval / pb.dt));
-  const long long steps_per_frame = sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / pb.dt)) : 0;
-  const long long steps_per_check = std::max(1LL, std::llround(pb.settle_check_interval / pb.dt));
-  const long long max_steps = std::llround(pb.end_time / pb.dt);
+  (void)presettle;
+  // Output and checks by simulated time (the step can change between the two stages).
+  const auto every = [](double t_prev, double t, double interval) {
+    return interval > 0 && std::floor(t / interval + 1e-9) > std::floor(t_prev / interval + 1e-9);
+  };
   Progress progress("powder_bed", pb.end_time, opt.progress && sc.output.progress);
   bool settled = false;
   double settle_time = 0.0;
   const auto loop_start = std::chrono::steady_clock::now();
-  auto last_checkpoint = loop_start;
+  CheckpointClock checkpoints(sc.checkpoint, opt.stop_at_step);
   const long long first_step = system.step_count();
-  while (system.step_count() < max_steps) {
+  bool row_written = true, frame_written = true;
+  while (system.time() + 0.5 * system.dt() < pb.end_time) {
+    const double t_prev = system.time();
     system.step();
     const long long s = system.step_count();
+    const double t = system.time();
     check_dem_state(system);
-    if (s % steps_per_row == 0) series.add_row(dem_series_row(system));
-    if (steps_per_frame > 0 && s % steps_per_frame == 0) {
+    row_written = every(t_prev, t, sc.output.series_interval);
+    if (row_written) series.add_row(dem_series_row(system));
+    frame_written = every(t_prev, t, sc.output.interval);
+    if (frame_written) {
       write_frame();
       series.flush();
     }
-    if (pb.settle && s % steps_per_check == 0) {
+    if (pb.settle && every(t_prev, t, pb.settle_check_interval)) {
       const double ke = system.diagnostics().kinetic_energy / static_cast<double>(std::max<std::size_t>(p.free_count, 1));
       if (ke < pb.settle_kinetic_energy) {
-        if (quiet_since < 0) quiet_since = system.time();
-        if (system.time() - quiet_since >= pb.settle_hold_time) {
-          settled = true;
-          settle_time = system.time();
-          break;
+        if (quiet_since < 0) quiet_since = t;
+        if (t - quiet_since >= pb.settle_hold_time) {
+          if (soft_stage) {
+            // End of the soft stage: the real modulus and time step from here on.
+            soft_stage = false;
+            soft_stage_end = t;
+            system.scale_stiffness(1.0 / pb.presettle_scale);
+            system.set_dt(pb.dt);
+            quiet_since = -1.0;
+            spdlog::info("soft pre-settling done at t = {:.4g} s; continuing with E x{:g} and dt = {:g} s", t,
+                         pb.youngs_modulus_scale, pb.dt);
+          } else {
+            settled = true;
+            settle_time = t;
+            break;
+          }
         }
       } else {
         quiet_since = -1.0;
       }
     }
     // Checkpoints: every N steps, every T seconds of wall time, and on SIGINT/SIGTERM.
-    const int signal_number = sc.checkpoint.on_signal ? interrupt_signal() : 0;
-    const bool stop = signal_number != 0 || s == opt.stop_at_step;
-    const bool by_steps = sc.checkpoint.every_steps > 0 && s % sc.checkpoint.every_steps == 0;
-    const bool by_wall = sc.checkpoint.wall_interval > 0 && (s & 255) == 0 &&
-                         std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
-                             sc.checkpoint.wall_interval;
-    if (stop || by_steps || by_wall) {
+    if (const auto d = checkpoints.check(s); d.write) {
       series.flush();
       const auto file = io::write_checkpoint(opt.out_dir, s, checkpoint_payload());
-      last_checkpoint = std::chrono::steady_clock::now();
-      if (stop) {
+      checkpoints.written();
+      if (d.stop) {
         progress.finish(system.time(), s);
-        throw Interrupted{signal_number, file.string()};
+        throw Interrupted{d.signal_number, file.string()};
       }
     }
     progress.update(system.time(), s, fmt::format("{} contacts", system.statistics().contacts));
@@ -129,9 +152,9 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   const double loop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
 
   // 4. Final state.
-  if (system.step_count() % steps_per_row != 0) series.add_row(dem_series_row(system));
+  if (!row_written) series.add_row(dem_series_row(system));
   series.flush();
-  if (steps_per_frame == 0 || system.step_count() % steps_per_frame != 0) write_frame();
+  if (!frame_written) write_frame();
   io::write_file_atomic(opt.out_dir / "particles.csv", io::format_particle_file(particle_records(p)));
 
   std::vector<Vec3> centres(p.position.begin(), p.position.begin() + static_cast<long>(p.free_count));
@@ -144,6 +167,7 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   const long long steps = system.step_count() - first_step;
   s.set("result.settled", settled);
   s.set("result.settle_time", settle_time);
+  s.set("result.presettle_end_time", soft_stage_end);
   s.set("result.simulated_time", system.time());
   s.set("result.steps", static_cast<std::int64_t>(steps));
   s.set("result.free_particles", p.free_count);

@@ -16,6 +16,7 @@
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/binary.hpp"
+#include "slmsim/core/interrupt.hpp"
 #include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/version.hpp"
@@ -55,6 +56,23 @@ std::string load_newest_checkpoint(const std::filesystem::path& dir) {
   }
   throw Error(fmt::format("{}: no valid checkpoint (all {} are corrupt or truncated)", dir.string(), files.size()));
 }
+
+CheckpointClock::CheckpointClock(const io::CheckpointSettings& settings, long long stop_at_step)
+    : settings_(settings), stop_at_step_(stop_at_step), last_(std::chrono::steady_clock::now()) {}
+
+CheckpointClock::Decision CheckpointClock::check(long long step) {
+  Decision d;
+  d.signal_number = settings_.on_signal ? interrupt_signal() : 0;
+  d.stop = d.signal_number != 0 || step == stop_at_step_;
+  const bool by_steps = settings_.every_steps > 0 && step % settings_.every_steps == 0;
+  const bool by_wall = settings_.wall_interval > 0 && (step & 255) == 0 &&
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count() >=
+                           settings_.wall_interval;
+  d.write = d.stop || by_steps || by_wall;
+  return d;
+}
+
+void CheckpointClock::written() { last_ = std::chrono::steady_clock::now(); }
 
 std::uint64_t scenario_fingerprint(const io::Scenario& sc, const RunOptions& opt) {
   if (!opt.resume) return fnv1a64(sc.resolved_toml.data(), sc.resolved_toml.size());

@@ -1,5 +1,6 @@
 #pragma once
 // One runner per scenario kind: builds the parts from a Scenario and drives the loop.
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -36,6 +37,25 @@ io::Summary run_otm_thermal(const io::Scenario& scenario, const RunOptions& opti
 /// Payload of the newest valid checkpoint in `dir`; a corrupt or truncated newest one is
 /// reported and the previous one is used. Throws slmsim::Error if none is valid.
 std::string load_newest_checkpoint(const std::filesystem::path& dir);
+
+/// When to write a checkpoint: every N steps, every T seconds of wall time, on SIGINT/SIGTERM,
+/// or at the test hook's step. After writing, call written(); if stop is set, throw Interrupted.
+class CheckpointClock {
+ public:
+  CheckpointClock(const io::CheckpointSettings& settings, long long stop_at_step);
+  struct Decision {
+    bool write = false;
+    bool stop = false;
+    int signal_number = 0;
+  };
+  Decision check(long long step);
+  void written();
+
+ private:
+  io::CheckpointSettings settings_;
+  long long stop_at_step_;
+  std::chrono::steady_clock::time_point last_;
+};
 
 /// Hash of the scenario.resolved.toml text of this run (the file on disk when resuming), stored in
 /// checkpoints so that a resume refuses an edited scenario.
