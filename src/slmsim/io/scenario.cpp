@@ -93,12 +93,8 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     auto p = root.table("powder");
     pb.source = p.choice("source", "generate", {"generate", "file"});
     if (pb.source == "file") {
-      pb.particle_file = p.string("file", "");
+      pb.particle_file = p.file_path("file");  // relative to the scenario file's folder
       if (pb.particle_file.empty()) p.fail("file", "powder.source = \"file\" needs powder.file (a particles.csv of an earlier run)");
-      // Relative paths are relative to the scenario file's folder.
-      std::filesystem::path f(pb.particle_file);
-      if (f.is_relative() && !sc.file.empty() && sc.file.front() != '<') f = std::filesystem::path(sc.file).parent_path() / f;
-      pb.particle_file = f.lexically_normal().string();
       try {
         pb.particles = read_particle_file(pb.particle_file);
       } catch (const Error& e) {
@@ -216,6 +212,15 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
         s.positive("kinetic_energy_per_particle", 0.5 * m_mean * 1e-6, "J (default: a particle of mean size at 1 mm/s)");
     pb.settle_hold_time = s.non_negative("hold_time", 1e-3, "s");
     pb.settle_check_interval = s.positive("check_interval", 1e-4, "s");
+    pb.presettle_scale = s.non_negative("presettle_youngs_modulus_scale", 0.0, "(factor on E for a first, soft settling stage; 0: off)");
+    if (pb.presettle_scale > 0) {
+      if (pb.presettle_scale >= 1) s.fail("presettle_youngs_modulus_scale", "accepted: 0 (off) or a factor in (0, 1)");
+      const double limit = stable_time_step(pb.material, pb.youngs_modulus_scale * pb.presettle_scale, r_min_all,
+                                            pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
+      pb.presettle_dt = s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
+      if (pb.presettle_dt > limit && !pb.allow_unstable_dt)
+        s.fail("presettle_dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the soft stage", pb.presettle_dt, limit));
+    }
     s.finish();
   }
   {

@@ -55,6 +55,10 @@ struct PowderBedSettings {
   double settle_kinetic_energy = 0.0;  // J per particle
   double settle_hold_time = 1e-3;
   double settle_check_interval = 1e-4;
+  // Optional soft pre-settling: settle first with E·presettle_scale and Δt = presettle_dt, then
+  // switch to the real modulus and Δt and settle again (same criterion).
+  double presettle_scale = 0.0;      // 0: off
+  double presettle_dt = 0.0;
   double skin = 0.3;                 // in units of r_max
   double initial_temperature = 300.0;
 };
