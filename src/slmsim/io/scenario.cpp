@@ -220,6 +220,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
       pb.presettle_dt = s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
       if (pb.presettle_dt > limit && !pb.allow_unstable_dt)
         s.fail("presettle_dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the soft stage", pb.presettle_dt, limit));
+      pb.presettle_ramp_time = s.positive("presettle_ramp_time", 2e-3, "s (geometric ramp of E to the real value)");
     }
     s.finish();
   }

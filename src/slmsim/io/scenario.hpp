@@ -59,6 +59,7 @@ struct PowderBedSettings {
   // switch to the real modulus and Δt and settle again (same criterion).
   double presettle_scale = 0.0;      // 0: off
   double presettle_dt = 0.0;
+  double presettle_ramp_time = 2e-3; // s over which E is ramped up geometrically to the real value
   double skin = 0.3;                 // in units of r_max
   double initial_temperature = 300.0;
 };

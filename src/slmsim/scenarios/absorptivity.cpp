@@ -11,9 +11,6 @@
 //   4. absorbed energy per depth of the particle top below the local surface (CSV + PNG), a VTU of the bed with the
 //      absorbed energy per particle, optional ray paths (.vtp) of one small diagnostic ray set;
 //   5. summary.json (written last).
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <chrono>
@@ -32,39 +29,9 @@
 #include "slmsim/laser/volumetric_source.hpp"
 #include "slmsim/scenarios/runner.hpp"
 
-extern char** environ;
-
 namespace slmsim::scenarios {
 
 namespace {
-
-/// Runs tools/plot_absorption.py CSV PNG --title TITLE (no shell); false (and a warning) on failure.
-bool plot_absorption(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title) {
-  const std::filesystem::path script = std::filesystem::path(SLMSIM_SOURCE_DIR) / "tools" / "plot_absorption.py";
-  if (!std::filesystem::exists(script)) {
-    spdlog::warn("plot skipped: {} not found", script.string());
-    return false;
-  }
-  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  std::vector<std::string> args{python, script.string(), csv.string(), png.string(), "--title", title};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  int status = -1;
-  const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc == 0) waitpid(pid, &status, 0);
-  if (rc != 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    spdlog::warn("plot skipped: {} failed (is python3-matplotlib installed?)", script.string());
-    return false;
-  }
-  return true;
-}
 
 /// Single-bounce absorbed fraction of a lone sphere under a collimated beam,
 /// ∫₀¹ (1 − R(c)) 2c dc with c = cos θ (impact parameters uniform in b², physics.md §1.2).
@@ -192,7 +159,7 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
   csv.flush();
   bool plotted = false;
   if (sc.output.plot)
-    plotted = plot_absorption(opt.out_dir / "absorption_depth.csv", opt.out_dir / "absorption_depth.png",
+    plotted = run_plot_tool("plot_absorption.py", opt.out_dir / "absorption_depth.csv", opt.out_dir / "absorption_depth.png",
                               sc.title.empty() ? "absorbed energy per depth" : sc.title);
 
   // 4b. The bed with the absorbed energy per particle.

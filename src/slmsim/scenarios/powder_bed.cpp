@@ -37,6 +37,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   dem::System system = build_dem_system(stage, sc.seed);
   bool soft_stage = pb.presettle_scale > 0;
   double soft_stage_end = 0.0;
+  double ramp_start = -1.0;  // ≥ 0 while the stiffness ramp runs
+  int ramp_steps_done = 0;
   dem::Particles& p = system.particles();
   const Vec3 lo{0, 0, 0}, hi = pb.container_size;
   spdlog::info("powder bed: {} free particles, {} wall particles, Δt = {:g} s (stable limit {:.3g} s)", p.free_count,
@@ -58,6 +60,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     system.serialize(w);
     w.put<std::uint8_t>(soft_stage ? 1 : 0);
     w.put(soft_stage_end);
+    w.put(ramp_start);
+    w.put(ramp_steps_done);
     frames.serialize(w);
     series.serialize(w);
     w.put(initial_potential);
@@ -74,6 +78,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     system.restore(r);
     soft_stage = r.get<std::uint8_t>() != 0;
     soft_stage_end = r.get<double>();
+    ramp_start = r.get<double>();
+    ramp_steps_done = r.get<int>();
     frames.restore(r);
     series.restore(r);
     initial_potential = r.get<double>();
@@ -112,20 +118,35 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
       write_frame();
       series.flush();
     }
-    if (pb.settle && every(t_prev, t, pb.settle_check_interval)) {
+    if (ramp_start >= 0 && every(t_prev, t, pb.settle_check_interval)) {
+      // Stiffness ramp: E_k = E_soft (E/E_soft)^(k/n), Δt_k = Δt (E/E_k)^(2/5) (Hertz: t_c ∝ E^(-2/5)).
+      const int n = std::max(1, static_cast<int>(std::lround(pb.presettle_ramp_time / pb.settle_check_interval)));
+      ++ramp_steps_done;
+      system.scale_stiffness(std::pow(1.0 / pb.presettle_scale, 1.0 / n));
+      const double remaining = static_cast<double>(n - ramp_steps_done) / n;  // fraction of the ramp left
+      system.set_dt(std::min(pb.presettle_dt, pb.dt * std::pow(1.0 / pb.presettle_scale, 0.4 * remaining)));
+      if (ramp_steps_done >= n) {
+        system.set_dt(pb.dt);
+        ramp_start = -1.0;
+        spdlog::info("stiffness ramp done at t = {:.4g} s; settling with E x{:g}, dt = {:g} s", t,
+                     pb.youngs_modulus_scale, pb.dt);
+      }
+    }
+    if (pb.settle && ramp_start < 0 && every(t_prev, t, pb.settle_check_interval)) {
       const double ke = system.diagnostics().kinetic_energy / static_cast<double>(std::max<std::size_t>(p.free_count, 1));
       if (ke < pb.settle_kinetic_energy) {
         if (quiet_since < 0) quiet_since = t;
         if (t - quiet_since >= pb.settle_hold_time) {
           if (soft_stage) {
-            // End of the soft stage: the real modulus and time step from here on.
+            // End of the soft stage: ramp the modulus up to the real one geometrically over
+            // settle.presettle_ramp_time (a jump would release the soft overlaps' energy at once).
             soft_stage = false;
             soft_stage_end = t;
-            system.scale_stiffness(1.0 / pb.presettle_scale);
-            system.set_dt(pb.dt);
+            ramp_start = t;
+            ramp_steps_done = 0;
             quiet_since = -1.0;
-            spdlog::info("soft pre-settling done at t = {:.4g} s; continuing with E x{:g} and dt = {:g} s", t,
-                         pb.youngs_modulus_scale, pb.dt);
+            spdlog::info("soft pre-settling done at t = {:.4g} s; ramping E up by {:g} over {:g} s", t,
+                         1.0 / pb.presettle_scale, pb.presettle_ramp_time);
           } else {
             settled = true;
             settle_time = t;

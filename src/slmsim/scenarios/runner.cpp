@@ -94,8 +94,9 @@ void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions
   if (!options.command_line.empty()) s.set("run.command_line", options.command_line);
 }
 
-bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title) {
-  const std::filesystem::path script = std::filesystem::path(SLMSIM_SOURCE_DIR) / "tools" / "plot_series.py";
+bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv, const std::filesystem::path& png,
+                   const std::string& title) {
+  const std::filesystem::path script = std::filesystem::path(SLMSIM_SOURCE_DIR) / "tools" / script_name;
   if (!std::filesystem::exists(script)) {
     spdlog::warn("plot skipped: {} not found", script.string());
     return false;
@@ -120,6 +121,10 @@ bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& 
     return false;
   }
   return true;
+}
+
+bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title) {
+  return run_plot_tool("plot_series.py", csv, png, title);
 }
 
 }  // namespace slmsim::scenarios

@@ -63,6 +63,10 @@ std::uint64_t scenario_fingerprint(const io::Scenario& scenario, const RunOption
 
 /// Common summary header (version, scenario, threads).
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);
+/// Runs tools/SCRIPT CSV PNG --title TITLE with Debian's python3 (no shell); false (and a warning)
+/// if the script or matplotlib is unavailable.
+bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv, const std::filesystem::path& png,
+                   const std::string& title);
 /// Turns a CSV series into a PNG with tools/plot_series.py; returns false (and warns) if unavailable.
 bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title);
 
