@@ -1,14 +1,120 @@
 #include "slmsim/io/otm_settings.hpp"
 
+#include <fmt/format.h>
+
+#include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
 namespace slmsim::io {
 
 void read_otm_thermal(TomlReader& root, Scenario& sc) {
-  auto t = root.table("time");
-  sc.otm_thermal.end_time = t.positive("end", 1e-3, "s");
-  t.finish();
+  OtmThermalSettings& o = sc.otm_thermal;
+  {
+    auto m = root.table("material");
+    o.material_name = m.choice("preset", "iron", material::preset_names());
+    o.material = material::preset(o.material_name);
+    m.finish();
+  }
+  {
+    auto b = root.table("body");
+    const auto spheres = b.numbers("spheres", {});
+    const auto boxes = b.numbers("boxes", {});
+    if (spheres.size() % 4 != 0) b.fail("spheres", "a flat list x, y, z, radius per sphere (m)");
+    if (boxes.size() % 6 != 0) b.fail("boxes", "a flat list xlo, ylo, zlo, xhi, yhi, zhi per box (m)");
+    if (spheres.empty() && boxes.empty()) b.fail("spheres", "the body needs at least one sphere or box");
+    for (std::size_t i = 0; i < spheres.size(); i += 4) {
+      if (!(spheres[i + 3] > 0)) b.fail("spheres", fmt::format("sphere {} has a non-positive radius", i / 4));
+      o.body.spheres.push_back({{spheres[i], spheres[i + 1], spheres[i + 2]}, spheres[i + 3]});
+    }
+    for (std::size_t i = 0; i < boxes.size(); i += 6) {
+      const otm::Box bx{{boxes[i], boxes[i + 1], boxes[i + 2]}, {boxes[i + 3], boxes[i + 4], boxes[i + 5]}};
+      if (!(bx.hi.x > bx.lo.x && bx.hi.y > bx.lo.y && bx.hi.z > bx.lo.z))
+        b.fail("boxes", fmt::format("box {} needs hi > lo in every direction", i / 6));
+      o.body.boxes.push_back(bx);
+    }
+    try {
+      (void)o.body.volume();
+    } catch (const Error& e) {
+      b.fail(o.body.boxes.empty() ? "spheres" : "boxes", e.what());
+    }
+    o.generator.spacing = b.positive("spacing", 4e-6, "m (nodal lattice spacing h)");
+    o.generator.points_per_edge = static_cast<int>(b.integer("points_per_edge", 1, 1, 8));
+    o.generator.subsamples = static_cast<int>(b.integer("subsamples", 4, 1, 64));
+    o.generator.origin = b.vec3("origin", {0, 0, 0});
+    o.generator.initial_temperature = b.positive("initial_temperature", 300.0, "K");
+    o.generator.density = o.material.density(o.generator.initial_temperature);
+    b.finish();
+  }
+  {
+    auto l = root.table("lme");
+    o.lme.gamma = l.positive("gamma", 1.8, "(β = γ/h²)");
+    o.lme.tolerance = l.positive("tolerance", 1e-6, "(support cut-off)");
+    if (o.lme.tolerance >= 1) l.fail("tolerance", "accepted: a tolerance in (0, 1)");
+    o.lme.enlarge = l.positive("enlarge", 1.01, "(factor on the support radius, ≥ 1)");
+    if (o.lme.enlarge < 1) l.fail("enlarge", "accepted: ≥ 1");
+    l.finish();
+  }
+  {
+    auto s = root.table("solver");
+    o.solver.scheme = s.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) == "backward_euler"
+                          ? otm::TimeScheme::backward_euler
+                          : otm::TimeScheme::crank_nicolson;
+    const std::string cap = s.choice("capacity", "lumped", {"lumped", "consistent"});
+    o.solver.capacity = cap == "lumped" ? otm::CapacityModel::lumped : otm::CapacityModel::consistent;
+    if (cap == "consistent" && o.generator.points_per_edge < 2)
+      s.fail("capacity", "the consistent capacity needs body.points_per_edge ≥ 2 (one point per cell leaves zero-energy modes)");
+    const std::string ls = s.choice("linear_solver", "matrix_free", {"matrix_free", "direct", "cg_diagonal", "cg_incomplete_cholesky"});
+    o.solver.linear_solver = ls == "matrix_free" ? otm::LinearSolverKind::matrix_free
+                             : ls == "direct"    ? otm::LinearSolverKind::direct
+                             : ls == "cg_diagonal" ? otm::LinearSolverKind::cg_diagonal
+                                                   : otm::LinearSolverKind::cg_incomplete_cholesky;
+    o.solver.temperature_tolerance = s.positive("temperature_tolerance", 1e-9, "K (Newton)");
+    o.solver.max_newton_iterations = static_cast<int>(s.integer("max_newton_iterations", 40, 1, 1000));
+    o.solver.cg_tolerance = s.positive("cg_tolerance", 1e-12, "(relative CG residual)");
+    s.finish();
+  }
+  {
+    auto t = root.table("time");
+    o.dt = t.positive("dt", 1e-6, "s");
+    o.end_time = t.positive("end", 1e-3, "s");
+    if (o.end_time < o.dt) t.fail("end", "must be at least one time step");
+    t.finish();
+  }
+  {
+    auto d = root.table("dirichlet");
+    o.dirichlet = d.boolean("enabled", false);
+    o.dirichlet_below_z = d.number("below_z", 0.0, "m: nodes with z ≤ below_z are fixed");
+    o.dirichlet_temperature = d.positive("temperature", 300.0, "K");
+    d.finish();
+  }
+  double pulse = 0.0;
+  {
+    auto b = root.table("beam");
+    const Vec3 lo = o.body.lower(), hi = o.body.upper();
+    const Vec3 centre{0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), hi.z + 1e-4};
+    o.beam = read_beam(b, centre, sc.file, &pulse);
+    o.beam_energy = o.beam.energy(0.0, o.end_time);
+    b.finish();
+  }
+  o.source = root.choice("source", "rays", {"rays", "volumetric"});
+  {
+    auto r = root.table("rays");
+    o.rays = read_rays(r, pulse, sc.seed);
+    o.rays.absorb_first_hit_only = r.boolean("absorb_first_hit_only", true);  // thesis eq. 56
+    o.detection_radius = r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
+    r.finish();
+  }
+  {
+    auto v = root.table("volumetric");
+    o.volumetric.absorptivity = v.number("absorptivity", 0.75, "α in [0, 1]");
+    if (o.volumetric.absorptivity < 0 || o.volumetric.absorptivity > 1) v.fail("absorptivity", "accepted: α in [0, 1]");
+    o.volumetric.porosity = v.number("porosity", 0.45, "ε in (0, 1)");
+    if (!(o.volumetric.porosity > 0 && o.volumetric.porosity < 1)) v.fail("porosity", "accepted: ε in (0, 1)");
+    o.volumetric.penetration_depth = v.positive("penetration_depth", 40e-6, "m (D of eq. 7)");
+    o.volumetric.volume_correction = v.boolean("volume_correction", true);
+    v.finish();
+  }
 }
 
 }  // namespace slmsim::io

@@ -1,13 +1,42 @@
 #pragma once
-// Settings of kind = "otm_thermal" (meshfree OTM thermal solver; thesis §4), parsed in otm_settings.cpp.
+// Settings of kind = "otm_thermal": the meshfree OTM thermal solver with a laser heat source
+// (thesis §4.1–4.4, Table 1). Parsed in otm_settings.cpp; keys in docs/otm.md.
+#include <string>
+#include <vector>
+
+#include "slmsim/laser/beam.hpp"
+#include "slmsim/laser/ray_tracer.hpp"
+#include "slmsim/laser/volumetric_source.hpp"
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/lme.hpp"
+#include "slmsim/otm/thermal_solver.hpp"
+
 namespace slmsim::io {
 
 class TomlReader;
 struct Scenario;
 
 struct OtmThermalSettings {
-  // Filled in by read_otm_thermal (see docs/otm.md for the keys).
-  double end_time = 1e-3;
+  otm::Body body;
+  otm::GeneratorSettings generator;      // spacing, points_per_edge, subsamples, density, Θ_0
+  std::string material_name = "iron";
+  material::Material material;
+  otm::LmeParameters lme;
+  otm::ThermalSettings solver;
+  double dt = 1e-6;                      // s
+  double end_time = 1e-3;                // s
+  // Dirichlet: nodes with z ≤ dirichlet_below_z get dirichlet_temperature (off when disabled).
+  bool dirichlet = false;
+  double dirichlet_below_z = 0.0;
+  double dirichlet_temperature = 300.0;
+  // Heat source.
+  laser::Beam beam;
+  double beam_energy = 0.0;              // J emitted over [0, end]
+  std::string source = "rays";           // rays | volumetric
+  laser::RayTracerSettings rays;
+  double detection_radius = 0.0;         // r_det (m), eq. 55
+  laser::BeerLambertParameters volumetric;
 };
 
 void read_otm_thermal(TomlReader& root, Scenario& scenario);

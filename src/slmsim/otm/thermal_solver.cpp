@@ -1,0 +1,382 @@
+#include "slmsim/otm/thermal_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/IterativeLinearSolvers>
+#include <fmt/format.h>
+
+#include "slmsim/core/error.hpp"
+
+namespace slmsim::otm {
+
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+SurfaceQuadrature sphere_surface_quadrature(const Vec3& centre, double radius, std::size_t count) {
+  require(count >= 1 && radius > 0.0, "sphere_surface_quadrature: need count ≥ 1 and radius > 0");
+  SurfaceQuadrature s;
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  const double area = 4.0 * std::numbers::pi * radius * radius;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double z = 1.0 - (2.0 * static_cast<double>(i) + 1.0) / static_cast<double>(count);
+    const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double phi = golden * static_cast<double>(i);
+    const Vec3 n{rho * std::cos(phi), rho * std::sin(phi), z};
+    s.points.push_back(centre + radius * n);
+    s.normals.push_back(n);
+    s.areas.push_back(area / static_cast<double>(count));
+  }
+  double sum = 0.0;
+  for (double a : s.areas) sum += a;
+  s.areas.back() += area - sum;
+  return s;
+}
+
+ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape, const material::Material& material,
+                             ThermalSettings settings)
+    : d_(d), sf_(shape), material_(material), settings_(settings) {
+  require(sf_.size() == d_.points.size(), "ThermalSolver: shape functions and material points disagree in number");
+  fixed_value_.assign(d_.nodes.size(), 0.0);
+  for (std::size_t a = 0; a < d_.nodes.size(); ++a)
+    if (d_.nodes.fixed[a]) fixed_value_[a] = d_.nodes.temperature[a];
+  lumped_mass_.assign(d_.nodes.size(), 0.0);
+  for (std::size_t p = 0; p < d_.points.size(); ++p)
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) lumped_mass_[sf_.nodes[e]] += sf_.values[e] * d_.points.mass[p];
+  update_points(d_.nodes.temperature, d_.points.temperature);
+}
+
+void ThermalSolver::fix_node(std::size_t a, double temperature) {
+  require(a < d_.nodes.size(), "ThermalSolver::fix_node: node index out of range");
+  require(time_ == 0.0, "ThermalSolver::fix_node: Dirichlet nodes must be set before the first step");
+  d_.nodes.fixed[a] = 1;
+  d_.nodes.temperature[a] = temperature;
+  fixed_value_[a] = temperature;
+  operators_dirty_ = true;
+  update_points(d_.nodes.temperature, d_.points.temperature);
+}
+
+void ThermalSolver::set_surface(SurfaceQuadrature surface, const LmeParameters& lme) {
+  surface_ = std::move(surface);
+  surface_sf_ = build_shape_functions(surface_.points, d_.nodes.positions, d_.spacing, lme);
+  has_surface_ = !surface_.points.empty();
+}
+
+void ThermalSolver::update_points(const std::vector<double>& theta, std::vector<double>& theta_p) const {
+  theta_p.resize(d_.points.size());
+  for (std::size_t p = 0; p < d_.points.size(); ++p) theta_p[p] = sf_.interpolate(p, theta);
+}
+
+double ThermalSolver::stored_energy() const {
+  double s = 0.0;
+  if (settings_.capacity == CapacityModel::consistent) {
+    for (std::size_t p = 0; p < d_.points.size(); ++p) s += d_.points.mass[p] * material_.enthalpy(d_.points.temperature[p]);
+  } else {
+    for (std::size_t a = 0; a < d_.nodes.size(); ++a) s += lumped_mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
+  }
+  return s;
+}
+
+void ThermalSolver::build_operators() {
+  const std::size_t nn = d_.nodes.size(), np = d_.points.size();
+  free_index_.assign(nn, -1);
+  free_.clear();
+  for (std::size_t a = 0; a < nn; ++a)
+    if (!d_.nodes.fixed[a]) {
+      free_index_[a] = static_cast<std::ptrdiff_t>(free_.size());
+      free_.push_back(a);
+    }
+  const auto nf = static_cast<Eigen::Index>(free_.size());
+  std::vector<Eigen::Triplet<double>> tn, tg;
+  tn.reserve(sf_.nodes.size());
+  tg.reserve(3 * sf_.nodes.size());
+  for (std::size_t p = 0; p < np; ++p)
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+      const auto f = free_index_[sf_.nodes[e]];
+      if (f < 0) continue;
+      const auto row = static_cast<Eigen::Index>(p);
+      tn.emplace_back(row, f, sf_.values[e]);
+      for (int k = 0; k < 3; ++k) tg.emplace_back(3 * row + k, f, sf_.gradients[e][k]);
+    }
+  n_free_.resize(static_cast<Eigen::Index>(np), nf);
+  n_free_.setFromTriplets(tn.begin(), tn.end());
+  g_free_.resize(3 * static_cast<Eigen::Index>(np), nf);
+  g_free_.setFromTriplets(tg.begin(), tg.end());
+  n_free_t_ = SpMatCol(n_free_.transpose());
+  g_free_t_ = SpMatCol(g_free_.transpose());
+  pattern_analysed_ = false;
+  operators_dirty_ = false;
+}
+
+void ThermalSolver::conduction(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                               std::vector<double>& c, std::vector<double>& k_p) const {
+  const std::size_t np = d_.points.size();
+  c.assign(d_.nodes.size(), 0.0);
+  k_p.resize(np);
+  for (std::size_t p = 0; p < np; ++p) {
+    Vec3 grad{0, 0, 0};
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) grad += theta[sf_.nodes[e]] * sf_.gradients[e];
+    k_p[p] = material_.conductivity(theta_p[p]);
+    const Vec3 flux = (d_.points.volume[p] * k_p[p]) * grad;
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
+  }
+}
+
+double ThermalSolver::residual(const std::vector<double>& theta, std::vector<double>& theta_p, double dt,
+                               std::span<const double> power, std::span<const double> flux, std::vector<double>& r,
+                               std::vector<double>& k_p) const {
+  const std::size_t np = d_.points.size(), nn = d_.nodes.size();
+  update_points(theta, theta_p);
+  const double th = settings_.scheme == TimeScheme::backward_euler ? 1.0 : 0.5;
+  conduction(theta, theta_p, r, k_p);
+  for (std::size_t a = 0; a < nn; ++a) {
+    r[a] *= th;
+    if (th < 1.0 && old_conduction_valid_) r[a] += (1.0 - th) * old_conduction_[a];
+  }
+  if (settings_.capacity == CapacityModel::consistent) {
+    for (std::size_t p = 0; p < np; ++p) {
+      double q = (d_.points.mass[p] * material_.enthalpy(theta_p[p]) - old_energy_[p]) / dt;
+      if (!power.empty()) q -= power[p];
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) r[sf_.nodes[e]] += sf_.values[e] * q;
+    }
+  } else {
+    for (std::size_t a = 0; a < nn; ++a) r[a] += (lumped_mass_[a] * material_.enthalpy(theta[a]) - old_energy_[a]) / dt;
+    if (!power.empty())
+      for (std::size_t p = 0; p < np; ++p)
+        for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) r[sf_.nodes[e]] -= sf_.values[e] * power[p];
+  }
+  if (!flux.empty())
+    for (std::size_t s = 0; s < surface_sf_.size(); ++s) {
+      const double q = flux[s] * surface_.areas[s];
+      for (std::size_t e = surface_sf_.offsets[s]; e < surface_sf_.offsets[s + 1]; ++e)
+        r[surface_sf_.nodes[e]] -= surface_sf_.values[e] * q;
+    }
+  double m = 0.0;
+  for (std::size_t a : free_) m = std::max(m, std::fabs(r[a]));
+  return m;
+}
+
+void ThermalSolver::assemble_tangent(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                                     const std::vector<double>& k_p, double dt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t np = d_.points.size();
+  const double th = settings_.scheme == TimeScheme::backward_euler ? 1.0 : 0.5;
+  const auto& capp = material_.apparent_heat_capacity();
+  Eigen::VectorXd wk(3 * static_cast<Eigen::Index>(np));
+  for (std::size_t p = 0; p < np; ++p)
+    for (int k = 0; k < 3; ++k) wk[static_cast<Eigen::Index>(3 * p + k)] = th * d_.points.volume[p] * k_p[p];
+  SpMatCol a = g_free_t_ * (wk.asDiagonal() * g_free_);
+  if (settings_.capacity == CapacityModel::consistent) {
+    Eigen::VectorXd wc(static_cast<Eigen::Index>(np));
+    for (std::size_t p = 0; p < np; ++p) wc[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
+    a += SpMatCol(n_free_t_ * (wc.asDiagonal() * n_free_));
+  } else {
+    for (std::size_t f = 0; f < free_.size(); ++f) {
+      const std::size_t n = free_[f];
+      a.coeffRef(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(f)) += lumped_mass_[n] * capp(theta[n]) / dt;
+    }
+  }
+  if (tangent_.nonZeros() != a.nonZeros()) pattern_analysed_ = false;
+  tangent_ = std::move(a);
+  tangent_.makeCompressed();
+  assembly_seconds_ += seconds_since(t0);
+}
+
+void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                                        const std::vector<double>& k_p, double dt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t np = d_.points.size(), nf = free_.size();
+  const double th = settings_.scheme == TimeScheme::backward_euler ? 1.0 : 0.5;
+  const auto& capp = material_.apparent_heat_capacity();
+  mf_wk_.resize(3 * static_cast<Eigen::Index>(np));
+  for (std::size_t p = 0; p < np; ++p)
+    for (int k = 0; k < 3; ++k) mf_wk_[static_cast<Eigen::Index>(3 * p + k)] = th * d_.points.volume[p] * k_p[p];
+  mf_precond_.setZero(static_cast<Eigen::Index>(nf));
+  // diag(Gᵀ W G) and the capacity diagonal, in point order per node (column-major transposes).
+  for (Eigen::Index col = 0; col < g_free_t_.outerSize(); ++col)
+    for (SpMatCol::InnerIterator it(g_free_t_, col); it; ++it)
+      mf_precond_[it.row()] += mf_wk_[col] * it.value() * it.value();
+  if (settings_.capacity == CapacityModel::consistent) {
+    mf_wc_.resize(static_cast<Eigen::Index>(np));
+    for (std::size_t p = 0; p < np; ++p) mf_wc_[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
+    for (Eigen::Index col = 0; col < n_free_t_.outerSize(); ++col)
+      for (SpMatCol::InnerIterator it(n_free_t_, col); it; ++it) mf_precond_[it.row()] += mf_wc_[col] * it.value() * it.value();
+    mf_diag_cap_.resize(0);
+  } else {
+    mf_diag_cap_.resize(static_cast<Eigen::Index>(nf));
+    for (std::size_t f = 0; f < nf; ++f)
+      mf_diag_cap_[static_cast<Eigen::Index>(f)] = lumped_mass_[free_[f]] * capp(theta[free_[f]]) / dt;
+    mf_precond_ += mf_diag_cap_;
+  }
+  mf_precond_ = mf_precond_.cwiseInverse();
+  assembly_seconds_ += seconds_since(t0);
+}
+
+void ThermalSolver::apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  mf_tmp3_.noalias() = g_free_ * x;
+  mf_tmp3_.array() *= mf_wk_.array();
+  y.noalias() = g_free_t_ * mf_tmp3_;
+  if (mf_diag_cap_.size() > 0) {
+    y.array() += mf_diag_cap_.array() * x.array();
+  } else {
+    mf_tmp1_.noalias() = n_free_ * x;
+    mf_tmp1_.array() *= mf_wc_.array();
+    y.noalias() += n_free_t_ * mf_tmp1_;
+  }
+}
+
+void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {
+  const auto t0 = std::chrono::steady_clock::now();
+  switch (settings_.linear_solver) {
+    case LinearSolverKind::matrix_free: {
+      // Jacobi-preconditioned conjugate gradients (deterministic: fixed-order reductions).
+      const Eigen::Index n = rhs.size();
+      x.setZero(n);
+      Eigen::VectorXd r = rhs, z = mf_precond_.cwiseProduct(r), p = z, ap(n);
+      double rz = r.dot(z);
+      const double bnorm = rhs.norm();
+      if (bnorm == 0.0) break;
+      int it = 0;
+      for (; it < settings_.max_cg_iterations; ++it) {
+        if (r.norm() <= settings_.cg_tolerance * bnorm) break;
+        apply_matrix_free(p, ap);
+        const double alpha = rz / p.dot(ap);
+        x += alpha * p;
+        r -= alpha * ap;
+        z = mf_precond_.cwiseProduct(r);
+        const double rz_new = r.dot(z);
+        p = z + (rz_new / rz) * p;
+        rz = rz_new;
+      }
+      linear_iterations_ += it;
+      if (it == settings_.max_cg_iterations) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+      break;
+    }
+    case LinearSolverKind::direct: {
+      if (!pattern_analysed_) {
+        ldlt_.analyzePattern(tangent_);
+        pattern_analysed_ = true;
+      }
+      ldlt_.factorize(tangent_);
+      if (ldlt_.info() != Eigen::Success) throw Error("ThermalSolver: LDLT factorisation failed", ErrorKind::physics);
+      x = ldlt_.solve(rhs);
+      break;
+    }
+    case LinearSolverKind::cg_diagonal: {
+      Eigen::ConjugateGradient<SpMatCol, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> cg;
+      cg.setTolerance(settings_.cg_tolerance);
+      cg.setMaxIterations(10000);
+      cg.compute(tangent_);
+      x = cg.solve(rhs);
+      if (cg.info() != Eigen::Success) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+      break;
+    }
+    case LinearSolverKind::cg_incomplete_cholesky: {
+      Eigen::ConjugateGradient<SpMatCol, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
+      cg.setTolerance(settings_.cg_tolerance);
+      cg.setMaxIterations(10000);
+      cg.compute(tangent_);
+      x = cg.solve(rhs);
+      if (cg.info() != Eigen::Success) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+      break;
+    }
+  }
+  solve_seconds_ += seconds_since(t0);
+}
+
+StepReport ThermalSolver::step(double dt, std::span<const double> power, std::span<const double> flux) {
+  require(dt > 0.0, "ThermalSolver::step: dt must be positive");
+  require(power.empty() || power.size() == d_.points.size(), "ThermalSolver::step: one power per material point");
+  require(flux.empty() || (has_surface_ && flux.size() == surface_.points.size()),
+          "ThermalSolver::step: one flux per surface point (and a surface set)");
+  assembly_seconds_ = solve_seconds_ = 0.0;
+  if (operators_dirty_) build_operators();
+  auto& theta = d_.nodes.temperature;
+  auto& theta_p = d_.points.temperature;
+  for (std::size_t a = 0; a < theta.size(); ++a)
+    if (d_.nodes.fixed[a]) theta[a] = fixed_value_[a];
+  update_points(theta, theta_p);
+  const double s_old = stored_energy();
+  if (time_ == 0.0 && ledger_.stored == 0.0 && ledger_.absorbed == 0.0) ledger_.initial_stored = s_old;
+  // Energies of step n.
+  if (settings_.capacity == CapacityModel::consistent) {
+    old_energy_.resize(d_.points.size());
+    for (std::size_t p = 0; p < d_.points.size(); ++p) old_energy_[p] = d_.points.mass[p] * material_.enthalpy(theta_p[p]);
+  } else {
+    old_energy_.resize(d_.nodes.size());
+    for (std::size_t a = 0; a < d_.nodes.size(); ++a) old_energy_[a] = lumped_mass_[a] * material_.enthalpy(theta[a]);
+  }
+  std::vector<double> k_p;
+  if (settings_.scheme == TimeScheme::crank_nicolson && !old_conduction_valid_) {
+    conduction(theta, theta_p, old_conduction_, k_p);
+    old_conduction_valid_ = true;
+  }
+  std::vector<double> r(d_.nodes.size()), r_trial(d_.nodes.size()), theta_trial, theta_p_trial, k_trial;
+  double rnorm = residual(theta, theta_p, dt, power, flux, r, k_p);
+  // Energy scale of the step's residual test: the power put in (W).
+  double power_scale = 0.0;
+  for (double p : power) power_scale += std::fabs(p);
+  for (std::size_t s = 0; s < flux.size(); ++s) power_scale += std::fabs(flux[s] * surface_.areas[s]);
+  StepReport rep;
+  Eigen::VectorXd rhs(static_cast<Eigen::Index>(free_.size())), dx;
+  linear_iterations_ = 0;
+  for (int it = 0; it < settings_.max_newton_iterations; ++it) {
+    if (settings_.linear_solver == LinearSolverKind::matrix_free)
+      prepare_matrix_free(theta, theta_p, k_p, dt);
+    else
+      assemble_tangent(theta, theta_p, k_p, dt);
+    for (std::size_t f = 0; f < free_.size(); ++f) rhs[static_cast<Eigen::Index>(f)] = -r[free_[f]];
+    solve(rhs, dx);
+    double step_len = 1.0, new_norm = 0.0;
+    for (int cut = 0; cut < 12; ++cut) {
+      theta_trial = theta;
+      for (std::size_t f = 0; f < free_.size(); ++f) theta_trial[free_[f]] += step_len * dx[static_cast<Eigen::Index>(f)];
+      new_norm = residual(theta_trial, theta_p_trial, dt, power, flux, r_trial, k_trial);
+      if (new_norm <= rnorm || !std::isfinite(rnorm)) break;
+      step_len *= 0.5;
+    }
+    const double change = step_len * (dx.size() ? dx.cwiseAbs().maxCoeff() : 0.0);
+    theta.swap(theta_trial);
+    theta_p.swap(theta_p_trial);
+    r.swap(r_trial);
+    k_p.swap(k_trial);
+    const double prev = rnorm;
+    rnorm = new_norm;
+    rep.newton_iterations = it + 1;
+    rep.max_temperature_change = change;
+    // Converged: the correction was small, or (full step) the next correction, estimated from the
+    // residual reduction, would be.
+    const double predicted = prev > 0.0 ? change * rnorm / prev : 0.0;
+    if (change <= settings_.temperature_tolerance || (step_len == 1.0 && predicted <= settings_.temperature_tolerance) ||
+        rnorm <= settings_.residual_tolerance * power_scale || rnorm == 0.0) {
+      rep.converged = true;
+      break;
+    }
+  }
+  rep.residual = rnorm;
+  rep.linear_iterations = linear_iterations_;
+  if (!rep.converged)
+    throw Error(fmt::format("ThermalSolver: Newton did not converge in {} iterations at t = {:g} s (max |ΔΘ| = {:g} K)",
+                            settings_.max_newton_iterations, time_, rep.max_temperature_change),
+                ErrorKind::physics);
+  // Ledger.
+  double p_sum = 0.0, q_sum = 0.0, d_sum = 0.0;
+  for (double p : power) p_sum += p;
+  for (std::size_t s = 0; s < flux.size(); ++s) q_sum += flux[s] * surface_.areas[s];
+  for (std::size_t a = 0; a < d_.nodes.size(); ++a)
+    if (d_.nodes.fixed[a]) d_sum += r[a];
+  ledger_.absorbed += p_sum * dt;
+  ledger_.neumann += q_sum * dt;
+  ledger_.dirichlet += d_sum * dt;
+  ledger_.stored = stored_energy() - ledger_.initial_stored;
+  if (settings_.scheme == TimeScheme::crank_nicolson) conduction(theta, theta_p, old_conduction_, k_p);
+  time_ += dt;
+  return rep;
+}
+
+}  // namespace slmsim::otm

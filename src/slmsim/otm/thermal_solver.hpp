@@ -1,0 +1,166 @@
+#pragma once
+// Implicit OTM thermal solver (thesis §4.1, eq. 51–53 without the mechanical coupling term;
+// physics.md §5.3). Unknowns: nodal temperatures Θ_a; Θ_p = Σ_a N_a(x_p) Θ_a at the material
+// points, which are the quadrature points. Residual of node a over a step Δt (θ-method):
+//
+//   R_a = [E_a(Θ^{n+1}) − E_a(Θ^n)]/Δt + θ c_a(Θ^{n+1}) + (1 − θ) c_a(Θ^n) − f_a − g_a
+//   E_a = Σ_p N_a(x_p) m_p H(Θ_p)            (consistent capacity: enthalpy at the points), or
+//   E_a = M_a H(Θ_a), M_a = Σ_p N_a(x_p) m_p  (lumped capacity)
+//   c_a = Σ_p V_p k(Θ_p) ∇N_a(x_p)·∇Θ_p       (conduction, eq. 51/52)
+//   f_a = Σ_p N_a(x_p) P_p                    (volume heat source: P_p = r_p V_p in W, eq. 57)
+//   g_a = Σ_s N_a(x_s) q_s A_s                (Neumann flux q_s into the body, W/m², at surface
+//                                              quadrature points with areas A_s)
+// Lumped capacity is the default: with one material point per cell (the usual OTM quadrature)
+// the consistent capacity Nᵀ diag(m c) N and the conduction matrix share zero-energy modes and the
+// tangent is singular; the lumped M_a > 0 keeps it positive definite. The consistent variant needs
+// GeneratorSettings::points_per_edge ≥ 2.
+// θ = 1: backward Euler; θ = ½: Crank–Nicolson. P_p and q_s are the averages over the step
+// (energy / Δt), so a heat source given as an energy per step enters exactly. H(Θ) is the
+// material's exact enthalpy with latent heats (material::ApparentHeatCapacity); Newton on Θ uses
+// c_app = dH/dΘ in the capacity tangent and k(Θ_p) frozen at the iterate in the conduction
+// tangent (the dk/dΘ term is left out to keep the matrix symmetric; the residual is exact, so the
+// converged solution is not affected). A backtracking line search on |R| guards the jumps of
+// c_app at the latent windows. Dirichlet nodes are eliminated.
+//
+// Energy: since Σ_a N_a = 1 and Σ_a ∇N_a = 0, Σ_a R_a = ΔS/Δt − P − Q_N − Q_D with the stored
+// energy S = Σ_p m_p H(Θ_p) (consistent) or Σ_a M_a H(Θ_a) (lumped); the free residuals vanish
+// at convergence, and the Dirichlet reactions are the boundary heat flow Q_D. The ledger
+// S − S_0 = absorbed + Neumann + Dirichlet holds to the Newton tolerance.
+//
+// Linear solver: SimplicialLDLT (the pattern is analysed once) or ConjugateGradient with a
+// diagonal or incomplete-Cholesky preconditioner (docs/otm.md has the measurements).
+// Determinism: assembly is serial in point order (Eigen products), residuals are summed per
+// node in point order; results do not depend on the thread count.
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include <Eigen/Sparse>
+
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/lme.hpp"
+
+namespace slmsim::otm {
+
+enum class TimeScheme { backward_euler, crank_nicolson };
+enum class CapacityModel { consistent, lumped };
+/// matrix_free: Jacobi-preconditioned CG applying Nᵀ D_c N + θ Gᵀ D_k G (or the lumped diagonal)
+/// without assembling; the others assemble the tangent (Eigen products) first.
+enum class LinearSolverKind { matrix_free, direct, cg_diagonal, cg_incomplete_cholesky };
+
+struct ThermalSettings {
+  TimeScheme scheme = TimeScheme::backward_euler;
+  CapacityModel capacity = CapacityModel::lumped;
+  LinearSolverKind linear_solver = LinearSolverKind::matrix_free;
+  double temperature_tolerance = 1e-9;  // K: Newton stops when max |ΔΘ| falls below
+  double residual_tolerance = 1e-11;    // or when max |R| ≤ this × Σ|P_p| + Σ|q_s A_s| (W): the energy
+                                        // error per step is then below this fraction of the input
+  int max_newton_iterations = 40;
+  double cg_tolerance = 1e-12;          // relative residual of the CG solves
+  int max_cg_iterations = 20000;
+};
+
+/// Cumulative energies (J) since the start.
+struct ThermalLedger {
+  double initial_stored = 0.0;  // S_0
+  double stored = 0.0;          // S − S_0
+  double absorbed = 0.0;        // Σ P_p Δt (volume sources)
+  double neumann = 0.0;         // Σ q_s A_s Δt (into the body)
+  double dirichlet = 0.0;       // heat that entered through Dirichlet nodes (negative: outflow)
+  double imbalance() const { return stored - (absorbed + neumann + dirichlet); }
+};
+
+struct StepReport {
+  int newton_iterations = 0;
+  int linear_iterations = 0;  // CG iterations over the step
+  double max_temperature_change = 0.0;
+  double residual = 0.0;  // max |R| over free nodes at the end (W)
+  bool converged = false;
+};
+
+/// Surface quadrature for Neumann fluxes: points (inside the nodes' hull) and areas (m²).
+struct SurfaceQuadrature {
+  std::vector<Vec3> points;
+  std::vector<Vec3> normals;  // outward unit normals (for output / later reflection)
+  std::vector<double> areas;
+};
+/// Equal-area quadrature on a sphere (Fibonacci points; Σ A_s = 4πR² exactly to rounding).
+SurfaceQuadrature sphere_surface_quadrature(const Vec3& centre, double radius, std::size_t count);
+
+class ThermalSolver {
+ public:
+  /// `d` and `shape` must outlive the solver (d.nodes.temperature is the state it updates).
+  ThermalSolver(Discretisation& d, const ShapeFunctions& shape, const material::Material& material,
+                ThermalSettings settings);
+
+  /// Prescribes Θ at node a (kept for all later steps).
+  void fix_node(std::size_t a, double temperature);
+  /// Attaches the surface quadrature used for Neumann fluxes (builds its LME data).
+  void set_surface(SurfaceQuadrature surface, const LmeParameters& lme);
+  const SurfaceQuadrature& surface() const { return surface_; }
+
+  /// One step of length dt. point_power: P_p (W) per material point (empty: none);
+  /// surface_flux: q_s (W/m², into the body) per surface point (empty: none).
+  StepReport step(double dt, std::span<const double> point_power, std::span<const double> surface_flux = {});
+
+  const ThermalLedger& ledger() const { return ledger_; }
+  double time() const { return time_; }
+  const ThermalSettings& settings() const { return settings_; }
+  /// Stored energy S (J) of the current state.
+  double stored_energy() const;
+  /// Θ_p at the material points (also written to d.points.temperature after each step).
+  const std::vector<double>& point_temperatures() const { return d_.points.temperature; }
+  std::size_t free_count() const { return free_.size(); }
+  double last_assembly_seconds() const { return assembly_seconds_; }
+  double last_solve_seconds() const { return solve_seconds_; }
+
+ private:
+  using SpMat = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  using SpMatCol = Eigen::SparseMatrix<double>;
+  void build_operators();
+  void update_points(const std::vector<double>& theta, std::vector<double>& theta_p) const;
+  /// c_a(Θ) for all nodes; also returns k_p.
+  void conduction(const std::vector<double>& theta, const std::vector<double>& theta_p, std::vector<double>& c,
+                  std::vector<double>& k_p) const;
+  /// Residual at all nodes; returns max |R| over the free ones.
+  double residual(const std::vector<double>& theta, std::vector<double>& theta_p, double dt, std::span<const double> power,
+                  std::span<const double> flux, std::vector<double>& r, std::vector<double>& k_p) const;
+  void assemble_tangent(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                        const std::vector<double>& k_p, double dt);
+  void solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x);
+  void prepare_matrix_free(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                           const std::vector<double>& k_p, double dt);
+  void apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  Eigen::VectorXd mf_wk_, mf_wc_, mf_diag_cap_, mf_precond_;
+  mutable Eigen::VectorXd mf_tmp3_, mf_tmp1_;
+  int linear_iterations_ = 0;
+
+  Discretisation& d_;
+  const ShapeFunctions& sf_;
+  const material::Material& material_;
+  ThermalSettings settings_;
+  std::vector<double> fixed_value_;
+  std::vector<std::ptrdiff_t> free_index_;  // node -> free index, −1 for Dirichlet
+  std::vector<std::size_t> free_;
+  std::vector<double> lumped_mass_;         // M_a
+  SurfaceQuadrature surface_;
+  ShapeFunctions surface_sf_;
+  bool has_surface_ = false;
+  // Operators on the free nodes: N_f (points × free), G_f (3 points × free) and transposes.
+  SpMatCol n_free_, g_free_;  // column-major: Eigen runs these products serially (no thread spin on small systems)
+  SpMatCol n_free_t_, g_free_t_;
+  SpMatCol tangent_;
+  bool pattern_analysed_ = false;
+  Eigen::SimplicialLDLT<SpMatCol> ldlt_;
+  // State of step n.
+  std::vector<double> old_energy_;      // per point m_p H(Θ_p^n) (consistent) or per node M_a H(Θ_a^n)
+  std::vector<double> old_conduction_;  // c_a(Θ^n) for Crank–Nicolson
+  bool old_conduction_valid_ = false;
+  bool operators_dirty_ = true;
+  ThermalLedger ledger_;
+  double time_ = 0.0;
+  double assembly_seconds_ = 0.0, solve_seconds_ = 0.0;
+};
+
+}  // namespace slmsim::otm
