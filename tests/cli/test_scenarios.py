@@ -58,7 +58,8 @@ class ScenarioFiles(unittest.TestCase):
     def test_thesis_bed_drop_is_stable(self):
         out = work_path("bed_thesis")
         proc = run(["-q", "run", scenario("powder_bed_thesis.toml"), "--out", out, "--set", "time.end=3e-3",
-                    "--set", "settle.enabled=false", "--set", "output.interval=1e-3"], timeout=600)
+                    "--set", "settle.enabled=false", "--set", "settle.presettle_youngs_modulus_scale=0",
+                    "--set", "output.interval=1e-3"], timeout=600)
         self.assertEqual(proc.returncode, 0, describe(proc))
         s = summary(out)
         self.assertEqual(s["result"]["steps"], 300000)

@@ -67,6 +67,8 @@ void System::refresh_pair_constants() {
 
 void System::serialize(BinaryWriter& w) const {
   particles_.serialize(w);
+  w.put(dt_);
+  w.put(wall_compliance_);
   w.put(time_);
   w.put<std::int64_t>(steps_);
   w.put<std::uint8_t>(list_.built_for(particles_.size()) ? 1 : 0);
@@ -76,6 +78,9 @@ void System::serialize(BinaryWriter& w) const {
 
 void System::restore(BinaryReader& r) {
   particles_ = Particles::deserialize(r);
+  dt_ = r.get<double>();
+  wall_compliance_ = r.get<double>();
+  require(dt_ > 0.0 && wall_compliance_ >= 0.0, "checkpoint: invalid time step or wall stiffness");
   time_ = r.get<double>();
   steps_ = r.get<std::int64_t>();
   const bool built = r.get<std::uint8_t>() != 0;

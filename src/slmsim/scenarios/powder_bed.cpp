@@ -28,14 +28,14 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   const auto wall_start = std::chrono::steady_clock::now();
 
   // 1. Particles and walls.
-  const bool presettle = pb.presettle_scale > 0 && !opt.resume;
   io::PowderBedSettings stage = pb;
-  if (pb.presettle_scale > 0) {  // the system starts soft; a resumed run restores its own state
+  const bool use_presettle = pb.presettle_scale > 0 && pb.settle;  // the soft stage ends by the settle criterion
+  if (use_presettle) {  // the system starts soft; a resumed run restores its own state
     stage.youngs_modulus_scale *= pb.presettle_scale;
     stage.dt = pb.presettle_dt;
   }
   dem::System system = build_dem_system(stage, sc.seed);
-  bool soft_stage = pb.presettle_scale > 0;
+  bool soft_stage = use_presettle;
   double soft_stage_end = 0.0;
   double ramp_start = -1.0;  // ≥ 0 while the stiffness ramp runs
   int ramp_steps_done = 0;
@@ -93,7 +93,6 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   }
 
   // 3. Loop.
-  (void)presettle;
   // Output and checks by simulated time (the step can change between the two stages).
   const auto every = [](double t_prev, double t, double interval) {
     return interval > 0 && std::floor(t / interval + 1e-9) > std::floor(t_prev / interval + 1e-9);
