@@ -1,7 +1,10 @@
 # slmsim: the two commands of the README.
 #   make run   install dependencies (Debian packages), build, run the default scenario
 #   make test  install dependencies, build, run the whole test suite
-# Other targets: deps, build, bench, asan, clean.
+# Other targets: deps, build, bench, asan, asan-test, fuzz, lint, clean.
+#   make asan-test  ASan + UBSan build, unit and verification tests (what .ci/run runs after make test)
+#   make fuzz       libFuzzer targets (clang-14), FUZZ_SECONDS (default 60) each; see fuzz/run.sh
+#   make lint       clang-tidy and cppcheck on src/ and app/ (tools/lint.sh)
 
 JOBS    ?= $(shell nproc)
 PRESET  ?= release
@@ -12,17 +15,34 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEB_PACKAGES := build-essential cmake git pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev \
   libspdlog-dev libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libnanoflann-dev \
   python3 python3-numpy python3-matplotlib python3-meshio
+# Only for `make fuzz` and `make lint`.
+FUZZ_PACKAGES := clang-14 libfuzzer-14-dev libclang-rt-14-dev libomp-14-dev
+LINT_PACKAGES := clang-tidy-14 cppcheck
+FUZZ_SECONDS ?= 60
+# Tests left out of the sanitizer run: none take long under ASan at the reduced sizes; extend with
+# a ctest regex (e.g. ASAN_EXCLUDE='Verification\.Slow') when one does.
+ASAN_EXCLUDE ?=
 
-.PHONY: all deps build run test bench asan clean
+.PHONY: all deps fuzz-deps lint-deps build run test bench asan asan-test fuzz lint clean
 
 all: build
 
 # Installs only what is missing, so a second call costs a second.
-deps:
-	@missing=""; for p in $(DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+define install_missing
+	@missing=""; for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then echo "installing:$$missing"; \
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
 	else echo "dependencies present"; fi
+endef
+
+deps:
+	$(call install_missing,$(DEB_PACKAGES))
+
+fuzz-deps: deps
+	$(call install_missing,$(FUZZ_PACKAGES))
+
+lint-deps: deps
+	$(call install_missing,$(LINT_PACKAGES))
 
 build: deps
 	cmake --preset $(PRESET) >/dev/null
@@ -41,6 +61,21 @@ asan: deps
 	cmake --preset asan >/dev/null
 	cmake --build build/asan -j $(JOBS)
 	ctest --test-dir build/asan -j $(JOBS) --output-on-failure -L unit
+
+# The sanitizer part of CI: only the test executables are built; label `unit` covers the unit and
+# the verification tests (reduced sizes). Any ASan or UBSan report fails the test.
+asan-test: deps
+	cmake --preset asan >/dev/null
+	cmake --build build/asan -j $(JOBS) --target slmsim_unit_tests slmsim_verification_tests
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --test-dir build/asan -j $(JOBS) --output-on-failure -L unit $(if $(ASAN_EXCLUDE),-E '$(ASAN_EXCLUDE)')
+
+fuzz: fuzz-deps
+	FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_JOBS=$(JOBS) fuzz/run.sh
+
+lint: lint-deps
+	cmake --preset release >/dev/null
+	tools/lint.sh
 
 clean:
 	rm -rf build out

@@ -36,14 +36,6 @@ std::string join_args(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // OpenMP threads that spin at barriers lose badly when another process shares the cores
-  // (measured: the thesis laser example took 3.8 s instead of 0.41 s with 2 threads on a busy
-  // 2-core machine). libgomp reads its settings before main, so unless the user chose a policy,
-  // re-execute once with OMP_WAIT_POLICY=PASSIVE.
-  if (std::getenv("OMP_WAIT_POLICY") == nullptr && std::getenv("GOMP_SPINCOUNT") == nullptr) {
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
-    execv("/proc/self/exe", argv);  // on failure, go on with the default policy
-  }
   spdlog::set_default_logger(spdlog::stderr_color_mt("slmsim"));
   spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
 

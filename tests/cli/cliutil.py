@@ -73,9 +73,10 @@ def work_path(*parts):
 def run(args, cwd=None, env_extra=None, timeout=COMMAND_TIMEOUT_S):
     """Runs slmsim with `args` (a list); returns the CompletedProcess (text mode)."""
     env = dict(os.environ)
-    # Two threads on a shared, loaded machine: let idle OpenMP threads sleep instead of
-    # spinning (changes only the speed, never the results).
-    env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    # CTest runs two test files at once on two cores: one OpenMP thread per run unless a test asks
+    # for more with --threads (changes only the speed, never the results). Passive waiting would
+    # make the many short DEM steps 12x slower (a futex call per barrier).
+    env.setdefault("OMP_NUM_THREADS", "1")
     if env_extra:
         env.update(env_extra)
     return subprocess.run([SLMSIM] + [str(a) for a in args], cwd=cwd or WORK, env=env, capture_output=True,

@@ -12,8 +12,8 @@ enum class ErrorKind { input, physics };
 
 class Error : public std::runtime_error {
  public:
-  explicit Error(std::string message, ErrorKind kind = ErrorKind::input)
-      : std::runtime_error(std::move(message)), kind_(kind) {}
+  explicit Error(const std::string& message, ErrorKind kind = ErrorKind::input)
+      : std::runtime_error(message), kind_(kind) {}
   ErrorKind kind() const { return kind_; }
   int exit_status() const { return kind_ == ErrorKind::input ? 2 : 3; }
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -13,7 +13,7 @@
 namespace slmsim::io {
 
 namespace {
-const char* kHeader = "id,x,y,z,radius,wall,material,temperature";
+constexpr std::string_view kHeader = "id,x,y,z,radius,wall,material,temperature";
 }
 
 std::string format_particle_file(const std::vector<ParticleRecord>& records) {
@@ -25,14 +25,18 @@ std::string format_particle_file(const std::vector<ParticleRecord>& records) {
 }
 
 std::vector<ParticleRecord> parse_particle_file(const std::string& text, const std::string& file) {
+  if (text.size() > kMaxParticleFileBytes)
+    throw Error(fmt::format("{}: particle file larger than {} MiB", file, kMaxParticleFileBytes >> 20));
   std::vector<ParticleRecord> out;
-  std::istringstream in(text);
-  std::string line;
   std::size_t lineno = 0;
   bool header = false;
-  while (std::getline(in, line)) {
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t nl = text.find('\n', pos);
+    std::string_view line(text.data() + pos, (nl == std::string::npos ? text.size() : nl) - pos);
+    pos = nl == std::string::npos ? text.size() : nl + 1;
     ++lineno;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line.empty() || line[0] == '#') continue;
     if (!header) {
       if (line != kHeader)
@@ -40,6 +44,8 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
       header = true;
       continue;
     }
+    if (out.size() >= kMaxParticleRecords)
+      throw Error(fmt::format("{}:{}: more than {} particles", file, lineno, kMaxParticleRecords));
     double v[8];
     const char* p = line.data();
     const char* end = line.data() + line.size();
@@ -54,6 +60,9 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
       }
     }
     if (p != end) throw Error(fmt::format("{}:{}: trailing characters after 8 columns", file, lineno));
+    // The id is converted to an integer (a 32-bit one in the DEM): it must be one.
+    if (!(v[0] >= 0 && v[0] <= 2147483647.0 && v[0] == std::floor(v[0])))
+      throw Error(fmt::format("{}:{}: id must be an integer in [0, 2147483647]", file, lineno));
     if (!(v[4] > 0)) throw Error(fmt::format("{}:{}: radius must be positive", file, lineno));
     if (!(v[5] == 0 || v[5] == 1)) throw Error(fmt::format("{}:{}: wall must be 0 or 1", file, lineno));
     if (!(v[7] > 0)) throw Error(fmt::format("{}:{}: temperature must be positive (K)", file, lineno));
@@ -69,11 +78,17 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
 std::vector<ParticleRecord> read_particle_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw Error(fmt::format("{}: no such particle file", path));
+  // Refuse an oversized file before reading it into memory.
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(fmt::format("{}: cannot read the size of the particle file: {}", path, ec.message()));
+  if (size > kMaxParticleFileBytes)
+    throw Error(fmt::format("{}: particle file larger than {} MiB ({} bytes)", path, kMaxParticleFileBytes >> 20, size));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: cannot open the particle file", path));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_particle_file(ss.str(), path);
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  return parse_particle_file(text, path);
 }
 
 }  // namespace slmsim::io

@@ -2,6 +2,7 @@
 // Particle files: the final state of a bed as CSV (id,x,y,z,radius,wall,material,temperature),
 // written by every DEM run as particles.csv and loadable by later scenarios.
 // The reader is strict: file and line number on any malformed row.
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -18,6 +19,10 @@ struct ParticleRecord {
   std::int32_t material = 0;
   double temperature = 300.0;
 };
+
+/// Limits of the reader, checked before the memory is taken: file size and number of rows.
+inline constexpr std::size_t kMaxParticleFileBytes = std::size_t{256} << 20;
+inline constexpr std::size_t kMaxParticleRecords = 2'000'000;
 
 std::string format_particle_file(const std::vector<ParticleRecord>& records);
 std::vector<ParticleRecord> parse_particle_file(const std::string& text, const std::string& file);

@@ -213,15 +213,15 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.settle_hold_time = s.non_negative("hold_time", 1e-3, "s");
     pb.settle_check_interval = s.positive("check_interval", 1e-4, "s");
     pb.presettle_scale = s.non_negative("presettle_youngs_modulus_scale", 0.0, "(factor on E for a first, soft settling stage; 0: off)");
-    if (pb.presettle_scale > 0) {
-      if (pb.presettle_scale >= 1) s.fail("presettle_youngs_modulus_scale", "accepted: 0 (off) or a factor in (0, 1)");
-      const double limit = stable_time_step(pb.material, pb.youngs_modulus_scale * pb.presettle_scale, r_min_all,
-                                            pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
-      pb.presettle_dt = s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
-      if (pb.presettle_dt > limit && !pb.allow_unstable_dt)
-        s.fail("presettle_dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the soft stage", pb.presettle_dt, limit));
-      pb.presettle_ramp_time = s.positive("presettle_ramp_time", 2e-3, "s (geometric ramp of E to the real value)");
-    }
+    if (pb.presettle_scale >= 1) s.fail("presettle_youngs_modulus_scale", "accepted: 0 (off) or a factor in (0, 1)");
+    // Read (and validate) the soft-stage keys even when the stage is off, so a file can switch it with --set.
+    const double soft_scale = pb.presettle_scale > 0 ? pb.presettle_scale : 1e-3;
+    const double limit = stable_time_step(pb.material, pb.youngs_modulus_scale * soft_scale, r_min_all,
+                                          pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
+    pb.presettle_dt = s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
+    if (pb.presettle_scale > 0 && pb.presettle_dt > limit && !pb.allow_unstable_dt)
+      s.fail("presettle_dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the soft stage", pb.presettle_dt, limit));
+    pb.presettle_ramp_time = s.positive("presettle_ramp_time", 2e-3, "s (geometric ramp of E to the real value)");
     s.finish();
   }
   {

@@ -122,14 +122,14 @@ std::string TomlReader::file_path(const std::string& key) {
   if (f.is_relative() && !file_.empty() && file_.front() != '<') f = std::filesystem::path(file_).parent_path() / f;
   std::error_code ec;
   const auto absolute = std::filesystem::absolute(f, ec);
-  const std::string out = (ec ? f : absolute).lexically_normal().string();
+  std::string out = (ec ? f : absolute).lexically_normal().string();
   if (resolved_) resolved_->insert_or_assign(key, out);
   return out;
 }
 
 std::string TomlReader::choice(const std::string& key, const std::string& fallback,
                                const std::vector<std::string>& accepted) {
-  const std::string v = string(key, fallback);
+  std::string v = string(key, fallback);
   if (std::find(accepted.begin(), accepted.end(), v) == accepted.end())
     fail(key, fmt::format("'{}' is not accepted; accepted: {}", v, fmt::join(accepted, ", ")));
   return v;

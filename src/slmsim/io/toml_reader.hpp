@@ -53,7 +53,7 @@ class TomlReader {
 };
 
 /// Reads the keys of a [contact] table (shared by the DEM scenario kinds).
-void read_contact(TomlReader& table, dem::ContactParameters& contact);
+void read_contact(TomlReader& c, dem::ContactParameters& cp);
 
 /// Parses a TOML file; throws slmsim::Error "FILE:LINE:COL: ..." on malformed input.
 toml::table parse_toml_file(const std::string& path);

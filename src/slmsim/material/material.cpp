@@ -150,7 +150,8 @@ Material steel_316l() {
   Material m;
   m.name = "316L";
   std::vector<double> t, rho, cp, k;
-  for (double T = 300.0; T <= 1675.0 + 1e-9; T += 125.0) {
+  for (int i = 0; i <= 11; ++i) {  // 300 K to 1675 K in steps of 125 K
+    const double T = 300.0 + 125.0 * i;
     t.push_back(T);
     rho.push_back(8084.2 - 0.42086 * T - 3.8942e-5 * T * T);
     cp.push_back(459.29 + 0.1329 * T);

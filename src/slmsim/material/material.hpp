@@ -22,12 +22,12 @@ class ApparentHeatCapacity {
  public:
   ApparentHeatCapacity() = default;
   /// latent windows: centres, widths and latent heats (J/kg); windows must not overlap.
-  ApparentHeatCapacity(const Table& specific_heat, const std::vector<double>& centres,
+  ApparentHeatCapacity(const Table& cp, const std::vector<double>& centres,
                        const std::vector<double>& widths, const std::vector<double>& latent_heats);
 
   double operator()(double temperature) const;           // J/(kg K)
   double enthalpy(double temperature) const;             // J/kg, H(0 K) = 0
-  double temperature(double enthalpy) const;             // inverse of enthalpy()
+  double temperature(double h) const;                    // inverse of enthalpy(): Θ(h), h in J/kg
 
  private:
   struct Segment {
