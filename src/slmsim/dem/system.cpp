@@ -172,6 +172,8 @@ void System::force_loops(ForceStatistics& stats) {
     std::int32_t* list = contact_buffer_.data() + begin;
     double* pack = pack_.data() + begin;
     const auto field = [&](int f) { return pack + static_cast<std::size_t>(f) * stride; };
+    double* fields[P::input_count];
+    for (int f = 0; f < P::input_count; ++f) fields[f] = field(f);
     std::size_t count = 0;
     for (std::size_t k = begin; k < end; ++k) {
       const ContactModel::PairConstants& pc = pair_constants_[k];
@@ -181,10 +183,25 @@ void System::force_loops(ForceStatistics& stats) {
       const Vec3 dv = p.velocity[i] - p.velocity[j];
       const Vec3& wi = p.angular_velocity[i];
       const Vec3& wj = p.angular_velocity[j];
-      const double values[P::input_count] = {d.x, d.y, d.z, dv.x, dv.y, dv.z, wi.x, wi.y, wi.z, wj.x, wj.y, wj.z,
-                                             pc.radius_sum, pc.reff, pc.eeff, pc.meff, pc.radius_sq_diff,
-                                             pc.inv_min_radius};
-      for (int f = 0; f < P::input_count; ++f) field(f)[count] = values[f];
+      double* const* F = fields;
+      F[P::dx][count] = d.x;
+      F[P::dy][count] = d.y;
+      F[P::dz][count] = d.z;
+      F[P::vx][count] = dv.x;
+      F[P::vy][count] = dv.y;
+      F[P::vz][count] = dv.z;
+      F[P::wix][count] = wi.x;
+      F[P::wiy][count] = wi.y;
+      F[P::wiz][count] = wi.z;
+      F[P::wjx][count] = wj.x;
+      F[P::wjy][count] = wj.y;
+      F[P::wjz][count] = wj.z;
+      F[P::radius_sum][count] = pc.radius_sum;
+      F[P::reff][count] = pc.reff;
+      F[P::eeff][count] = pc.eeff;
+      F[P::meff][count] = pc.meff;
+      F[P::radius_sq_diff][count] = pc.radius_sq_diff;
+      F[P::inv_min_radius][count] = pc.inv_min_radius;
       list[count++] = static_cast<std::int32_t>(k);
     }
     if (count > 0) max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, stride, count, coefficients_));
