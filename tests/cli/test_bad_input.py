@@ -221,6 +221,9 @@ class ParticleFileAndStaleOutputs(BadInputBase):
         proc = run(["-q", "run", fname, "--out", out, "--set", "time.dt=1e-5", "--set", "time.allow_unstable_dt=true"])
         self.assertEqual(proc.returncode, 3, "expected exit status 3 (physics guard)" + describe(proc))
         self.assertIn("overlap", proc.stderr)
+        # The failing state is kept: a diagnostic frame and a checkpoint.
+        self.assertTrue(os.path.exists(os.path.join(out, "diagnostic.vtu")))
+        self.assertTrue(any(f.startswith("checkpoint_") for f in os.listdir(out)))
         self.assertFalse(os.path.exists(os.path.join(out, "summary.json")),
                          "a stale summary.json from the earlier run survived a run stopped by a physics guard")
 

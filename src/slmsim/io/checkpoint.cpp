@@ -92,7 +92,8 @@ std::vector<fs::path> list_checkpoints(const fs::path& dir) {
   }
   std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   std::vector<fs::path> out;
-  for (auto& f : found) out.push_back(f.second);
+  out.reserve(found.size());
+  for (auto& f : found) out.push_back(std::move(f.second));
   return out;
 }
 

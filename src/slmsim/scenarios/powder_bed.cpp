@@ -109,7 +109,17 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     system.step();
     const long long s = system.step_count();
     const double t = system.time();
-    check_dem_state(system);
+    try {
+      check_dem_state(system);
+    } catch (const Error&) {
+      // Physics guard: keep the evidence. A final frame (diagnostic.vtu, not part of the series)
+      // and a checkpoint of the failing state are written before the run stops with status 3.
+      series.add_row(dem_series_row(system));
+      series.flush();
+      io::write_file_atomic(opt.out_dir / "diagnostic.vtu", io::vtu_points(p.position, particle_fields(p)));
+      io::write_checkpoint(opt.out_dir, s, checkpoint_payload());
+      throw;
+    }
     row_written = every(t_prev, t, sc.output.series_interval);
     if (row_written) series.add_row(dem_series_row(system));
     frame_written = every(t_prev, t, sc.output.interval);

@@ -105,6 +105,7 @@ bool run_plot_tool(const std::string& script_name, const std::filesystem::path& 
   const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   std::vector<std::string> args{python, script.string(), csv.string(), png.string(), "--title", title};
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
