@@ -113,8 +113,10 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
   // --- rays --------------------------------------------------------------------------------
   {
     auto r = root.table("rays");
-    a.rays_per_set = static_cast<std::size_t>(r.integer("count", 100000, 1, (std::int64_t{1} << 32) - 1));
+    a.rays_per_set = static_cast<std::size_t>(r.integer("count", 100000, 1, 100'000'000));
     a.sets = static_cast<std::size_t>(r.integer("sets", 1, 1, 1000000));
+    if (static_cast<double>(a.rays_per_set) * static_cast<double>(a.sets) > 1e10)
+      r.fail("sets", "rays.count × rays.sets exceeds 1e10 rays; accepted: at most 1e10 rays in a run");
     a.set_interval = r.positive("set_interval", 1e-6, "s (each ray set carries power × set_interval)");
     a.ray_seed = static_cast<std::uint64_t>(
         r.integer("seed", static_cast<std::int64_t>(sc.seed), 0, std::numeric_limits<std::int64_t>::max()));
@@ -162,6 +164,8 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
     a.depth_bin = d.positive("bin", 10e-6, "m");
     a.surface_cell = d.non_negative("surface_cell", 0.0, "m (0: the mean particle radius)");
     if (a.depth_bin > bed_box.size().z) d.fail("bin", fmt::format("larger than the bed height {:g} m", bed_box.size().z));
+    if (a.depth_bin < 1e-6 * bed_box.size().z)
+      d.fail("bin", fmt::format("smaller than 1e-6 of the bed height {:g} m (more than a million bins)", bed_box.size().z));
     d.finish();
   }
   // --- optional ray paths ------------------------------------------------------------------

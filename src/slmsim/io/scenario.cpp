@@ -108,6 +108,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     const std::string dist = p.choice("distribution", "uniform", {"uniform", "normal", "lognormal"});
     auto& r = pb.radii;
     r.r_min = p.positive("r_min", 60e-6, "m");
+    if (r.r_min < 1e-7) p.fail("r_min", fmt::format("{:g} m is below 0.1 µm; accepted: a powder radius of at least 1e-7 m", r.r_min));
     r.r_max = p.positive("r_max", 70e-6, "m");
     if (r.r_min > r.r_max)
       p.fail("r_min", fmt::format("r_min = {:g} m exceeds r_max = {:g} m; accepted: 0 < r_min ≤ r_max", r.r_min, r.r_max));
