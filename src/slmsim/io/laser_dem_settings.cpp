@@ -95,6 +95,18 @@ laser::RayTracerSettings read_rays(TomlReader& r, double pulse_duration, std::ui
   return s;
 }
 
+laser::BeerLambertParameters read_volumetric(TomlReader& v, double default_absorptivity,
+                                             double default_penetration_depth) {
+  laser::BeerLambertParameters b;
+  b.absorptivity = v.number("absorptivity", default_absorptivity, "α in [0, 1]");
+  if (b.absorptivity < 0 || b.absorptivity > 1) v.fail("absorptivity", "accepted: α in [0, 1]");
+  b.porosity = v.number("porosity", 0.45, "ε in (0, 1)");
+  if (!(b.porosity > 0 && b.porosity < 1)) v.fail("porosity", "accepted: ε in (0, 1)");
+  b.penetration_depth = v.positive("penetration_depth", default_penetration_depth, "m (D of eq. 7)");
+  b.volume_correction = v.boolean("volume_correction", true);
+  return b;
+}
+
 void read_laser_dem(TomlReader& root, Scenario& sc) {
   LaserDemSettings& ld = sc.laser_dem;
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
@@ -173,12 +185,7 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
   }
   {
     auto v = root.table("volumetric");
-    ld.volumetric.absorptivity = v.number("absorptivity", 0.36, "α in [0, 1]");
-    if (ld.volumetric.absorptivity < 0 || ld.volumetric.absorptivity > 1) v.fail("absorptivity", "accepted: α in [0, 1]");
-    ld.volumetric.porosity = v.number("porosity", 0.45, "ε in (0, 1)");
-    if (!(ld.volumetric.porosity > 0 && ld.volumetric.porosity < 1)) v.fail("porosity", "accepted: ε in (0, 1)");
-    ld.volumetric.penetration_depth = v.positive("penetration_depth", 200e-6, "m (D of eq. 7)");
-    ld.volumetric.volume_correction = v.boolean("volume_correction", true);
+    ld.volumetric = read_volumetric(v, 0.36, 200e-6);
     v.finish();
   }
   {

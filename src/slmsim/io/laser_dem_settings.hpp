@@ -48,5 +48,8 @@ void read_laser_dem(TomlReader& root, Scenario& scenario);
 laser::Beam read_beam(TomlReader& beam, const Vec3& default_focal_point, const std::string& scenario_file,
                       double* pulse_duration = nullptr);
 laser::RayTracerSettings read_rays(TomlReader& rays, double pulse_duration, std::uint64_t seed);
+/// [volumetric] table: Beer-Lambert parameters (eq. 5-10).
+laser::BeerLambertParameters read_volumetric(TomlReader& volumetric, double default_absorptivity,
+                                             double default_penetration_depth);
 
 }  // namespace slmsim::io

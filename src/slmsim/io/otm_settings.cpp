@@ -107,12 +107,7 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
   }
   {
     auto v = root.table("volumetric");
-    o.volumetric.absorptivity = v.number("absorptivity", 0.75, "α in [0, 1]");
-    if (o.volumetric.absorptivity < 0 || o.volumetric.absorptivity > 1) v.fail("absorptivity", "accepted: α in [0, 1]");
-    o.volumetric.porosity = v.number("porosity", 0.45, "ε in (0, 1)");
-    if (!(o.volumetric.porosity > 0 && o.volumetric.porosity < 1)) v.fail("porosity", "accepted: ε in (0, 1)");
-    o.volumetric.penetration_depth = v.positive("penetration_depth", 40e-6, "m (D of eq. 7)");
-    o.volumetric.volume_correction = v.boolean("volume_correction", true);
+    o.volumetric = read_volumetric(v, 0.75, 40e-6);
     v.finish();
   }
 }
