@@ -74,3 +74,56 @@ TEST(DampingLaws, TsujiAlphaAndThesisRestitutionFit) {
   EXPECT_NEAR(thesis_damping_restitution(0.1), 0.70735, 1e-5);
   EXPECT_NEAR(thesis_damping_restitution(0.7), 0.02345, 1e-5);
 }
+
+#include "slmsim/core/rng.hpp"
+#include "slmsim/dem/contact_kernel.hpp"
+
+TEST(ContactKernel, BatchedKernelIsBitIdenticalToScalarLaw) {
+  // The vectorised batch (dem::evaluate_contact_pack, used by System) and the scalar
+  // ContactModel::sphere_sphere must agree bit for bit, for every damping law and option.
+  using P = ContactPack;
+  for (int variant = 0; variant < 4; ++variant) {
+    ContactParameters cp;
+    cp.damping = variant == 1 ? DampingModel::tsuji : (variant == 2 ? DampingModel::none : DampingModel::thesis);
+    cp.clip_attractive = variant == 3;
+    cp.rotation_in_relative_velocity = variant != 2;
+    if (variant == 1) cp.tangential_damping = 2e-3;
+    const ContactModel model(cp);
+    const std::size_t n = 257;
+    std::vector<double> pack(static_cast<std::size_t>(P::field_count) * n);
+    std::vector<PairForce> expected(n);
+    RandomStream rng(42, RngPurpose::misc, static_cast<std::uint64_t>(variant));
+    for (std::size_t m = 0; m < n; ++m) {
+      const double ri = rng.uniform(60e-6, 70e-6), rj = rng.uniform(60e-6, 70e-6);
+      const Vec3 dir = normalized(Vec3{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+      const Vec3 xi{1e-4, 2e-4, 3e-4}, xj = xi - (ri + rj) * (1.0 - rng.uniform(1e-6, 1e-3)) * dir;
+      const Vec3 vi{rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)};
+      const Vec3 vj{rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)};
+      const Vec3 wi{rng.uniform(-1e3, 1e3), rng.uniform(-1e3, 1e3), rng.uniform(-1e3, 1e3)};
+      const Vec3 wj = m % 7 == 0 ? Vec3{} : Vec3{rng.uniform(-1e3, 1e3), 0.0, rng.uniform(-1e3, 1e3)};
+      const double inv_mi = 1.0 / (7874 * 4.19 * ri * ri * ri), inv_mj = 1.0 / (7874 * 4.19 * rj * rj * rj);
+      const double ci = 4.3e-12, cj = 4.3e-12;
+      ASSERT_TRUE(model.sphere_sphere(xi, xj, ri, rj, vi, vj, wi, wj, inv_mi, inv_mj, ci, cj, expected[m]));
+      const auto c = ContactModel::pair_constants(ri, rj, inv_mi, inv_mj, ci, cj);
+      const Vec3 d = xi - xj, dv = vi - vj;
+      const double in[P::input_count] = {d.x,  d.y,  d.z,  dv.x, dv.y, dv.z, wi.x, wi.y, wi.z,
+                                         wj.x, wj.y, wj.z, c.radius_sum, c.reff, c.eeff, c.meff,
+                                         c.radius_sq_diff, c.inv_min_radius};
+      for (int f = 0; f < P::input_count; ++f) pack[static_cast<std::size_t>(f) * n + m] = in[f];
+    }
+    evaluate_contact_pack(pack.data(), n, n, model.coefficients());
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto out = [&](int f) { return pack[static_cast<std::size_t>(f) * n + m]; };
+      const PairForce& e = expected[m];
+      EXPECT_EQ(out(P::fx), e.force.x) << variant << " " << m;
+      EXPECT_EQ(out(P::fy), e.force.y);
+      EXPECT_EQ(out(P::fz), e.force.z);
+      EXPECT_EQ(out(P::tix), e.torque_i.x);
+      EXPECT_EQ(out(P::tiy), e.torque_i.y);
+      EXPECT_EQ(out(P::tiz), e.torque_i.z);
+      EXPECT_EQ(out(P::tjx), e.torque_j.x);
+      EXPECT_EQ(out(P::tjy), e.torque_j.y);
+      EXPECT_EQ(out(P::tjz), e.torque_j.z);
+    }
+  }
+}

@@ -123,7 +123,7 @@ TEST(HertzVerification, UndampedCollisionRestitutionContactTimeMaxOverlap) {
   const double m = rho * 4.0 / 3.0 * constants::pi * r * r * r;
   const double meff = m / 2, reff = r / 2, eeff = E / (2 * (1 - nu * nu));
   EXPECT_NEAR(res.restitution, 1.0, 1e-3);
-  EXPECT_NEAR(res.contact_time / hertz_contact_time(meff, reff, eeff, v0), 1.0, 2e-3);
+  EXPECT_NEAR(res.contact_time / hertz_contact_time(meff, reff, eeff, v0), 1.0, 1e-3);
   EXPECT_NEAR(res.max_overlap / hertz_max_overlap(meff, reff, eeff, v0), 1.0, 1e-3);
 }
 
@@ -149,7 +149,7 @@ TEST(HertzVerification, TsujiDampingHitsTargetRestitution) {
     cp.damping = DampingModel::tsuji;
     cp.restitution = e;
     cp.friction = 0.0;
-    EXPECT_NEAR(collide(cp, 0.1).restitution, e, 2e-3) << "target " << e;
+    EXPECT_NEAR(collide(cp, 0.1).restitution, e, 1e-3) << "target " << e;
   }
 }
 

@@ -2,34 +2,37 @@
 
 #include "slmsim/core/fpu.hpp"
 
+#include <vector>
+
 namespace slmsim::dem {
 
 void predict(Particles& p, double dt) {
-  const std::size_t n = p.free_count;
-#pragma omp parallel if (n > 1024)
+  const std::size_t n3 = 3 * p.free_count;
+  if (n3 == 0) return;
+#pragma omp parallel if (n3 > 3072)
   {
     flush_subnormals_to_zero();
-#pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    gear_predict(p.position[i], p.velocity[i], p.acceleration[i], p.jerk[i], p.snap[i], dt);
-    gear_predict(p.rotation[i], p.angular_velocity[i], p.angular_acceleration[i], p.angular_jerk[i],
-                 p.angular_snap[i], dt);
-  }
+    predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3, dt);
+    predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
+                 &p.angular_snap[0].x, n3, dt);
   }
 }
 
 void correct(Particles& p, double dt, const GearCoefficients& k) {
   const std::size_t n = p.free_count;
+  if (n == 0) return;
+  std::vector<double> inverse_mass3(3 * n), inverse_inertia3(3 * n);
+  for (std::size_t i = 0; i < 3 * n; ++i) {
+    inverse_mass3[i] = p.inverse_mass[i / 3];
+    inverse_inertia3[i] = p.inverse_inertia[i / 3];
+  }
 #pragma omp parallel if (n > 1024)
   {
     flush_subnormals_to_zero();
-#pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    gear_correct(p.position[i], p.velocity[i], p.acceleration[i], p.jerk[i], p.snap[i],
-                 p.force[i] * p.inverse_mass[i], dt, k);
-    gear_correct(p.rotation[i], p.angular_velocity[i], p.angular_acceleration[i], p.angular_jerk[i],
-                 p.angular_snap[i], p.torque[i] * p.inverse_inertia[i], dt, k);
-  }
+    correct_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x,
+                 &p.force[0].x, inverse_mass3.data(), 3 * n, dt, k);
+    correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
+                 &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3.data(), 3 * n, dt, k);
   }
 }
 

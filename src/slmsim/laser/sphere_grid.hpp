@@ -56,22 +56,8 @@ inline bool clip_to_box_inv(const Box& box, const Vec3& p, const Vec3& inv_d, do
 
 /// Distances [t_enter, t_exit] of the line p + t d inside `box`; false if it misses.
 inline bool clip_to_box(const Box& box, const Vec3& p, const Vec3& d, double& t_enter, double& t_exit) {
-  double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    const double o = p[a], v = d[a];
-    if (v == 0.0) {
-      if (o < box.lo[a] || o > box.hi[a]) return false;
-      continue;
-    }
-    const double inv = 1.0 / v;
-    double ta = (box.lo[a] - o) * inv, tb = (box.hi[a] - o) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  t_enter = t0;
-  t_exit = t1;
-  return t0 <= t1;
+  // 1/±0 = ±inf marks the axes the line is parallel to, as clip_to_box_inv expects.
+  return clip_to_box_inv(box, p, {1.0 / d.x, 1.0 / d.y, 1.0 / d.z}, t_enter, t_exit);
 }
 
 class SphereGrid {

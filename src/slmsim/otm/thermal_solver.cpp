@@ -13,6 +13,18 @@
 namespace slmsim::otm {
 
 namespace {
+
+/// Conjugate gradients on the symmetric tangent with the given preconditioner.
+template <class Preconditioner, class Matrix>
+Eigen::VectorXd solve_cg(const Matrix& a, const Eigen::VectorXd& rhs, double tolerance) {
+  Eigen::ConjugateGradient<Matrix, Eigen::Lower | Eigen::Upper, Preconditioner> cg;
+  cg.setTolerance(tolerance);
+  cg.setMaxIterations(10000);
+  cg.compute(a);
+  Eigen::VectorXd x = cg.solve(rhs);
+  if (cg.info() != Eigen::Success) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+  return x;
+}
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -267,24 +279,12 @@ void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {
       x = ldlt_.solve(rhs);
       break;
     }
-    case LinearSolverKind::cg_diagonal: {
-      Eigen::ConjugateGradient<SpMatCol, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> cg;
-      cg.setTolerance(settings_.cg_tolerance);
-      cg.setMaxIterations(10000);
-      cg.compute(tangent_);
-      x = cg.solve(rhs);
-      if (cg.info() != Eigen::Success) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+    case LinearSolverKind::cg_diagonal:
+      x = solve_cg<Eigen::DiagonalPreconditioner<double>>(tangent_, rhs, settings_.cg_tolerance);
       break;
-    }
-    case LinearSolverKind::cg_incomplete_cholesky: {
-      Eigen::ConjugateGradient<SpMatCol, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
-      cg.setTolerance(settings_.cg_tolerance);
-      cg.setMaxIterations(10000);
-      cg.compute(tangent_);
-      x = cg.solve(rhs);
-      if (cg.info() != Eigen::Success) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+    case LinearSolverKind::cg_incomplete_cholesky:
+      x = solve_cg<Eigen::IncompleteCholesky<double>>(tangent_, rhs, settings_.cg_tolerance);
       break;
-    }
   }
   solve_seconds_ += seconds_since(t0);
 }
