@@ -1,18 +1,17 @@
 // slmsim: particle-scale simulation of selective laser melting.
 //
-//   slmsim run [FILE] [--out DIR] [--threads N] [--set key=value ...]   run a scenario (default: built-in bed)
-//   slmsim check FILE [--set key=value ...]                             validate, print the resolved scenario
-//   slmsim list-models                                                  the models and their keywords
-//   slmsim scanpath inspect FILE [--nominal-power W]                    summary of a scan-path file
+//   slmsim run [FILE] [--out DIR] [--threads N] [--set key=value ...]   run a scenario (default: built-in
+//   bed) slmsim check FILE [--set key=value ...]                             validate, print the resolved
+//   scenario slmsim list-models                                                  the models and their
+//   keywords slmsim scanpath inspect FILE [--nominal-power W]                    summary of a scan-path file
 //
 // Exit status: 0 success, 2 bad input (file, key, line named), 3 a physics guard stopped the run.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -40,7 +39,8 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
 
   CLI::App app{"slmsim: particle-scale simulation of selective laser melting (DEM, ray tracing, OTM)"};
-  app.set_version_flag("--version", fmt::format("slmsim {} (git {})", slmsim::version_string, slmsim::git_revision));
+  app.set_version_flag("--version",
+                       fmt::format("slmsim {} (git {})", slmsim::version_string, slmsim::git_revision));
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "only warnings and errors, no progress line");
@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
-  auto* check = app.add_subcommand("check", "validate a scenario and print the resolved scenario; runs nothing");
+  auto* check =
+      app.add_subcommand("check", "validate a scenario and print the resolved scenario; runs nothing");
   check->add_option("file", check_file, "scenario file")->required();
   check->add_option("--set", check_overrides, "override a key (repeatable)")
       ->expected(1)
@@ -65,12 +66,14 @@ int main(int argc, char** argv) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 
   long long stop_at_step = -1;
-  run->add_option("--stop-at-step", stop_at_step, "write a checkpoint after this step and stop (as on SIGINT)")
+  run->add_option("--stop-at-step", stop_at_step,
+                  "write a checkpoint after this step and stop (as on SIGINT)")
       ->group("");  // hidden: used by the restart tests
 
   std::string resume_dir;
   int resume_threads = 0;
-  auto* resume = app.add_subcommand("resume", "continue an interrupted run from the newest valid checkpoint in DIR");
+  auto* resume =
+      app.add_subcommand("resume", "continue an interrupted run from the newest valid checkpoint in DIR");
   resume->add_option("dir", resume_dir, "output folder of the interrupted run")->required();
   resume->add_option("--threads,-j", resume_threads, "OpenMP threads")->check(CLI::Range(1, 1024));
 
@@ -79,9 +82,11 @@ int main(int argc, char** argv) {
   // --- scanpath subcommand (laser module, issue 3) ---
   std::string scanpath_file;
   double scanpath_nominal_power = 0.0;
-  auto* scanpath = app.add_subcommand("scanpath", "scan-path files (six-column segment format, docs/laser.md)");
+  auto* scanpath =
+      app.add_subcommand("scanpath", "scan-path files (six-column segment format, docs/laser.md)");
   scanpath->require_subcommand(1);
-  auto* scanpath_inspect = scanpath->add_subcommand("inspect", "print total time, energy, bounding box, longest jump");
+  auto* scanpath_inspect =
+      scanpath->add_subcommand("inspect", "print total time, energy, bounding box, longest jump");
   scanpath_inspect->add_option("file", scanpath_file, "scan-path file")->required();
   scanpath_inspect->add_option("--nominal-power", scanpath_nominal_power,
                                "W; needed by 'units mm' files (power given as a fraction)");
@@ -118,9 +123,11 @@ int main(int argc, char** argv) {
         opt.resume = true;
         out_dir = resume_dir;
         threads = resume_threads;
-        sc = slmsim::io::load_scenario((std::filesystem::path(resume_dir) / "scenario.resolved.toml").string());
+        sc = slmsim::io::load_scenario(
+            (std::filesystem::path(resume_dir) / "scenario.resolved.toml").string());
       } else {
-        sc = run_file.empty() ? slmsim::io::default_scenario(overrides) : slmsim::io::load_scenario(run_file, overrides);
+        sc = run_file.empty() ? slmsim::io::default_scenario(overrides)
+                              : slmsim::io::load_scenario(run_file, overrides);
       }
       opt.out_dir = out_dir;
       opt.threads = threads;
@@ -139,7 +146,8 @@ int main(int argc, char** argv) {
                                  i.checkpoint, out_dir);
         return i.signal_number ? 128 + i.signal_number : 0;
       }
-      spdlog::info("outputs in {}/ (summary.json, series.csv, particles.pvd, scenario.resolved.toml)", out_dir);
+      spdlog::info("outputs in {}/ (summary.json, series.csv, particles.pvd, scenario.resolved.toml)",
+                   out_dir);
       return 0;
     }
   } catch (const slmsim::Error& e) {

@@ -14,7 +14,8 @@ using namespace slmsim;
 namespace {
 
 dem::System thesis_bed() {
-  const auto records = io::read_particle_file(std::string(SLMSIM_SOURCE_DIR) + "/scenarios/data/thesis_bed_soft.csv");
+  const auto records =
+      io::read_particle_file(std::string(SLMSIM_SOURCE_DIR) + "/scenarios/data/thesis_bed_soft.csv");
   const auto fe = material::preset("iron");
   // The bed was settled with E/1000; keep that stiffness so it stays at rest with its ~3500 contacts.
   const double E = 211e9 * 1e-3, nu = fe.poisson_ratio, rho = 7874;

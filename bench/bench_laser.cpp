@@ -57,10 +57,11 @@ void set_threads(benchmark::State& state) { omp_set_num_threads(static_cast<int>
 
 void report(benchmark::State& state, std::size_t rays) {
   state.SetItemsProcessed(static_cast<std::int64_t>(rays) * state.iterations());
-  state.counters["rays/s"] = benchmark::Counter(static_cast<double>(rays) * static_cast<double>(state.iterations()),
-                                                benchmark::Counter::kIsRate);
+  state.counters["rays/s"] = benchmark::Counter(
+      static_cast<double>(rays) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["rays/s/thread"] =
-      benchmark::Counter(static_cast<double>(rays) * static_cast<double>(state.iterations()) / static_cast<double>(state.range(1)),
+      benchmark::Counter(static_cast<double>(rays) * static_cast<double>(state.iterations()) /
+                             static_cast<double>(state.range(1)),
                          benchmark::Counter::kIsRate);
 }
 
@@ -91,7 +92,8 @@ void BM_GridFirstHitRaw(benchmark::State& state) {
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : hits)
     for (long i = 0; i < n; ++i) {
       double t;
-      hits += grid.first_hit(origins[static_cast<std::size_t>(i)], d, std::numeric_limits<double>::infinity(), -1, t) >= 0;
+      hits += grid.first_hit(origins[static_cast<std::size_t>(i)], d, std::numeric_limits<double>::infinity(),
+                             -1, t) >= 0;
     }
     benchmark::DoNotOptimize(hits);
   }

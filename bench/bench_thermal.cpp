@@ -21,7 +21,8 @@ using namespace slmsim::dem;
 namespace {
 
 Particles bed() {
-  const auto records = io::read_particle_file(std::string(SLMSIM_SOURCE_DIR) + "/scenarios/data/thesis_bed_soft.csv");
+  const auto records =
+      io::read_particle_file(std::string(SLMSIM_SOURCE_DIR) + "/scenarios/data/thesis_bed_soft.csv");
   Particles p;
   p.reserve(records.size());
   for (std::size_t i = 0; i < records.size(); ++i)
@@ -33,7 +34,8 @@ Particles bed() {
 std::vector<double> sources(const Particles& p) {
   std::vector<std::size_t> order(p.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.position[a].z > p.position[b].z; });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return p.position[a].z > p.position[b].z; });
   std::vector<double> power(p.size(), 0.0);
   for (std::size_t j = 0; j < 12; ++j) power[order[j]] = 0.5;
   return power;
@@ -57,7 +59,8 @@ void run(benchmark::State& state, ThermalParameters prm) {
   state.counters["passes/step"] = passes / static_cast<double>(state.iterations());
   state.counters["contacts"] = contacts;
   state.counters["particles"] = static_cast<double>(p.size());
-  state.counters["steps/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_ThermalStepTrapezoidal(benchmark::State& state) { run(state, ThermalParameters{}); }
@@ -85,7 +88,11 @@ void BM_ThermalStepWithSurfaceLosses(benchmark::State& state) {  // top_layer() 
 
 BENCHMARK(BM_ThermalStepTrapezoidal)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_ThermalStepExplicitEuler)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
-BENCHMARK(BM_ThermalStepLiggghtsMeanTemperature)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_ThermalStepLiggghtsMeanTemperature)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 BENCHMARK(BM_ThermalStepWithSurfaceLosses)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -27,7 +27,9 @@ using namespace slmsim::laser;
 
 namespace {
 
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 template <class F>
 double median_seconds(int reps, F&& f) {
@@ -94,8 +96,8 @@ int main(int argc, char** argv) {
       scene = rtcNewScene(device);
       rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
       RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
-      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
-                                                            4 * sizeof(float), count));
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT4, 4 * sizeof(float), count));
       for (std::size_t i = 0; i < count; ++i) {
         const Vec3 c = bed.centres[i] - o0;
         v[4 * i] = static_cast<float>(c.x);
@@ -129,7 +131,8 @@ int main(int argc, char** argv) {
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(scene, &ctx, &rh);
-        embree_hit[i] = rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1 : static_cast<std::int64_t>(rh.hit.primID);
+        embree_hit[i] =
+            rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1 : static_cast<std::int64_t>(rh.hit.primID);
       }
     });
     std::size_t agree = 0;
@@ -161,6 +164,7 @@ int main(int argc, char** argv) {
     rtcReleaseScene(scene);
   }
   rtcReleaseDevice(device);
-  std::printf("ratio = slmsim / Embree (> 1: slmsim faster); one thread; median of %d runs of %zu rays\n", reps, nrays);
+  std::printf("ratio = slmsim / Embree (> 1: slmsim faster); one thread; median of %d runs of %zu rays\n",
+              reps, nrays);
   return 0;
 }

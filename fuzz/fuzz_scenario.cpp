@@ -5,9 +5,9 @@
 // Bytes after a first '\x01' are --set overrides, one per line (the `run/check --set` path).
 // The input stands for fuzz/data/fuzz-input.toml, so relative powder.file / bed.file paths resolve
 // against fuzz/data/, which holds a small particles.csv (reachable from the seed corpus).
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <algorithm>
 #include <string>
 #include <vector>
 

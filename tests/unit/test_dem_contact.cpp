@@ -25,7 +25,8 @@ TEST(HertzContact, ForceOverlapLawAndEffectiveProperties) {
     EXPECT_NEAR(f.overlap, delta, 1e-18);
   }
   PairForce f;
-  EXPECT_FALSE(m.sphere_sphere({0, 0, ri + rj + 1e-9}, {0, 0, 0}, ri, rj, {}, {}, {}, {}, 1, 1, compl_, compl_, f));
+  EXPECT_FALSE(
+      m.sphere_sphere({0, 0, ri + rj + 1e-9}, {0, 0, 0}, ri, rj, {}, {}, {}, {}, 1, 1, compl_, compl_, f));
 }
 
 TEST(HertzContact, TangentialForceIsFrictionLimitedAndTorqueConsistent) {
@@ -37,13 +38,14 @@ TEST(HertzContact, TangentialForceIsFrictionLimitedAndTorqueConsistent) {
   const double r = 65e-6, compl_ = 1e-11;
   PairForce f;
   // i above j, sliding in +x.
-  ASSERT_TRUE(m.sphere_sphere({0, 0, 2 * r - 1e-7}, {0, 0, 0}, r, r, {0.1, 0, 0}, {}, {}, {}, 1e8, 1e8, compl_,
-                              compl_, f));
+  ASSERT_TRUE(m.sphere_sphere({0, 0, 2 * r - 1e-7}, {0, 0, 0}, r, r, {0.1, 0, 0}, {}, {}, {}, 1e8, 1e8,
+                              compl_, compl_, f));
   EXPECT_NEAR(std::fabs(f.force.x), 0.3 * std::fabs(f.force.z), 1e-12 * std::fabs(f.force.z));
   EXPECT_LT(f.force.x, 0.0);  // opposes sliding
   // Torque: contact point below i's centre; force −x there gives τ_y = −l F... check τ = r × F
   const double lever = 0.5 * (2 * r - 1e-7);
-  EXPECT_NEAR(f.torque_i.y, (-lever) * (-1.0) * 0.0 + (-lever) * f.force.x * (-1.0) * -1.0, 1e-20 + 1e-12 * std::fabs(f.torque_i.y));
+  EXPECT_NEAR(f.torque_i.y, (-lever) * (-1.0) * 0.0 + (-lever) * f.force.x * (-1.0) * -1.0,
+              1e-20 + 1e-12 * std::fabs(f.torque_i.y));
   // Explicit cross product: r_i = (0,0,-lever), F_t = (fx,0,0): τ = (0, -lever*fx*... )
   const double fx = f.force.x;
   EXPECT_NEAR(f.torque_i.y, -lever * fx, 1e-12 * std::fabs(lever * fx));
@@ -57,15 +59,15 @@ TEST(HertzContact, RotationEntersRelativeVelocityUnlessDisabled) {
   const double r = 65e-6, compl_ = 1e-11;
   PairForce with, without;
   ContactModel m(cp);
-  ASSERT_TRUE(m.sphere_sphere({0, 0, 2 * r - 1e-7}, {0, 0, 0}, r, r, {}, {}, {0, 100, 0}, {}, 1e8, 1e8, compl_,
-                              compl_, with));
+  ASSERT_TRUE(m.sphere_sphere({0, 0, 2 * r - 1e-7}, {0, 0, 0}, r, r, {}, {}, {0, 100, 0}, {}, 1e8, 1e8,
+                              compl_, compl_, with));
   // ω_i = +y, contact point at −z: surface velocity ω × (−l z) = −l (ω_y ŷ × ẑ) = −l ω_y x̂
   const double lever = 0.5 * (2 * r - 1e-7);
   EXPECT_NEAR(with.force.x, -1.0 * (-lever * 100.0), 1e-15);
   cp.rotation_in_relative_velocity = false;
   ContactModel m2(cp);
-  ASSERT_TRUE(m2.sphere_sphere({0, 0, 2 * r - 1e-7}, {0, 0, 0}, r, r, {}, {}, {0, 100, 0}, {}, 1e8, 1e8, compl_,
-                               compl_, without));
+  ASSERT_TRUE(m2.sphere_sphere({0, 0, 2 * r - 1e-7}, {0, 0, 0}, r, r, {}, {}, {0, 100, 0}, {}, 1e8, 1e8,
+                               compl_, compl_, without));
   EXPECT_EQ(without.force.x, 0.0);
 }
 
@@ -84,7 +86,8 @@ TEST(ContactKernel, BatchedKernelIsBitIdenticalToScalarLaw) {
   using P = ContactPack;
   for (int variant = 0; variant < 4; ++variant) {
     ContactParameters cp;
-    cp.damping = variant == 1 ? DampingModel::tsuji : (variant == 2 ? DampingModel::none : DampingModel::thesis);
+    cp.damping =
+        variant == 1 ? DampingModel::tsuji : (variant == 2 ? DampingModel::none : DampingModel::thesis);
     cp.clip_attractive = variant == 3;
     cp.rotation_in_relative_velocity = variant != 2;
     if (variant == 1) cp.tangential_damping = 2e-3;
@@ -106,9 +109,24 @@ TEST(ContactKernel, BatchedKernelIsBitIdenticalToScalarLaw) {
       ASSERT_TRUE(model.sphere_sphere(xi, xj, ri, rj, vi, vj, wi, wj, inv_mi, inv_mj, ci, cj, expected[m]));
       const auto c = ContactModel::pair_constants(ri, rj, inv_mi, inv_mj, ci, cj);
       const Vec3 d = xi - xj, dv = vi - vj;
-      const double in[P::input_count] = {d.x,  d.y,  d.z,  dv.x, dv.y, dv.z, wi.x, wi.y, wi.z,
-                                         wj.x, wj.y, wj.z, c.radius_sum, c.reff, c.eeff, c.meff,
-                                         c.radius_sq_diff, c.inv_min_radius};
+      const double in[P::input_count] = {d.x,
+                                         d.y,
+                                         d.z,
+                                         dv.x,
+                                         dv.y,
+                                         dv.z,
+                                         wi.x,
+                                         wi.y,
+                                         wi.z,
+                                         wj.x,
+                                         wj.y,
+                                         wj.z,
+                                         c.radius_sum,
+                                         c.reff,
+                                         c.eeff,
+                                         c.meff,
+                                         c.radius_sq_diff,
+                                         c.inv_min_radius};
       for (int f = 0; f < P::input_count; ++f) pack[static_cast<std::size_t>(f) * n + m] = in[f];
     }
     evaluate_contact_pack(pack.data(), n, n, model.coefficients());

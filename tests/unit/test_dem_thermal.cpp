@@ -120,8 +120,8 @@ TEST(DemThermalParameters, BadValuesThrow) {
   const std::vector<double> power{0.0, 0.0};
   EXPECT_THROW(model.step(p, power, 0.0), Error);
   EXPECT_THROW(model.step(p, power, -1e-6), Error);
-  EXPECT_THROW(model.step(p, std::vector<double>{1.0}, 1e-7), Error);          // one value per particle
-  EXPECT_THROW(model.step(p, std::vector<double>{-1.0, 0.0}, 1e-7), Error);    // negative source
+  EXPECT_THROW(model.step(p, std::vector<double>{1.0}, 1e-7), Error);        // one value per particle
+  EXPECT_THROW(model.step(p, std::vector<double>{-1.0, 0.0}, 1e-7), Error);  // negative source
   EXPECT_THROW(model.step(p, std::vector<double>{std::nan(""), 0.0}, 1e-7), Error);
   Particles q = p;
   q.material[1] = 3;  // no such material
@@ -251,8 +251,9 @@ TEST(DemThermalSurface, LossesMatchConvectionAndRadiation) {
   p.add({0, 0, 0}, r, 8000, 200e9, 0.3, 0, false, t0);
   model.initialise(p);
   const double dt = 1e-7;
-  const double loss = constants::pi * r * r *
-                      (40.0 * (t0 - 363.0) + 0.3 * constants::stefan_boltzmann * (std::pow(t0, 4) - std::pow(363.0, 4)));
+  const double loss =
+      constants::pi * r * r *
+      (40.0 * (t0 - 363.0) + 0.3 * constants::stefan_boltzmann * (std::pow(t0, 4) - std::pow(363.0, 4)));
   model.step(p, std::vector<double>{0.0}, dt);
   // Trapezoidal: the loss rate barely changes over one short step.
   EXPECT_NEAR(model.ledger().surface_loss, loss * dt, 1e-6 * loss * dt);

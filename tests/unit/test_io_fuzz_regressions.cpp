@@ -79,9 +79,12 @@ TEST(IoFuzzRegressions, EmptyScenarioNameWithRelativeParticleFile) {
 
 TEST(IoFuzzRegressions, ParticleIdOutOfIntegerRange) {
   // Was a double -> int64 conversion of 1e300 (undefined behaviour); ids are 32-bit in the DEM.
-  EXPECT_NE(particle_error(kHeader + "1e300,0,0,0,1e-4,0,0,300\n").find("id must be an integer"), std::string::npos);
-  EXPECT_NE(particle_error(kHeader + "-1,0,0,0,1e-4,0,0,300\n").find("id must be an integer"), std::string::npos);
-  EXPECT_NE(particle_error(kHeader + "0.5,0,0,0,1e-4,0,0,300\n").find("id must be an integer"), std::string::npos);
+  EXPECT_NE(particle_error(kHeader + "1e300,0,0,0,1e-4,0,0,300\n").find("id must be an integer"),
+            std::string::npos);
+  EXPECT_NE(particle_error(kHeader + "-1,0,0,0,1e-4,0,0,300\n").find("id must be an integer"),
+            std::string::npos);
+  EXPECT_NE(particle_error(kHeader + "0.5,0,0,0,1e-4,0,0,300\n").find("id must be an integer"),
+            std::string::npos);
   EXPECT_EQ(particle_error(kHeader + "2147483647,0,0,0,1e-4,0,0,300\n"), "(no error)");
 }
 
@@ -99,7 +102,8 @@ TEST(IoFuzzRegressions, AbsurdParticleCountIsRefusedBeforeAllocation) {
 TEST(IoFuzzRegressions, HugeContainerIsRefused) {
   // Was a float -> integer overflow in the lattice shape (1e300 / 1.3e-4 cells per edge) and an
   // unbounded packing-analysis grid at the end of a run.
-  const auto msg = scenario_error("[container]\nsize = [1e300, 1e300, 1e300]\n[time]\nallow_unstable_dt = true\n");
+  const auto msg =
+      scenario_error("[container]\nsize = [1e300, 1e300, 1e300]\n[time]\nallow_unstable_dt = true\n");
   EXPECT_NE(msg.find("container.size"), std::string::npos) << msg;
   EXPECT_NE(msg.find("particle diameters"), std::string::npos) << msg;
 }

@@ -16,9 +16,9 @@ TEST(LaserRayGeometry, IntersectSphere) {
   double t;
   ASSERT_TRUE(intersect_sphere({0, 0, 5}, {0, 0, -1}, {0, 0, 0}, 1.0, t));
   EXPECT_DOUBLE_EQ(t, 4.0);
-  EXPECT_FALSE(intersect_sphere({0, 0, 5}, {0, 0, 1}, {0, 0, 0}, 1.0, t));     // behind
-  EXPECT_FALSE(intersect_sphere({0, 1.01, 5}, {0, 0, -1}, {0, 0, 0}, 1.0, t)); // miss
-  EXPECT_FALSE(intersect_sphere({0, 0, 0.5}, {0, 0, -1}, {0, 0, 0}, 1.0, t));  // starts inside
+  EXPECT_FALSE(intersect_sphere({0, 0, 5}, {0, 0, 1}, {0, 0, 0}, 1.0, t));      // behind
+  EXPECT_FALSE(intersect_sphere({0, 1.01, 5}, {0, 0, -1}, {0, 0, 0}, 1.0, t));  // miss
+  EXPECT_FALSE(intersect_sphere({0, 0, 0.5}, {0, 0, -1}, {0, 0, 0}, 1.0, t));   // starts inside
   ASSERT_TRUE(intersect_sphere({0.6, 0, 5}, {0, 0, -1}, {0, 0, 0}, 1.0, t));
   EXPECT_NEAR(t, 5.0 - 0.8, 1e-15);
 }
@@ -29,17 +29,18 @@ TEST(LaserRayGeometry, AngleInEqualsAngleOutAndReflectedRayLeaves) {
   const double r = 6.5e-5;
   for (int k = 0; k < 2000; ++k) {
     const Vec3 p = c + Vec3{rs.uniform(-3, 3), rs.uniform(-3, 3), 4.0} * r;
-    const Vec3 target = c + Vec3{rs.uniform(-1, 1), rs.uniform(-1, 1), rs.uniform(-1, 1)} * (0.5 * r);  // inside: |offset| ≤ 0.87 r
+    const Vec3 target = c + Vec3{rs.uniform(-1, 1), rs.uniform(-1, 1), rs.uniform(-1, 1)} *
+                                (0.5 * r);  // inside: |offset| ≤ 0.87 r
     const Vec3 d = normalized(target - p);
     double t;
     ASSERT_TRUE(intersect_sphere(p, d, c, r, t));
     const Vec3 x = p + d * t;
     EXPECT_NEAR(norm(x - c), r, 1e-12 * r);
-    const Vec3 n = normalized(x - c);  // eq. 45
-    const Vec3 out = reflect(d, n);   // eq. 44–47
-    EXPECT_NEAR(norm(out), 1.0, 1e-14);  // d and n unit
-    EXPECT_NEAR(-dot(d, n), dot(out, n), 1e-14);  // angle in = angle out (eq. 48)
-    EXPECT_GT(dot(out, n), 0.0);                  // leaves the sphere
+    const Vec3 n = normalized(x - c);                // eq. 45
+    const Vec3 out = reflect(d, n);                  // eq. 44–47
+    EXPECT_NEAR(norm(out), 1.0, 1e-14);              // d and n unit
+    EXPECT_NEAR(-dot(d, n), dot(out, n), 1e-14);     // angle in = angle out (eq. 48)
+    EXPECT_GT(dot(out, n), 0.0);                     // leaves the sphere
     EXPECT_NEAR(dot(cross(d, n), out), 0.0, 1e-14);  // in the plane of incidence
     double t2;
     EXPECT_FALSE(intersect_sphere(x + out * 1e-12, out, c, r, t2));
@@ -55,7 +56,8 @@ TEST(LaserRayGeometry, GridFirstHitMatchesBruteForce) {
     RandomStream rs(5, RngPurpose::misc, 1);
     int hits = 0;
     for (int k = 0; k < 3000; ++k) {
-      const Vec3 p{rs.uniform(box.lo.x, box.hi.x), rs.uniform(box.lo.y, box.hi.y), rs.uniform(box.lo.z, box.hi.z + 1e-3)};
+      const Vec3 p{rs.uniform(box.lo.x, box.hi.x), rs.uniform(box.lo.y, box.hi.y),
+                   rs.uniform(box.lo.z, box.hi.z + 1e-3)};
       const double cz = rs.uniform(-1, 1), phi = rs.uniform(0, 6.283185307179586);
       const Vec3 d{std::sqrt(1 - cz * cz) * std::cos(phi), std::sqrt(1 - cz * cz) * std::sin(phi), cz};
       const double t_max = k % 3 == 0 ? 2e-4 : std::numeric_limits<double>::infinity();

@@ -60,8 +60,10 @@ TEST(LaserReflectance, FresnelComplexIndex) {
     EXPECT_NEAR(fresnel_reflectance(1.0, n, k), expected, 1e-14) << n << "+i" << k;
   }
   // κ = 0 reduces to the real-index law.
-  for (double a : {0.0, 30.0, 60.0, 85.0}) EXPECT_NEAR(fresnel_reflectance(cosd(a), 2.0, 0.0), zohdi_reflectance(cosd(a), 2.0), 1e-13);
-  // Metal: R rises to 1 at grazing, stays in [0, 1], dips below its normal value near the pseudo-Brewster angle.
+  for (double a : {0.0, 30.0, 60.0, 85.0})
+    EXPECT_NEAR(fresnel_reflectance(cosd(a), 2.0, 0.0), zohdi_reflectance(cosd(a), 2.0), 1e-13);
+  // Metal: R rises to 1 at grazing, stays in [0, 1], dips below its normal value near the pseudo-Brewster
+  // angle.
   EXPECT_NEAR(fresnel_reflectance(0.0, 2.9, 3.9), 1.0, 1e-12);
   EXPECT_LT(fresnel_reflectance(cosd(78), 2.9, 3.9), fresnel_reflectance(1.0, 2.9, 3.9));
 }

@@ -69,8 +69,10 @@ TEST(LaserScanPath, ParserErrorsNameFileAndLine) {
   EXPECT_NE(error_of("1 0 0 0 0 0\n0 1 0 0 100 0\n").find("path.txt:2: line speed"), std::string::npos);
   EXPECT_NE(error_of("1 0 0 0 0 0\n1 1 0 0 100 -1\n").find("path.txt:2: dwell"), std::string::npos);
   EXPECT_NE(error_of("1 0 0 0 -5 0\n").find("path.txt:1: power must be >= 0"), std::string::npos);
-  EXPECT_NE(error_of("# c\n0 1 0 0 1 1\n").find("path.txt:2: the first segment must be a spot"), std::string::npos);
-  EXPECT_NE(error_of("1 0 0 0 0 0\nunits mm\n", 100).find("path.txt:2: the 'units' header"), std::string::npos);
+  EXPECT_NE(error_of("# c\n0 1 0 0 1 1\n").find("path.txt:2: the first segment must be a spot"),
+            std::string::npos);
+  EXPECT_NE(error_of("1 0 0 0 0 0\nunits mm\n", 100).find("path.txt:2: the 'units' header"),
+            std::string::npos);
   EXPECT_NE(error_of("units mm\n1 0 0 0 0 0\n").find("path.txt:1: 'units mm'"), std::string::npos);
   EXPECT_NE(error_of("units inch\n").find("path.txt:1: unknown units"), std::string::npos);
   EXPECT_NE(error_of("units mm\n1 0 0 0 1.5 0\n", 100).find("path.txt:2: power fraction"), std::string::npos);

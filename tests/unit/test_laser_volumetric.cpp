@@ -26,7 +26,8 @@ TEST(LaserVolumetric, DepthDensityEq7IntegratesToOne) {
     const int n = 20000;
     const double h = D / n;
     double s = 0.0;
-    for (int i = 0; i <= n; ++i) s += ((i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0)) * depth_density(i * h, beta, D);
+    for (int i = 0; i <= n; ++i)
+      s += ((i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0)) * depth_density(i * h, beta, D);
     EXPECT_NEAR(s * h / 3.0, 1.0, 1e-9) << "beta = " << beta;
   }
   EXPECT_EQ(depth_density(-1e-9, 1e4, 1e-4), 0.0);

@@ -12,7 +12,7 @@ TEST(MaterialTable, InterpolatesAndIntegratesExactly) {
   Table t({300, 600, 1200}, {80.2, 54.7, 28.3});
   EXPECT_DOUBLE_EQ(t(300), 80.2);
   EXPECT_DOUBLE_EQ(t(450), 0.5 * (80.2 + 54.7));
-  EXPECT_DOUBLE_EQ(t(100), 80.2);   // held constant outside
+  EXPECT_DOUBLE_EQ(t(100), 80.2);  // held constant outside
   EXPECT_DOUBLE_EQ(t(2000), 28.3);
   // ∫_300^1200 = trapezoids
   EXPECT_NEAR(t.integral(300, 1200), 0.5 * (80.2 + 54.7) * 300 + 0.5 * (54.7 + 28.3) * 600, 1e-9);
@@ -33,8 +33,8 @@ TEST(ApparentHeatCapacity, LatentHeatIsContainedInTheWindow) {
   const double cbar = 0.5 * (fe.specific_heat(lo) + fe.specific_heat(hi));
   // ∫ c_app over the window = c̄ ΔΘ + L_f (thesis Fig. 1)
   EXPECT_NEAR(fe.enthalpy(hi) - fe.enthalpy(lo), cbar * fe.melting_interval + fe.latent_heat_fusion, 1e-6);
-  EXPECT_NEAR(fe.apparent_heat_capacity()(fe.melting_temperature), cbar + fe.latent_heat_fusion / fe.melting_interval,
-              1e-9);
+  EXPECT_NEAR(fe.apparent_heat_capacity()(fe.melting_temperature),
+              cbar + fe.latent_heat_fusion / fe.melting_interval, 1e-9);
   const double blo = fe.boiling_temperature - 0.5 * fe.boiling_interval;
   const double bhi = fe.boiling_temperature + 0.5 * fe.boiling_interval;
   EXPECT_NEAR(fe.enthalpy(bhi) - fe.enthalpy(blo),

@@ -87,8 +87,8 @@ TEST(OtmLme, TwoDimensionalCheckValues) {
 namespace {
 
 // Partition of unity, linear reproduction and gradient consistency at every evaluation point.
-void expect_consistency(const ShapeFunctions& sf, const std::vector<Vec3>& points, const std::vector<Vec3>& nodes,
-                        double h) {
+void expect_consistency(const ShapeFunctions& sf, const std::vector<Vec3>& points,
+                        const std::vector<Vec3>& nodes, double h) {
   double worst_pu = 0, worst_lin = 0, worst_gsum = 0, worst_gid = 0;
   for (std::size_t q = 0; q < sf.size(); ++q) {
     double s = 0;

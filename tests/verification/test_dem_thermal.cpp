@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <set>
 #include <string>
 #include <vector>
@@ -43,7 +43,8 @@ material::Material constant_material(double c, double k) {
 Particles chain(std::size_t n, double r, double overlap, const std::vector<double>& temperatures) {
   Particles p;
   for (std::size_t i = 0; i < n; ++i)
-    p.add({static_cast<double>(i) * (2 * r - overlap), 0, 0}, r, 8000.0, 200e9, 0.3, 0, false, temperatures[i]);
+    p.add({static_cast<double>(i) * (2 * r - overlap), 0, 0}, r, 8000.0, 200e9, 0.3, 0, false,
+          temperatures[i]);
   return p;
 }
 
@@ -78,7 +79,8 @@ TEST(DemThermalVerification, TwoParticlesRelaxExponentially) {
     p.add({0, 0, 0}, r1, 8000.0, 200e9, 0.3, 0, false, t1);
     p.add({0, 0, r1 + r2 - overlap}, r2, 8000.0, 200e9, 0.3, 0, false, t2);
     model.initialise(p);
-    const double h = contact_conductance(law, ContactRadiusModel::intersection, r1, r2, r1 + r2 - overlap, k, k);
+    const double h =
+        contact_conductance(law, ContactRadiusModel::intersection, r1, r2, r1 + r2 - overlap, k, k);
     const double c1 = p.mass[0] * c, c2 = p.mass[1] * c;
     const double lambda = h * (1 / c1 + 1 / c2);
     const double t_inf = (c1 * t1 + c2 * t2) / (c1 + c2);
@@ -134,12 +136,13 @@ TEST(DemThermalVerification, ChainEigenmodesDecayAtDiscreteRates) {
   for (std::size_t i = 0; i < n; ++i) {
     const double discrete = base + a1 * g(1) * mode(1, i) + a3 * g(3) * mode(3, i);
     const double t = steps * dt;
-    const double continuous = base + a1 * std::exp(-rate(1) * t) * mode(1, i) + a3 * std::exp(-rate(3) * t) * mode(3, i);
+    const double continuous =
+        base + a1 * std::exp(-rate(1) * t) * mode(1, i) + a3 * std::exp(-rate(3) * t) * mode(3, i);
     err_discrete = std::max(err_discrete, std::abs(p.temperature[i] - discrete));
     err_continuous = std::max(err_continuous, std::abs(p.temperature[i] - continuous));
   }
   EXPECT_LT(err_discrete, 1e-9);
-  EXPECT_LT(err_continuous, 1e-3);  // O((λΔt)²) of the decayed amplitudes
+  EXPECT_LT(err_continuous, 1e-3);                   // O((λΔt)²) of the decayed amplitudes
   EXPECT_GT(std::exp(-rate(3) * steps * dt), 1e-4);  // the test still sees mode 3
   RecordProperty("chain_max_error_discrete_K", sci(err_discrete));
   RecordProperty("chain_max_error_continuous_K", sci(err_continuous));
@@ -176,7 +179,8 @@ TEST(DemThermalVerification, LatentHeatPlateauAndCrossingTimes) {
         crossing[j] = (static_cast<double>(step - 1) + (ht - h_prev) / (h - h_prev)) * dt;
       }
     if (p.state[0] == static_cast<std::uint8_t>(material::Phase::melting))
-      max_plateau_excursion = std::max(max_plateau_excursion, std::abs(p.temperature[0] - iron.melting_temperature));
+      max_plateau_excursion =
+          std::max(max_plateau_excursion, std::abs(p.temperature[0] - iron.melting_temperature));
     h_prev = h;
     ASSERT_LT(step, 10000000);
   }
@@ -225,8 +229,8 @@ TEST(DemThermalVerification, TrapezoidalSecondOrderEulerFirstOrder) {
   };
   // Time scale C/H at 300 K.
   Particles probe = chain(2, r, overlap, {300.0, 300.0});
-  const double h = contact_conductance(ConductanceLaw::thesis, ContactRadiusModel::intersection, r, r, 2 * r - overlap,
-                                       60.0, 60.0);
+  const double h = contact_conductance(ConductanceLaw::thesis, ContactRadiusModel::intersection, r, r,
+                                       2 * r - overlap, 60.0, 60.0);
   const double t_end = 0.5 * probe.mass[0] * 450.0 / h;
   const auto distance = [](const std::vector<double>& a, const std::vector<double>& b) {
     double d = 0.0;
@@ -234,8 +238,8 @@ TEST(DemThermalVerification, TrapezoidalSecondOrderEulerFirstOrder) {
     return d;
   };
   for (auto integrator : {ThermalIntegrator::trapezoidal, ThermalIntegrator::explicit_euler}) {
-    const auto y1 = run(integrator, 10, t_end), y2 = run(integrator, 20, t_end), y4 = run(integrator, 40, t_end),
-               y8 = run(integrator, 80, t_end);
+    const auto y1 = run(integrator, 10, t_end), y2 = run(integrator, 20, t_end),
+               y4 = run(integrator, 40, t_end), y8 = run(integrator, 80, t_end);
     const double order_a = std::log2(distance(y1, y2) / distance(y2, y4));
     const double order_b = std::log2(distance(y2, y4) / distance(y4, y8));
     RecordProperty(std::string("order_") + thermal_integrator_name(integrator), sci(order_b));
@@ -246,8 +250,8 @@ TEST(DemThermalVerification, TrapezoidalSecondOrderEulerFirstOrder) {
       EXPECT_GT(order_b, 0.8) << order_a;
       EXPECT_LT(order_b, 1.2) << order_a;
     }
-    std::printf("measured order %s: %.4f (10/20/40) %.4f (20/40/80)\n", thermal_integrator_name(integrator), order_a,
-                order_b);
+    std::printf("measured order %s: %.4f (10/20/40) %.4f (20/40/80)\n", thermal_integrator_name(integrator),
+                order_a, order_b);
   }
 }
 
@@ -313,10 +317,11 @@ TEST(DemThermalVerification, EnergyLedgerClosesWithSourcesLossesAndVaporisation)
   const double stored_change = l.stored - l.initial_stored;
   EXPECT_NEAR(stored_change, l.absorbed - l.carried_away - l.surface_loss, 1e-9 * l.absorbed);
   EXPECT_LT(std::abs(l.conducted), 1e-12 * l.absorbed);
-  std::printf("bed: absorbed %.6g J, carried away %.6g J (%zu particles), surface loss %.6g J, stored change %.6g J, "
-              "conducted %.3g J, balance error %.3g J (relative %.3g), max iterations %d\n",
-              l.absorbed, l.carried_away, run.removed, l.surface_loss, stored_change, l.conducted, l.balance_error(),
-              l.balance_error() / l.absorbed, run.max_iterations);
+  std::printf(
+      "bed: absorbed %.6g J, carried away %.6g J (%zu particles), surface loss %.6g J, stored change %.6g J, "
+      "conducted %.3g J, balance error %.3g J (relative %.3g), max iterations %d\n",
+      l.absorbed, l.carried_away, run.removed, l.surface_loss, stored_change, l.conducted, l.balance_error(),
+      l.balance_error() / l.absorbed, run.max_iterations);
   RecordProperty("relative_balance_error", sci(l.balance_error() / l.absorbed));
 }
 

@@ -34,7 +34,8 @@ double oscillator_error(double zeta, double dt, double t_end) {
     const double e = std::exp(sr * t);
     return e * (ar * std::cos(si * t) - ai * std::sin(si * t));
   };
-  Vec3 x{exact(0, 0), 0, 0}, v{exact(0, 1), 0, 0}, a{exact(0, 2), 0, 0}, b{exact(0, 3), 0, 0}, c{exact(0, 4), 0, 0};
+  Vec3 x{exact(0, 0), 0, 0}, v{exact(0, 1), 0, 0}, a{exact(0, 2), 0, 0}, b{exact(0, 3), 0, 0},
+      c{exact(0, 4), 0, 0};
   const long long steps = std::llround(t_end / dt);
   const auto k = GearCoefficients::velocity_dependent();
   for (long long s = 0; s < steps; ++s) {
@@ -65,7 +66,8 @@ TEST(GearVerification, DampedOscillatorConvergesWithFourthOrder) {
     const double e1 = oscillator_error(zeta, 1.0 / 200, T);
     const double e2 = oscillator_error(zeta, 1.0 / 400, T);
     const double e3 = oscillator_error(zeta, 1.0 / 800, T);
-    EXPECT_NEAR(std::log2(e2 / e3), 4.0, 0.35) << "zeta " << zeta << " errors " << e1 << " " << e2 << " " << e3;
+    EXPECT_NEAR(std::log2(e2 / e3), 4.0, 0.35)
+        << "zeta " << zeta << " errors " << e1 << " " << e2 << " " << e3;
   }
 }
 
@@ -129,8 +131,8 @@ TEST(HertzVerification, UndampedCollisionRestitutionContactTimeMaxOverlap) {
 
 TEST(HertzVerification, DampedRestitutionMatchesTableAndIsVelocityIndependent) {
   // physics.md §3.3 (a): e(ζ) for the thesis damping, no clipping of attractive force.
-  const std::vector<std::pair<double, double>> table = {{0.05, 0.84170}, {0.1, 0.70735}, {0.3, 0.33516},
-                                                        {0.5, 0.12788}, {0.7, 0.02345}};
+  const std::vector<std::pair<double, double>> table = {
+      {0.05, 0.84170}, {0.1, 0.70735}, {0.3, 0.33516}, {0.5, 0.12788}, {0.7, 0.02345}};
   for (const auto& [zeta, e] : table) {
     ContactParameters cp;
     cp.damping = DampingModel::thesis;

@@ -55,7 +55,8 @@ Beam bed_beam(const Box& box, double power) {
   beam.power = PowerSchedule::constant(power);
   beam.radius = 0.2 * box.size().x;
   beam.profile = BeamProfile::gaussian;
-  beam.path = straight_tracks({-0.2 * box.size().x, 0.0, box.hi.z}, {1, 0, 0}, 0.4 * box.size().x, 1.0, power);
+  beam.path =
+      straight_tracks({-0.2 * box.size().x, 0.0, box.hi.z}, {1, 0, 0}, 0.4 * box.size().x, 1.0, power);
   beam.validate();
   return beam;
 }
@@ -63,8 +64,11 @@ Beam bed_beam(const Box& box, double power) {
 }  // namespace
 
 TEST(LaserRayTracing, SingleSphereAbsorbedFractionMatchesClosedForm) {
-  const OneSphereCase cases[] = {{1.5, 1.0, 0.908222}, {2.0, 1.0, 0.839403}, {3.0, 1.0, 0.723797},
-                                 {4.0, 1.0, 0.633362}, {2.0, 2.0, 0.926243}};
+  const OneSphereCase cases[] = {{1.5, 1.0, 0.908222},
+                                 {2.0, 1.0, 0.839403},
+                                 {3.0, 1.0, 0.723797},
+                                 {4.0, 1.0, 0.633362},
+                                 {2.0, 2.0, 0.926243}};
   const std::size_t N = 200000;
   for (const auto& k : cases) {
     double emitted = 0.0;
@@ -97,7 +101,8 @@ TEST(LaserRayTracing, RaySetEnergySumsToPowerTimesInterval) {
     for (const Ray& ray : tracer.rays()) {
       sum += ray.energy;
       rho2 += ray.energy * (ray.position.x * ray.position.x + ray.position.y * ray.position.y);
-      EXPECT_LE(ray.position.x * ray.position.x + ray.position.y * ray.position.y, beam.radius * beam.radius * (1 + 1e-12));
+      EXPECT_LE(ray.position.x * ray.position.x + ray.position.y * ray.position.y,
+                beam.radius * beam.radius * (1 + 1e-12));
     }
     EXPECT_NEAR(static_cast<double>(sum), 123.0 * 1e-7, 1e-15 * 123e-7);  // to rounding
     EXPECT_NEAR(tracer.ledger().emitted, 123.0 * 1e-7, 1e-15 * 123e-7);

@@ -89,7 +89,9 @@ SlabResult run_slab(int n, double dt, double end, TimeScheme scheme, bool unifor
   return res;
 }
 
-double order(double e_coarse, double e_fine, double ratio) { return std::log(e_coarse / e_fine) / std::log(ratio); }
+double order(double e_coarse, double e_fine, double ratio) {
+  return std::log(e_coarse / e_fine) / std::log(ratio);
+}
 
 }  // namespace
 
@@ -99,8 +101,8 @@ TEST(OtmThermalVerification, SlabSpaceConvergence) {
   for (int n : {8, 16, 32}) {
     const auto r = run_slab(n, 2e-3, 0.2, TimeScheme::crank_nicolson, false);
     err.push_back(r.error);
-    std::printf("slab space: n = %d  RMS error = %.3e  ledger imbalance = %.2e J (stored %.4e J)\n", n, r.error,
-                r.imbalance, r.stored);
+    std::printf("slab space: n = %d  RMS error = %.3e  ledger imbalance = %.2e J (stored %.4e J)\n", n,
+                r.error, r.imbalance, r.stored);
     EXPECT_LT(std::fabs(r.imbalance), 1e-12 * std::fabs(r.stored) + 1e-14);
   }
   const double o1 = order(err[0], err[1], 2), o2 = order(err[1], err[2], 2);
@@ -118,12 +120,14 @@ TEST(OtmThermalVerification, SlabTimeConvergence) {
     for (double dt : {0.04, 0.02, 0.01}) {
       const auto r = run_slab(n, dt, end, scheme, false);
       double e2 = 0;
-      for (std::size_t p = 0; p < r.theta_p.size(); ++p) e2 = std::max(e2, std::fabs(r.theta_p[p] - ref.theta_p[p]));
+      for (std::size_t p = 0; p < r.theta_p.size(); ++p)
+        e2 = std::max(e2, std::fabs(r.theta_p[p] - ref.theta_p[p]));
       err.push_back(e2);
     }
     const double o = order(err[1], err[2], 2);
     std::printf("slab time %s: max errors %.3e %.3e %.3e, orders %.3f %.3f\n",
-                scheme == TimeScheme::backward_euler ? "BE" : "CN", err[0], err[1], err[2], order(err[0], err[1], 2), o);
+                scheme == TimeScheme::backward_euler ? "BE" : "CN", err[0], err[1], err[2],
+                order(err[0], err[1], 2), o);
     if (scheme == TimeScheme::backward_euler) {
       EXPECT_NEAR(o, 1.0, 0.1);
     } else {
@@ -142,7 +146,8 @@ TEST(OtmThermalVerification, SlabSeriesFromUniformStart) {
 TEST(OtmThermalVerification, LinearSolversAgree) {
   const auto a = run_slab(16, 0.01, 0.1, TimeScheme::backward_euler, false, LinearSolverKind::direct);
   const auto b = run_slab(16, 0.01, 0.1, TimeScheme::backward_euler, false, LinearSolverKind::cg_diagonal);
-  const auto c = run_slab(16, 0.01, 0.1, TimeScheme::backward_euler, false, LinearSolverKind::cg_incomplete_cholesky);
+  const auto c =
+      run_slab(16, 0.01, 0.1, TimeScheme::backward_euler, false, LinearSolverKind::cg_incomplete_cholesky);
   const auto m = run_slab(16, 0.01, 0.1, TimeScheme::backward_euler, false, LinearSolverKind::matrix_free);
   for (std::size_t p = 0; p < a.theta_p.size(); ++p) {
     EXPECT_NEAR(a.theta_p[p], b.theta_p[p], 1e-9);
@@ -228,9 +233,11 @@ TEST(OtmThermalVerification, SphereSurfaceFluxSpaceConvergenceAndEnergy) {
   for (double h : hs) {
     const auto r = run_sphere(h, 5e-3, end, TimeScheme::crank_nicolson);
     err.push_back(r.error);
-    std::printf("sphere flux: h = %.4f (%zu points)  RMS error = %.3e  (peak Θ ≈ 0.3)  Neumann energy %.6f (exact %.6f)"
-                "  imbalance %.2e  [%.2f s]\n",
-                h, r.points, r.error, r.absorbed, 4 * pi * end, r.imbalance, r.seconds);
+    std::printf(
+        "sphere flux: h = %.4f (%zu points)  RMS error = %.3e  (peak Θ ≈ 0.3)  Neumann energy %.6f (exact "
+        "%.6f)"
+        "  imbalance %.2e  [%.2f s]\n",
+        h, r.points, r.error, r.absorbed, 4 * pi * end, r.imbalance, r.seconds);
     EXPECT_NEAR(r.absorbed, 4 * pi * end, 1e-12);
     EXPECT_LT(std::fabs(r.imbalance), 1e-10 * r.absorbed);
   }
@@ -254,6 +261,7 @@ TEST(OtmThermalVerification, SphereTimeConvergence) {
     const double da = std::fabs(a.error - ref.error), db = std::fabs(b.error - ref.error),
                  dc = std::fabs(c.error - ref.error);
     std::printf("sphere time %s: |ΔRMS| %.3e %.3e %.3e orders %.3f %.3f\n",
-                scheme == TimeScheme::backward_euler ? "BE" : "CN", da, db, dc, order(da, db, 2), order(db, dc, 2));
+                scheme == TimeScheme::backward_euler ? "BE" : "CN", da, db, dc, order(da, db, 2),
+                order(db, dc, 2));
   }
 }

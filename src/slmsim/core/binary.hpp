@@ -39,7 +39,8 @@ class BinaryWriter {
 
 class BinaryReader {
  public:
-  BinaryReader(const char* data, std::size_t size, std::string what) : data_(data), size_(size), what_(std::move(what)) {}
+  BinaryReader(const char* data, std::size_t size, std::string what)
+      : data_(data), size_(size), what_(std::move(what)) {}
   template <class T>
   T get() {
     static_assert(std::is_trivially_copyable_v<T>);

@@ -33,9 +33,9 @@ void Progress::print(double sim_time, long long step, const std::string& extra, 
   const double frac = end_time_ > 0 ? sim_time / end_time_ : 0.0;
   const double rate = wall > 0 ? static_cast<double>(step) / wall : 0.0;
   const double eta = (frac > 1e-9 && frac < 1.0) ? wall * (1.0 - frac) / frac : 0.0;
-  const std::string line = fmt::format("{}: t = {:.4e} s ({:5.1f} %), step {}, {:.3g} steps/s, ETA {:.0f} s{}{}",
-                                       label_, sim_time, 100.0 * frac, step, rate, eta,
-                                       extra.empty() ? "" : ", ", extra);
+  const std::string line =
+      fmt::format("{}: t = {:.4e} s ({:5.1f} %), step {}, {:.3g} steps/s, ETA {:.0f} s{}{}", label_, sim_time,
+                  100.0 * frac, step, rate, eta, extra.empty() ? "" : ", ", extra);
   if (tty_) {
     fmt::print(stream_, "\r\033[2K{}{}", line, final_line ? "\n" : "");
   } else {

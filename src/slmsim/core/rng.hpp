@@ -26,7 +26,8 @@ constexpr std::uint64_t splitmix64(std::uint64_t z) {
 class RandomStream {
  public:
   constexpr RandomStream(std::uint64_t seed, RngPurpose purpose, std::uint64_t index)
-      : key_(splitmix64(splitmix64(seed ^ (static_cast<std::uint64_t>(purpose) << 56)) ^ splitmix64(index))) {}
+      : key_(splitmix64(splitmix64(seed ^ (static_cast<std::uint64_t>(purpose) << 56)) ^ splitmix64(index))) {
+  }
 
   constexpr std::uint64_t next_u64() { return splitmix64(key_ + 0x632BE59BD9B4E019ull * (++counter_)); }
   /// Uniform in [0, 1) with 53 random bits.

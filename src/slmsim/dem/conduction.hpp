@@ -42,17 +42,21 @@ inline double contact_radius_squared(ContactRadiusModel model, double ri, double
   if (!(overlap > 0.0) || !(d > 0.0)) return 0.0;
   if (model == ContactRadiusModel::hertz) return ri * rj / (ri + rj) * overlap;
   const double li = 0.5 * (d - (rj * rj - ri * ri) / d);  // eq. 40
-  return std::max(ri * ri - li * li, 0.0);                  // eq. 39: A = π(r_i² − l_i²)
+  return std::max(ri * ri - li * li, 0.0);                // eq. 39: A = π(r_i² − l_i²)
 }
 
 /// Geometric factor G (m) such that H = G·κ(k_i, k_j); 0 when not touching.
-inline double conductance_geometry(ConductanceLaw law, ContactRadiusModel model, double ri, double rj, double d) {
+inline double conductance_geometry(ConductanceLaw law, ContactRadiusModel model, double ri, double rj,
+                                   double d) {
   const double a2 = contact_radius_squared(model, ri, rj, d);
   if (a2 <= 0.0) return 0.0;
   switch (law) {
-    case ConductanceLaw::thesis: return constants::pi * a2 / d;
-    case ConductanceLaw::batchelor_obrien: return 4.0 * std::sqrt(a2);
-    case ConductanceLaw::liggghts: return 4.0 * std::sqrt(constants::pi * a2);
+    case ConductanceLaw::thesis:
+      return constants::pi * a2 / d;
+    case ConductanceLaw::batchelor_obrien:
+      return 4.0 * std::sqrt(a2);
+    case ConductanceLaw::liggghts:
+      return 4.0 * std::sqrt(constants::pi * a2);
   }
   return 0.0;
 }
@@ -65,8 +69,8 @@ inline double combined_conductivity(ConductanceLaw law, double ki, double kj) {
 }
 
 /// Contact conductance H_ij (W/K) so that the heat flow into i is H_ij (Θ_j − Θ_i).
-inline double contact_conductance(ConductanceLaw law, ContactRadiusModel model, double ri, double rj, double d,
-                                  double ki, double kj) {
+inline double contact_conductance(ConductanceLaw law, ContactRadiusModel model, double ri, double rj,
+                                  double d, double ki, double kj) {
   return conductance_geometry(law, model, ri, rj, d) * combined_conductivity(law, ki, kj);
 }
 

@@ -16,9 +16,13 @@ ContactModel::ContactModel(const ContactParameters& p) : params_(p) {
   require(p.friction >= 0.0, "contact: friction coefficient must not be negative");
   require(p.tangential_damping_ratio >= 0.0, "contact: tangential damping ratio must not be negative");
   switch (p.damping) {
-    case DampingModel::none: damping_prefactor_ = 0.0; break;
+    case DampingModel::none:
+      damping_prefactor_ = 0.0;
+      break;
     // 2ζ √(m* k_t), k_t = 2E*a  →  2ζ √2 √(E* m* a)
-    case DampingModel::thesis: damping_prefactor_ = 2.0 * p.damping_ratio * std::sqrt(2.0); break;
+    case DampingModel::thesis:
+      damping_prefactor_ = 2.0 * p.damping_ratio * std::sqrt(2.0);
+      break;
     // √2 α(e) √(m* k_n), k_n = (4/3) E* a
     case DampingModel::tsuji:
       damping_prefactor_ = std::sqrt(2.0) * tsuji_alpha(p.restitution) * std::sqrt(4.0 / 3.0);

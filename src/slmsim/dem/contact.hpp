@@ -32,20 +32,20 @@ enum class DampingModel { none, thesis, tsuji };
 
 struct ContactParameters {
   DampingModel damping = DampingModel::thesis;
-  double damping_ratio = 0.7;        // ζ (thesis), dimensionless
-  double restitution = 0.5;          // target e for Tsuji damping
-  double friction = 0.5;             // μ
+  double damping_ratio = 0.7;             // ζ (thesis), dimensionless
+  double restitution = 0.5;               // target e for Tsuji damping
+  double friction = 0.5;                  // μ
   double tangential_damping_ratio = 1.0;  // γ_t = ratio · d_n (if tangential_damping < 0)
-  double tangential_damping = -1.0;  // γ_t in kg/s; negative: use the ratio
+  double tangential_damping = -1.0;       // γ_t in kg/s; negative: use the ratio
   bool rotation_in_relative_velocity = true;
-  bool clip_attractive = false;      // clip a net attractive normal force to zero
+  bool clip_attractive = false;  // clip a net attractive normal force to zero
 };
 
 /// Tsuji et al. damping factor α(e) (Marshall 2009 eq. 53).
 double tsuji_alpha(double restitution);
 
 struct PairForce {
-  Vec3 force;      // on i
+  Vec3 force;  // on i
   Vec3 torque_i;
   Vec3 torque_j;
   double overlap;
@@ -82,12 +82,16 @@ class ContactModel {
   /// Per-pair constants that do not change between neighbour-list builds.
   struct PairConstants {
     double radius_sum, reff, eeff, meff, radius_sq_diff;  // radius_sq_diff = r_j² − r_i²
-    double inv_min_radius;                                 // 1/min(r_i, r_j), for the overlap statistics
+    double inv_min_radius;                                // 1/min(r_i, r_j), for the overlap statistics
   };
   static PairConstants pair_constants(double ri, double rj, double inv_mi, double inv_mj, double compliance_i,
                                       double compliance_j) {
-    return {ri + rj, ri * rj / (ri + rj), 1.0 / (compliance_i + compliance_j), 1.0 / (inv_mi + inv_mj),
-            rj * rj - ri * ri, 1.0 / (ri < rj ? ri : rj)};
+    return {ri + rj,
+            ri * rj / (ri + rj),
+            1.0 / (compliance_i + compliance_j),
+            1.0 / (inv_mi + inv_mj),
+            rj * rj - ri * ri,
+            1.0 / (ri < rj ? ri : rj)};
   }
   /// The coefficients of the law, for batched (SIMD) evaluation (contact_kernel.hpp).
   struct Coefficients {
@@ -95,20 +99,20 @@ class ContactModel {
     bool clip_attractive;
   };
   Coefficients coefficients() const {
-    return {damping_prefactor_, rotation_factor_, friction_, tangential_ratio_, tangential_absolute_,
-            params_.clip_attractive};
+    return {damping_prefactor_, rotation_factor_,     friction_,
+            tangential_ratio_,  tangential_absolute_, params_.clip_attractive};
   }
   /// Same law as sphere_sphere() with the pair constants precomputed (the hot loop).
-  inline bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi, const Vec3& vj,
-                            const Vec3& wi, const Vec3& wj, PairForce& out) const {
+  inline bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi,
+                            const Vec3& vj, const Vec3& wi, const Vec3& wj, PairForce& out) const {
     const Vec3 d = xi - xj;
     const double dist2 = norm2(d);
     if (dist2 >= c.radius_sum * c.radius_sum) return false;
     const double dist = std::sqrt(dist2);
     const double inv_dist = 1.0 / dist;
     const double lever_i = 0.5 * (dist - c.radius_sq_diff * inv_dist);
-    evaluate(d * inv_dist, c.radius_sum - dist, c.reff, c.eeff, c.meff, lever_i, dist - lever_i, vi - vj, wi, wj,
-             out);
+    evaluate(d * inv_dist, c.radius_sum - dist, c.reff, c.eeff, c.meff, lever_i, dist - lever_i, vi - vj, wi,
+             wj, out);
     return true;
   }
 
@@ -131,10 +135,11 @@ class ContactModel {
 
  private:
   inline void evaluate(const Vec3& n, double overlap, double reff, double eeff, double meff, double lever_i,
-                       double lever_j, const Vec3& vrel, const Vec3& wi, const Vec3& wj, PairForce& out) const {
-    const double a = std::sqrt(reff * overlap);                 // Hertz contact radius
-    const double elastic = (4.0 / 3.0) * eeff * a * overlap;    // (4/3) E* √R* δ^{3/2}
-    const double overlap_rate = -dot(vrel, n);                  // δ̇ > 0 while approaching (eq. 23)
+                       double lever_j, const Vec3& vrel, const Vec3& wi, const Vec3& wj,
+                       PairForce& out) const {
+    const double a = std::sqrt(reff * overlap);               // Hertz contact radius
+    const double elastic = (4.0 / 3.0) * eeff * a * overlap;  // (4/3) E* √R* δ^{3/2}
+    const double overlap_rate = -dot(vrel, n);                // δ̇ > 0 while approaching (eq. 23)
     const double damping = damping_prefactor_ * std::sqrt(eeff * meff * a);
     double normal = elastic + damping * overlap_rate;
     if (params_.clip_attractive && normal < 0.0) normal = 0.0;
@@ -168,7 +173,8 @@ class ContactModel {
 /// Analytical undamped Hertz collision (physics.md §3.2).
 double hertz_contact_time(double meff, double reff, double eeff, double impact_speed);
 double hertz_max_overlap(double meff, double reff, double eeff, double impact_speed);
-/// Restitution of the thesis damping law: e = exp(−π ζ'/√(1−ζ'²)), ζ' = ζ√(6/5) (physics.md §3.3, fit ≤ 1e-5).
+/// Restitution of the thesis damping law: e = exp(−π ζ'/√(1−ζ'²)), ζ' = ζ√(6/5) (physics.md §3.3, fit ≤
+/// 1e-5).
 double thesis_damping_restitution(double zeta);
 /// Rayleigh time π R √(ρ/G) / (0.1631 ν + 0.8766).
 double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio);

@@ -7,8 +7,9 @@ namespace slmsim::dem {
 #if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
-double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
-                             const ContactModel::Coefficients& c) {
+double
+evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
+                      const ContactModel::Coefficients& c) {
   using P = ContactPack;
   const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
   const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };

@@ -14,12 +14,32 @@ namespace slmsim::dem {
 /// Field offsets in a packed batch of `stride` contacts: input field f of contact m is
 /// data[f * stride + m]; outputs follow the inputs.
 struct ContactPack {
-  enum Input : int { dx, dy, dz, vx, vy, vz, wix, wiy, wiz, wjx, wjy, wjz, radius_sum, reff, eeff, meff,
-                     radius_sq_diff, inv_min_radius, input_count };
+  enum Input : int {
+    dx,
+    dy,
+    dz,
+    vx,
+    vy,
+    vz,
+    wix,
+    wiy,
+    wiz,
+    wjx,
+    wjy,
+    wjz,
+    radius_sum,
+    reff,
+    eeff,
+    meff,
+    radius_sq_diff,
+    inv_min_radius,
+    input_count
+  };
   enum Output : int { fx = input_count, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, field_count };
 };
 
 /// Evaluates contacts [0, count) of the pack; returns the largest overlap / min radius.
-double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count, const ContactModel::Coefficients& c);
+double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
+                             const ContactModel::Coefficients& c);
 
 }  // namespace slmsim::dem

@@ -1,8 +1,8 @@
 #include "slmsim/dem/gear.hpp"
 
-#include "slmsim/core/fpu.hpp"
-
 #include <vector>
+
+#include "slmsim/core/fpu.hpp"
 
 namespace slmsim::dem {
 
@@ -12,9 +12,10 @@ void predict(Particles& p, double dt) {
 #pragma omp parallel if (n3 > 3072)
   {
     flush_subnormals_to_zero();
-    predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3, dt);
-    predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
-                 &p.angular_snap[0].x, n3, dt);
+    predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3,
+                 dt);
+    predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x,
+                 &p.angular_jerk[0].x, &p.angular_snap[0].x, n3, dt);
   }
 }
 
@@ -31,8 +32,9 @@ void correct(Particles& p, double dt, const GearCoefficients& k) {
     flush_subnormals_to_zero();
     correct_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x,
                  &p.force[0].x, inverse_mass3.data(), 3 * n, dt, k);
-    correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
-                 &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3.data(), 3 * n, dt, k);
+    correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x,
+                 &p.angular_jerk[0].x, &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3.data(), 3 * n,
+                 dt, k);
   }
 }
 
@@ -63,7 +65,8 @@ void correct_flat(double* __restrict x, double* __restrict v, double* __restrict
                   double* __restrict c, const double* __restrict force, const double* __restrict inverse_mass3,
                   std::size_t n, double dt, const GearCoefficients& k) {
   const double h2 = dt * dt / 2.0;
-  const double k0 = k.c0 * h2, k1 = k.c1 * dt / 2.0, k2 = k.c2, k3 = 3.0 * k.c3 / dt, k4 = 12.0 * k.c4 / (dt * dt);
+  const double k0 = k.c0 * h2, k1 = k.c1 * dt / 2.0, k2 = k.c2, k3 = 3.0 * k.c3 / dt,
+               k4 = 12.0 * k.c4 / (dt * dt);
 #pragma omp for simd schedule(static)
   for (std::size_t d = 0; d < n; ++d) {
     const double da = force[d] * inverse_mass3[d] - a[d];

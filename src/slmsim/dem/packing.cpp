@@ -7,8 +7,8 @@
 
 namespace slmsim::dem {
 
-double solid_fraction(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo, const Vec3& hi,
-                      double h) {
+double solid_fraction(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo,
+                      const Vec3& hi, double h) {
   if (x.empty() || !(hi.x > lo.x && hi.y > lo.y && hi.z > lo.z)) return 0.0;
   const double rmax = *std::max_element(r.begin(), r.end());
   // Bin spheres overlapping the box into cells of size 2 rmax.
@@ -22,7 +22,8 @@ double solid_fraction(const std::vector<Vec3>& x, const std::vector<double>& r, 
     const auto clampi = [](double v, double c, long long n) {
       return std::clamp(static_cast<long long>(std::floor(v / c)), 0LL, n - 1);
     };
-    if (b.x < 0 || b.y < 0 || b.z < 0 || a.x > hi.x - lo.x || a.y > hi.y - lo.y || a.z > hi.z - lo.z) continue;
+    if (b.x < 0 || b.y < 0 || b.z < 0 || a.x > hi.x - lo.x || a.y > hi.y - lo.y || a.z > hi.z - lo.z)
+      continue;
     for (long long k = clampi(a.z, cell, nz); k <= clampi(b.z, cell, nz); ++k)
       for (long long j = clampi(a.y, cell, ny); j <= clampi(b.y, cell, ny); ++j)
         for (long long m = clampi(a.x, cell, nx); m <= clampi(b.x, cell, nx); ++m)
@@ -43,7 +44,8 @@ double solid_fraction(const std::vector<Vec3>& x, const std::vector<double>& r, 
         const long long cy = std::min(ny - 1, static_cast<long long>((p.y - lo.y) / cell));
         const long long cz = std::min(nz - 1, static_cast<long long>((p.z - lo.z) / cell));
         for (int i : bins[static_cast<std::size_t>((cz * ny + cy) * nx + cx)]) {
-          if (norm2(p - x[static_cast<std::size_t>(i)]) <= r[static_cast<std::size_t>(i)] * r[static_cast<std::size_t>(i)]) {
+          if (norm2(p - x[static_cast<std::size_t>(i)]) <=
+              r[static_cast<std::size_t>(i)] * r[static_cast<std::size_t>(i)]) {
             ++inside;
             break;
           }
@@ -54,7 +56,8 @@ double solid_fraction(const std::vector<Vec3>& x, const std::vector<double>& r, 
   return static_cast<double>(inside) / static_cast<double>(sx * sy * sz);
 }
 
-double surface_height(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo, const Vec3& hi) {
+double surface_height(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo,
+                      const Vec3& hi) {
   if (x.empty()) return lo.z;
   double rmean = 0;
   for (double v : r) rmean += v;
@@ -63,8 +66,10 @@ double surface_height(const std::vector<Vec3>& x, const std::vector<double>& r, 
   const long long ny = std::max(1LL, static_cast<long long>((hi.y - lo.y) / (2 * rmean)));
   std::vector<double> top(static_cast<std::size_t>(nx * ny), lo.z);
   for (std::size_t i = 0; i < x.size(); ++i) {
-    const long long cx = std::clamp(static_cast<long long>((x[i].x - lo.x) / (hi.x - lo.x) * static_cast<double>(nx)), 0LL, nx - 1);
-    const long long cy = std::clamp(static_cast<long long>((x[i].y - lo.y) / (hi.y - lo.y) * static_cast<double>(ny)), 0LL, ny - 1);
+    const long long cx = std::clamp(
+        static_cast<long long>((x[i].x - lo.x) / (hi.x - lo.x) * static_cast<double>(nx)), 0LL, nx - 1);
+    const long long cy = std::clamp(
+        static_cast<long long>((x[i].y - lo.y) / (hi.y - lo.y) * static_cast<double>(ny)), 0LL, ny - 1);
     auto& t = top[static_cast<std::size_t>(cy * nx + cx)];
     t = std::max(t, x[i].z + r[i]);
   }
@@ -73,7 +78,8 @@ double surface_height(const std::vector<Vec3>& x, const std::vector<double>& r, 
   return s / static_cast<double>(top.size());
 }
 
-PackingReport packing_report(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo, const Vec3& hi) {
+PackingReport packing_report(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo,
+                             const Vec3& hi) {
   PackingReport rep;
   if (x.empty()) return rep;
   const double rmax = *std::max_element(r.begin(), r.end());

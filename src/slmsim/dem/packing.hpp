@@ -17,12 +17,12 @@ double surface_height(const std::vector<Vec3>& centres, const std::vector<double
                       const Vec3& hi);
 
 struct PackingReport {
-  double bulk = 0.0;      // away from walls (2 r_max) and surface/floor (2 r_max)
-  double overall = 0.0;   // particle volume / (base area × mean surface height)
+  double bulk = 0.0;     // away from walls (2 r_max) and surface/floor (2 r_max)
+  double overall = 0.0;  // particle volume / (base area × mean surface height)
   double surface_height = 0.0;
 };
 
-PackingReport packing_report(const std::vector<Vec3>& centres, const std::vector<double>& radii, const Vec3& lo,
-                             const Vec3& hi);
+PackingReport packing_report(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                             const Vec3& lo, const Vec3& hi);
 
 }  // namespace slmsim::dem

@@ -92,11 +92,12 @@ void Particles::serialize(BinaryWriter& w) const {
 
 Particles Particles::deserialize(BinaryReader& r) {
   Particles p;
-  for (auto* v : {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
-                  &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
+  for (auto* v :
+       {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
+        &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
     *v = r.get_vector<Vec3>();
-  for (auto* v : {&p.radius, &p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature, &p.enthalpy,
-                  &p.absorbed_energy})
+  for (auto* v : {&p.radius, &p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature,
+                  &p.enthalpy, &p.absorbed_energy})
     *v = r.get_vector<double>();
   p.id = r.get_vector<std::int32_t>();
   p.material = r.get_vector<std::int32_t>();
@@ -106,11 +107,12 @@ Particles Particles::deserialize(BinaryReader& r) {
   const std::size_t n = p.radius.size();
   bool ok = p.free_count <= n && p.id.size() == n && p.material.size() == n && p.wall.size() == n &&
             p.state.size() == n;
-  for (const auto* v : {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
-                        &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
+  for (const auto* v :
+       {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
+        &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
     ok = ok && v->size() == n;
-  for (const auto* v : {&p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature, &p.enthalpy,
-                        &p.absorbed_energy})
+  for (const auto* v : {&p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature,
+                        &p.enthalpy, &p.absorbed_energy})
     ok = ok && v->size() == n;
   require(ok, "checkpoint: inconsistent particle arrays");
   return p;

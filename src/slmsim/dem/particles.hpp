@@ -23,9 +23,9 @@ struct Particles {
   std::vector<Vec3> rotation, angular_velocity, angular_acceleration, angular_jerk, angular_snap;
   // Per-particle properties
   std::vector<double> radius, mass, inverse_mass, inverse_inertia;
-  std::vector<double> compliance;   // (1 − ν²)/E, so that 1/E* = compliance_i + compliance_j (eq. 21)
+  std::vector<double> compliance;  // (1 − ν²)/E, so that 1/E* = compliance_i + compliance_j (eq. 21)
   std::vector<std::int32_t> id, material;
-  std::vector<std::uint8_t> wall;   // 1 for static wall particles
+  std::vector<std::uint8_t> wall;  // 1 for static wall particles
   // Thermal fields (used by the thermal DEM; kept here so output and checkpoints see them)
   std::vector<double> temperature, enthalpy, absorbed_energy;
   std::vector<std::uint8_t> state;  // material::Phase

@@ -44,8 +44,12 @@ std::vector<double> sample_radii(const RadiusDistribution& d, std::size_t n, std
     for (int attempt = 0;; ++attempt) {
       require(attempt < 100000, "powder: the truncation [r_min, r_max] lies far outside the distribution");
       switch (d.kind) {
-        case RadiusDistributionKind::uniform: value = s.uniform(d.r_min, d.r_max); break;
-        case RadiusDistributionKind::normal: value = d.mean + d.sigma * standard_normal(s); break;
+        case RadiusDistributionKind::uniform:
+          value = s.uniform(d.r_min, d.r_max);
+          break;
+        case RadiusDistributionKind::normal:
+          value = d.mean + d.sigma * standard_normal(s);
+          break;
         case RadiusDistributionKind::lognormal: {
           const double s2 = std::log(1.0 + (d.sigma * d.sigma) / (d.mean * d.mean));
           const double mu = std::log(d.mean) - 0.5 * s2;
@@ -85,14 +89,17 @@ std::vector<Vec3> lattice_positions(const LatticeFill& f, double r_max, std::siz
   const auto shape = lattice_shape(f, r_max);
   const std::size_t capacity = static_cast<std::size_t>(shape.nx * shape.ny * shape.nz);
   if (n > capacity)
-    throw Error("powder: " + std::to_string(n) + " particles do not fit into the container: its lattice holds " +
-                std::to_string(capacity) + " (" + std::to_string(shape.nx) + " x " + std::to_string(shape.ny) +
-                " x " + std::to_string(shape.nz) +
+    throw Error("powder: " + std::to_string(n) +
+                " particles do not fit into the container: its lattice holds " + std::to_string(capacity) +
+                " (" + std::to_string(shape.nx) + " x " + std::to_string(shape.ny) + " x " +
+                std::to_string(shape.nz) +
                 "); make the container taller (container.size) or use fewer particles (powder.count)");
   const Vec3 size = f.hi - f.lo;
   // Centre the lattice horizontally.
-  const double x0 = f.lo.x + 0.5 * (size.x - static_cast<double>(shape.nx) * shape.spacing) + 0.5 * shape.spacing;
-  const double y0 = f.lo.y + 0.5 * (size.y - static_cast<double>(shape.ny) * shape.spacing) + 0.5 * shape.spacing;
+  const double x0 =
+      f.lo.x + 0.5 * (size.x - static_cast<double>(shape.nx) * shape.spacing) + 0.5 * shape.spacing;
+  const double y0 =
+      f.lo.y + 0.5 * (size.y - static_cast<double>(shape.ny) * shape.spacing) + 0.5 * shape.spacing;
   const double z0 = f.lo.z + f.bottom + 0.5 * shape.spacing;
   const double amplitude = f.jitter * f.gap * r_max;
   std::vector<Vec3> x(n);

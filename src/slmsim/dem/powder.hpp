@@ -16,8 +16,8 @@ struct RadiusDistribution {
   RadiusDistributionKind kind = RadiusDistributionKind::uniform;
   double r_min = 60e-6;  // truncation (and range of the uniform distribution), m
   double r_max = 70e-6;
-  double mean = 65e-6;   // normal: mean radius; lognormal: mean radius of the distribution
-  double sigma = 3e-6;   // normal: standard deviation; lognormal: standard deviation of the radius
+  double mean = 65e-6;  // normal: mean radius; lognormal: mean radius of the distribution
+  double sigma = 3e-6;  // normal: standard deviation; lognormal: standard deviation of the radius
 };
 
 /// Log-normal parameters (μ, σ of ln r) from D10/D50/D90 diameters (least squares on the
@@ -28,10 +28,10 @@ RadiusDistribution lognormal_from_quantiles(double d10, double d50, double d90, 
 std::vector<double> sample_radii(const RadiusDistribution& dist, std::size_t n, std::uint64_t seed);
 
 struct LatticeFill {
-  Vec3 lo, hi;           // container interior
-  double bottom = 0.0;   // height of the first lattice layer's lower edge (m above lo.z)
-  double gap = 0.02;     // lattice spacing = 2 r_max (1 + gap)
-  double jitter = 0.5;   // random offset up to jitter·gap·r_max per axis
+  Vec3 lo, hi;          // container interior
+  double bottom = 0.0;  // height of the first lattice layer's lower edge (m above lo.z)
+  double gap = 0.02;    // lattice spacing = 2 r_max (1 + gap)
+  double jitter = 0.5;  // random offset up to jitter·gap·r_max per axis
 };
 
 /// Lattice positions for n particles of radii ≤ r_max; throws slmsim::Error with the

@@ -1,13 +1,13 @@
 #include "slmsim/dem/system.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/fpu.hpp"
 #include "slmsim/dem/contact_kernel.hpp"
-
-#include <omp.h>
 
 namespace slmsim::dem {
 
@@ -23,8 +23,8 @@ std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
   return {{lo, {0, 0, 1}}, {lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}}, {hi, {0, -1, 0}}};
 }
 
-System::System(Particles particles, ContactModel contact, std::vector<PlaneWall> walls, double wall_compliance,
-               Vec3 gravity, double dt, double skin, GearCoefficients gear)
+System::System(Particles particles, ContactModel contact, std::vector<PlaneWall> walls,
+               double wall_compliance, Vec3 gravity, double dt, double skin, GearCoefficients gear)
     : particles_(std::move(particles)),
       contact_(contact),
       walls_(std::move(walls)),
@@ -60,8 +60,8 @@ void System::refresh_pair_constants() {
   const auto& second = list_.second();
   for (std::size_t k = 0; k < list_.pair_count(); ++k) {
     const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
-    pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i], p.inverse_mass[j],
-                                                      p.compliance[i], p.compliance[j]);
+    pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i],
+                                                      p.inverse_mass[j], p.compliance[i], p.compliance[j]);
   }
 }
 
@@ -88,7 +88,8 @@ void System::restore(BinaryReader& r) {
   const auto builds = r.get<std::uint64_t>();
   list_ = spatial::VerletList{};
   if (built) {
-    require(reference.size() == particles_.size(), "checkpoint: neighbour-list reference does not match the particles");
+    require(reference.size() == particles_.size(),
+            "checkpoint: neighbour-list reference does not match the particles");
     prepare_neighbours(&reference);
     list_.set_builds(builds);
   }
@@ -113,8 +114,8 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
   const auto& second = list_.second();
   for (std::size_t k = 0; k < pairs; ++k) {
     const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
-    pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i], p.inverse_mass[j],
-                                                      p.compliance[i], p.compliance[j]);
+    pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i],
+                                                      p.inverse_mass[j], p.compliance[i], p.compliance[j]);
   }
   // Fixed pair chunks (their number depends on the pair count only, never on the thread count).
   const std::size_t chunks = pairs == 0 ? 0 : std::min<std::size_t>(kPairChunks, (pairs + 255) / 256);
@@ -239,14 +240,15 @@ void System::force_loops(ForceStatistics& stats) {
     Vec3 torque{};
     for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
       const std::size_t c = static_cast<std::size_t>(particle_chunks_[e]);
-      const double* a = accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
+      const double* a =
+          accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
       force += Vec3{a[0], a[1], a[2]};
       torque += Vec3{a[3], a[4], a[5]};
     }
     for (const PlaneWall& w : walls_) {
       PairForce f;
-      if (model.sphere_plane(p.position[i], p.radius[i], p.velocity[i], p.angular_velocity[i], p.inverse_mass[i],
-                             p.compliance[i], wall_compliance_, w.point, w.normal, f)) {
+      if (model.sphere_plane(p.position[i], p.radius[i], p.velocity[i], p.angular_velocity[i],
+                             p.inverse_mass[i], p.compliance[i], wall_compliance_, w.point, w.normal, f)) {
         force += f.force;
         torque += f.torque_i;
         ++wall_contacts;
@@ -291,9 +293,10 @@ void System::step() {
     // 1. Predictor (eq. 12–14).
     const std::size_t n3 = 3 * nfree;
     if (n3 > 0) {
-      predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3, dt_);
-      predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
-                   &p.angular_snap[0].x, n3, dt_);
+      predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3,
+                   dt_);
+      predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x,
+                   &p.angular_jerk[0].x, &p.angular_snap[0].x, n3, dt_);
     }
     if (!must_build) {
       int local = 0;
@@ -316,8 +319,9 @@ void System::step() {
     if (n3 > 0) {
       correct_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x,
                    &p.force[0].x, inverse_mass3_.data(), n3, dt_, gear_);
-      correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x, &p.angular_jerk[0].x,
-                   &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3_.data(), n3, dt_, gear_);
+      correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x,
+                   &p.angular_jerk[0].x, &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3_.data(), n3,
+                   dt_, gear_);
     }
   }
   stats_ = stats;

@@ -32,9 +32,9 @@ struct ForceStatistics {
 };
 
 struct Diagnostics {
-  double kinetic_energy = 0.0;      // translational + rotational, J
-  double max_speed = 0.0;           // m/s
-  double potential_energy = 0.0;    // gravitational, relative to z = 0, J
+  double kinetic_energy = 0.0;    // translational + rotational, J
+  double max_speed = 0.0;         // m/s
+  double potential_energy = 0.0;  // gravitational, relative to z = 0, J
 };
 
 class System {
@@ -101,7 +101,8 @@ class System {
   std::vector<ContactModel::PairConstants> pair_constants_;
   std::vector<std::int32_t> contact_buffer_;
   std::vector<double> pack_;
-  std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector  // packed contact data for the vectorised kernel
+  std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector  // packed
+                                                          // contact data for the vectorised kernel
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;

@@ -1,5 +1,7 @@
 #include "slmsim/dem/thermal.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -9,31 +11,36 @@
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/fpu.hpp"
 
-#include <omp.h>
-
 namespace slmsim::dem {
 
 const char* conductance_law_name(ConductanceLaw law) {
   switch (law) {
-    case ConductanceLaw::thesis: return "thesis";
-    case ConductanceLaw::batchelor_obrien: return "batchelor_obrien";
-    case ConductanceLaw::liggghts: return "liggghts";
+    case ConductanceLaw::thesis:
+      return "thesis";
+    case ConductanceLaw::batchelor_obrien:
+      return "batchelor_obrien";
+    case ConductanceLaw::liggghts:
+      return "liggghts";
   }
   return "unknown";
 }
 
 const char* contact_radius_model_name(ContactRadiusModel model) {
   switch (model) {
-    case ContactRadiusModel::intersection: return "intersection";
-    case ContactRadiusModel::hertz: return "hertz";
+    case ContactRadiusModel::intersection:
+      return "intersection";
+    case ContactRadiusModel::hertz:
+      return "hertz";
   }
   return "unknown";
 }
 
 const char* thermal_integrator_name(ThermalIntegrator integrator) {
   switch (integrator) {
-    case ThermalIntegrator::trapezoidal: return "trapezoidal";
-    case ThermalIntegrator::explicit_euler: return "explicit_euler";
+    case ThermalIntegrator::trapezoidal:
+      return "trapezoidal";
+    case ThermalIntegrator::explicit_euler:
+      return "explicit_euler";
   }
   return "unknown";
 }
@@ -44,7 +51,8 @@ void ThermalParameters::validate() const {
   require(max_iterations >= 1, "thermal: max_iterations must be at least 1");
   require(std::isfinite(stability_limit) && stability_limit > 0.0 && stability_limit <= 1.0,
           "thermal: stability_limit must lie in (0, 1]");
-  require(std::isfinite(neighbour_skin) && neighbour_skin >= 0.0, "thermal: neighbour_skin must not be negative");
+  require(std::isfinite(neighbour_skin) && neighbour_skin >= 0.0,
+          "thermal: neighbour_skin must not be negative");
   require(std::isfinite(surface.convection_coefficient) && surface.convection_coefficient >= 0.0,
           "thermal: surface convection_coefficient must not be negative");
   require(std::isfinite(surface.emissivity) && surface.emissivity >= 0.0 && surface.emissivity <= 1.0,
@@ -58,7 +66,8 @@ ThermalModel::ThermalModel(ThermalParameters parameters, std::vector<material::M
   parameters_.validate();
   require(!materials_.empty(), "thermal: at least one material is needed");
   for (const auto& m : materials_) {
-    require(m.density(m.reference_temperature) > 0.0, "thermal: material '" + m.name + "' needs a positive density");
+    require(m.density(m.reference_temperature) > 0.0,
+            "thermal: material '" + m.name + "' needs a positive density");
     vaporised_enthalpy_.push_back(m.vaporised_enthalpy());
     phases_.push_back(PhaseThresholds::of(m));
   }
@@ -66,8 +75,8 @@ ThermalModel::ThermalModel(ThermalParameters parameters, std::vector<material::M
 
 void ThermalModel::check_particles(const Particles& p) const {
   const std::size_t n = p.size();
-  require(p.temperature.size() == n && p.enthalpy.size() == n && p.state.size() == n && p.material.size() == n &&
-              p.mass.size() == n,
+  require(p.temperature.size() == n && p.enthalpy.size() == n && p.state.size() == n &&
+              p.material.size() == n && p.mass.size() == n,
           "thermal: particle fields have inconsistent sizes");
   for (std::size_t i = 0; i < n; ++i) {
     if (p.material[i] < 0 || static_cast<std::size_t>(p.material[i]) >= materials_.size()) {
@@ -128,7 +137,8 @@ inline double surface_loss_derivative(const SurfaceLossParameters& s, double rad
 
 void check_list(const Particles& p, const spatial::VerletList& list) {
   require(list.incident_offset().size() == p.size() + 1,
-          "thermal: the neighbour list was built for another particle count; rebuild it after removing particles");
+          "thermal: the neighbour list was built for another particle count; rebuild it after removing "
+          "particles");
 }
 
 // Below this many particles a step runs on one thread: the work per pass is then smaller than
@@ -363,8 +373,9 @@ ThermalStepReport ThermalModel::step(Particles& particles, std::span<const doubl
   return step(particles, own_list_, power, dt, exposed);
 }
 
-ThermalStepReport ThermalModel::step(Particles& p, const spatial::VerletList& list, std::span<const double> power,
-                                     double dt, std::span<const std::uint8_t> exposed) {
+ThermalStepReport ThermalModel::step(Particles& p, const spatial::VerletList& list,
+                                     std::span<const double> power, double dt,
+                                     std::span<const std::uint8_t> exposed) {
   const std::size_t n = p.size();
   require(std::isfinite(dt) && dt > 0.0, "thermal: the time step must be a positive number");
   require(power.size() == n, "thermal: the heat sources need one power value (W) per particle");
@@ -396,7 +407,8 @@ ThermalStepReport ThermalModel::step(Particles& p, const spatial::VerletList& li
 
   const std::size_t pairs = list.pair_count();
   geometry_.resize(pairs);
-  for (auto* v : {&h_new_, &t_a_, &t_b_, &k_a_, &k_b_, &q_old_, &q_new_, &l_old_, &l_new_, &stability_}) v->resize(n);
+  for (auto* v : {&h_new_, &t_a_, &t_b_, &k_a_, &k_b_, &q_old_, &q_new_, &l_old_, &l_new_, &stability_})
+    v->resize(n);
   const std::size_t max_threads = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
   require(max_threads <= 256, "thermal: at most 256 OpenMP threads are supported");
   slots_.resize(3 * 256 * slot_stride);
@@ -438,18 +450,22 @@ ThermalStepReport ThermalModel::step(Particles& p, const spatial::VerletList& li
 
   const bool thesis = parameters_.law == ConductanceLaw::thesis;
   const bool mean = parameters_.contact_conductivity == ContactConductivity::mean_temperature;
-  if (thesis && mean) run_step<true, true>(c);
-  else if (thesis) run_step<true, false>(c);
-  else if (mean) run_step<false, true>(c);
-  else run_step<false, false>(c);
+  if (thesis && mean)
+    run_step<true, true>(c);
+  else if (thesis)
+    run_step<true, false>(c);
+  else if (mean)
+    run_step<false, true>(c);
+  else
+    run_step<false, false>(c);
 
   if (c.unstable) {
     const auto it = std::max_element(stability_.begin(), stability_.end());
     const std::size_t i = static_cast<std::size_t>(it - stability_.begin());
     std::ostringstream s;
-    s << "thermal: time step " << dt << " s is too large for heat conduction: particle " << i << " (id " << p.id[i]
-      << ", Θ = " << p.temperature[i] << " K) has Δt·ΣH/C = " << *it << " ≥ " << parameters_.stability_limit
-      << "; use Δt < " << dt * parameters_.stability_limit / *it
+    s << "thermal: time step " << dt << " s is too large for heat conduction: particle " << i << " (id "
+      << p.id[i] << ", Θ = " << p.temperature[i] << " K) has Δt·ΣH/C = " << *it << " ≥ "
+      << parameters_.stability_limit << "; use Δt < " << dt * parameters_.stability_limit / *it
       << " s (the explicit step and the trapezoidal fixed-point iteration need Δt < min C/ΣH)";
     throw Error(s.str(), ErrorKind::physics);
   }
@@ -521,13 +537,14 @@ StabilityEstimate ThermalModel::stable_time_step(const Particles& p, const spati
   };
   for (std::size_t k = 0; k < list.pair_count(); ++k) {
     const auto i = static_cast<std::size_t>(list.first()[k]), j = static_cast<std::size_t>(list.second()[k]);
-    const double g = conductance_geometry(parameters_.law, parameters_.contact_radius, p.radius[i], p.radius[j],
-                                          norm(p.position[i] - p.position[j]));
+    const double g = conductance_geometry(parameters_.law, parameters_.contact_radius, p.radius[i],
+                                          p.radius[j], norm(p.position[i] - p.position[j]));
     if (g == 0.0) continue;
     const double ti = p.temperature[i], tj = p.temperature[j];
     const double tm = 0.5 * (ti + tj);
     const bool mean = parameters_.contact_conductivity == ContactConductivity::mean_temperature;
-    const double h = g * combined_conductivity(parameters_.law, k_at(i, mean ? tm : ti), k_at(j, mean ? tm : tj));
+    const double h =
+        g * combined_conductivity(parameters_.law, k_at(i, mean ? tm : ti), k_at(j, mean ? tm : tj));
     sum[i] += h;
     sum[j] += h;
   }
@@ -538,7 +555,8 @@ StabilityEstimate ThermalModel::stable_time_step(const Particles& p, const spati
     if (parameters_.surface.enabled && flags[i])
       hs += surface_loss_derivative(parameters_.surface, p.radius[i], p.temperature[i]);
     if (hs <= 0.0) continue;
-    const double c = p.mass[i] * materials_[static_cast<std::size_t>(p.material[i])].apparent_heat_capacity()(p.temperature[i]);
+    const double c = p.mass[i] * materials_[static_cast<std::size_t>(p.material[i])].apparent_heat_capacity()(
+                                     p.temperature[i]);
     const double t = c / hs;
     if (t < est.critical_time_step) {
       est.critical_time_step = t;
@@ -563,11 +581,21 @@ void ThermalModel::check_time_step(const Particles& p, const spatial::VerletList
 PhaseCounts ThermalModel::phase_counts(const Particles& p) const {
   PhaseCounts c;
   for (std::uint8_t s : p.state) switch (static_cast<material::Phase>(s)) {
-      case material::Phase::solid: ++c.solid; break;
-      case material::Phase::melting: ++c.melting; break;
-      case material::Phase::liquid: ++c.liquid; break;
-      case material::Phase::evaporating: ++c.evaporating; break;
-      case material::Phase::vapour: ++c.vapour; break;
+      case material::Phase::solid:
+        ++c.solid;
+        break;
+      case material::Phase::melting:
+        ++c.melting;
+        break;
+      case material::Phase::liquid:
+        ++c.liquid;
+        break;
+      case material::Phase::evaporating:
+        ++c.evaporating;
+        break;
+      case material::Phase::vapour:
+        ++c.vapour;
+        break;
     }
   return c;
 }
@@ -598,7 +626,9 @@ std::vector<std::uint8_t> top_layer(const Particles& p) {
   for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
   {
     std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) items[static_cast<std::size_t>(fill[static_cast<std::size_t>(column[i])]++)] = static_cast<std::int32_t>(i);
+    for (std::size_t i = 0; i < n; ++i)
+      items[static_cast<std::size_t>(fill[static_cast<std::size_t>(column[i])]++)] =
+          static_cast<std::int32_t>(i);
   }
   // A sphere j blocks i if the vertical ray up from i's top point (x_i, y_i, z_i + r_i) meets it.
   // Columns of width ≥ r_max: a blocking sphere's centre lies within r_j ≤ r_max horizontally.
@@ -648,7 +678,8 @@ void update_compliance_from_temperature(Particles& p, std::span<const material::
     }
     p.compliance[i] = (1.0 - m.poisson_ratio * m.poisson_ratio) / e;
   }
-  require(bad == 0, "update_compliance_from_temperature: the Young's modulus table gives a non-positive value");
+  require(bad == 0,
+          "update_compliance_from_temperature: the Young's modulus table gives a non-positive value");
 }
 
 }  // namespace slmsim::dem

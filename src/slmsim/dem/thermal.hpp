@@ -44,10 +44,10 @@ const char* thermal_integrator_name(ThermalIntegrator integrator);
 
 /// Convection and radiation of exposed ("top-layer") particles, physics.md §3.7.
 struct SurfaceLossParameters {
-  bool enabled = false;                   // the thesis runs without surface losses
-  double convection_coefficient = 40.0;   // h, W/(m² K)
-  double emissivity = 0.30;               // ε in [0, 1]
-  double ambient_temperature = 363.0;     // Θ_env, K
+  bool enabled = false;                  // the thesis runs without surface losses
+  double convection_coefficient = 40.0;  // h, W/(m² K)
+  double emissivity = 0.30;              // ε in [0, 1]
+  double ambient_temperature = 363.0;    // Θ_env, K
 };
 
 struct ThermalParameters {
@@ -55,11 +55,11 @@ struct ThermalParameters {
   ContactRadiusModel contact_radius = ContactRadiusModel::intersection;
   ContactConductivity contact_conductivity = ContactConductivity::particle_temperatures;
   ThermalIntegrator integrator = ThermalIntegrator::trapezoidal;
-  double tolerance = 1e-9;        // K, max |Θ^{k+1} − Θ^k| of the trapezoidal fixed-point iteration
-  int max_iterations = 50;        // trapezoidal corrector passes per step before an Error
-  bool check_stability = true;    // throw when Δt · max ΣH/C ≥ stability_limit
-  double stability_limit = 1.0;   // in (0, 1]; Δt ≤ limit · min C/ΣH
-  double neighbour_skin = 0.0;    // m, skin of the model's own Verlet list (the step overloads without a list)
+  double tolerance = 1e-9;       // K, max |Θ^{k+1} − Θ^k| of the trapezoidal fixed-point iteration
+  int max_iterations = 50;       // trapezoidal corrector passes per step before an Error
+  bool check_stability = true;   // throw when Δt · max ΣH/C ≥ stability_limit
+  double stability_limit = 1.0;  // in (0, 1]; Δt ≤ limit · min C/ΣH
+  double neighbour_skin = 0.0;   // m, skin of the model's own Verlet list (the step overloads without a list)
   bool accumulate_absorbed_energy = true;  // add P·Δt to Particles::absorbed_energy
   SurfaceLossParameters surface;
 
@@ -84,11 +84,11 @@ struct ThermalLedger {
 };
 
 struct ThermalStepReport {
-  int iterations = 0;            // trapezoidal corrector passes (0 for explicit Euler)
-  double last_change = 0.0;      // K, max |Θ^{k+1} − Θ^k| of the last pass
-  double stability_number = 0.0; // Δt · max_i ΣH_i/C_i at the start of the step (< 1 required)
-  std::size_t contacts = 0;      // touching pairs
-  std::size_t vaporised = 0;     // particles with H ≥ vaporised enthalpy after the step
+  int iterations = 0;             // trapezoidal corrector passes (0 for explicit Euler)
+  double last_change = 0.0;       // K, max |Θ^{k+1} − Θ^k| of the last pass
+  double stability_number = 0.0;  // Δt · max_i ΣH_i/C_i at the start of the step (< 1 required)
+  std::size_t contacts = 0;       // touching pairs
+  std::size_t vaporised = 0;      // particles with H ≥ vaporised enthalpy after the step
 };
 
 struct PhaseCounts {
@@ -169,14 +169,15 @@ class ThermalModel {
 
  private:
   void check_particles(const Particles& p) const;
-  void exposure(const Particles& p, std::span<const std::uint8_t> exposed, std::vector<std::uint8_t>& out) const;
+  void exposure(const Particles& p, std::span<const std::uint8_t> exposed,
+                std::vector<std::uint8_t>& out) const;
   ThermalParameters parameters_;
   std::vector<material::Material> materials_;
   std::vector<double> vaporised_enthalpy_;  // per material
   ThermalLedger ledger_;
   spatial::VerletList own_list_;
   // Scratch (kept to avoid reallocation): per pair and per particle.
-  std::vector<PhaseThresholds> phases_;     // per material
+  std::vector<PhaseThresholds> phases_;  // per material
   std::vector<double> geometry_;
   std::vector<double> h_new_, t_a_, t_b_, k_a_, k_b_, q_old_, q_new_, l_old_, l_new_, stability_, slots_;
   std::vector<std::uint8_t> exposed_;

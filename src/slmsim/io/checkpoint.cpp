@@ -1,12 +1,12 @@
 #include "slmsim/io/checkpoint.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/binary.hpp"
 #include "slmsim/core/error.hpp"
@@ -23,7 +23,8 @@ std::int64_t step_of(const fs::path& p) {
   const std::string name = p.filename().string();  // checkpoint_<step>.bin
   if (name.rfind("checkpoint_", 0) != 0 || p.extension() != ".bin") return -1;
   const std::string digits = name.substr(11, name.size() - 11 - 4);
-  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 18) return -1;
+  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 18)
+    return -1;
   return std::stoll(digits);
 }
 }  // namespace
@@ -69,8 +70,8 @@ std::string read_checkpoint(const fs::path& file) {
     throw Error(fmt::format("{}: not a slmsim checkpoint", file.string()));
   const auto version = r.get<std::uint32_t>();
   if (version != checkpoint_format_version)
-    throw Error(fmt::format("{}: checkpoint format version {} (this slmsim reads version {})", file.string(), version,
-                            checkpoint_format_version));
+    throw Error(fmt::format("{}: checkpoint format version {} (this slmsim reads version {})", file.string(),
+                            version, checkpoint_format_version));
   const auto size = r.get<std::uint64_t>();
   const std::size_t header = 8 + 4 + 8;
   if (size > bytes.size() || bytes.size() != header + size + 8)

@@ -13,7 +13,8 @@ namespace slmsim::io {
 inline constexpr std::uint32_t checkpoint_format_version = 1;
 
 /// Writes DIR/checkpoint_<step>.bin atomically and removes all but the two newest.
-std::filesystem::path write_checkpoint(const std::filesystem::path& dir, std::int64_t step, const std::string& payload);
+std::filesystem::path write_checkpoint(const std::filesystem::path& dir, std::int64_t step,
+                                       const std::string& payload);
 /// Reads and verifies one checkpoint file; throws slmsim::Error naming the file and the problem.
 std::string read_checkpoint(const std::filesystem::path& file);
 /// Checkpoint files in DIR, newest (highest step) first.

@@ -1,10 +1,10 @@
 #include "slmsim/io/laser_dem_settings.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
@@ -41,10 +41,12 @@ laser::Beam read_beam(TomlReader& b, const Vec3& default_focal_point, const std:
   if (power < 0) b.fail("power", fmt::format("must not be negative (got {:g} W)", power));
   const double duration = b.non_negative("duration", 0.0, "s (0: on for the whole run)");
   if (pulse_duration) *pulse_duration = duration;
-  beam.power = duration > 0 ? laser::PowerSchedule::pulse(power, duration) : laser::PowerSchedule::constant(power);
+  beam.power =
+      duration > 0 ? laser::PowerSchedule::pulse(power, duration) : laser::PowerSchedule::constant(power);
   beam.radius = b.positive("radius", 100e-6, "m");
-  beam.profile = b.choice("profile", "gaussian", {"gaussian", "top_hat"}) == "gaussian" ? laser::BeamProfile::gaussian
-                                                                                        : laser::BeamProfile::top_hat;
+  beam.profile = b.choice("profile", "gaussian", {"gaussian", "top_hat"}) == "gaussian"
+                     ? laser::BeamProfile::gaussian
+                     : laser::BeamProfile::top_hat;
   beam.direction = b.vec3("direction", {0, 0, -1});
   if (norm(beam.direction) == 0) b.fail("direction", "must not be the zero vector");
   beam.focal_point = b.vec3("focal_point", default_focal_point);
@@ -52,7 +54,8 @@ laser::Beam read_beam(TomlReader& b, const Vec3& default_focal_point, const std:
   if (speed > 0) {
     const Vec3 end = b.vec3("track_end", beam.focal_point);
     const Vec3 d = end - beam.focal_point;
-    if (norm(d) == 0) b.fail("track_end", "a moving beam needs beam.track_end different from beam.focal_point");
+    if (norm(d) == 0)
+      b.fail("track_end", "a moving beam needs beam.track_end different from beam.focal_point");
     beam.path = laser::straight_tracks(beam.focal_point, normalized(d), norm(d), speed, power);
   }
   const std::string path = b.file_path("scan_path");
@@ -78,19 +81,23 @@ laser::RayTracerSettings read_rays(TomlReader& r, double pulse_duration, std::ui
   s.set_interval = r.positive("set_interval", 1e-6, "s (Δt_ray)");
   if (r.has("total")) {
     const auto total = r.integer("total", 10000, 1, 1'000'000'000);
-    if (!(pulse_duration > 0)) r.fail("total", "rays.total needs a pulse (beam.duration > 0); use rays.per_set");
+    if (!(pulse_duration > 0))
+      r.fail("total", "rays.total needs a pulse (beam.duration > 0); use rays.per_set");
     const double sets = std::max(1.0, std::ceil(pulse_duration / s.set_interval - 1e-9));
-    s.rays_per_set = static_cast<std::size_t>(std::max<double>(1.0, std::round(static_cast<double>(total) / sets)));
+    s.rays_per_set =
+        static_cast<std::size_t>(std::max<double>(1.0, std::round(static_cast<double>(total) / sets)));
   } else {
     s.rays_per_set = static_cast<std::size_t>(r.integer("per_set", 1000, 1, 100'000'000));
   }
   s.speed_reduction = r.non_negative("speed_reduction", 0.0, "(k_reduce of eq. 11; 0: instantaneous)");
-  if (s.speed_reduction > 0 && s.speed_reduction < 1) r.fail("speed_reduction", "accepted: 0 (instantaneous) or ≥ 1");
+  if (s.speed_reduction > 0 && s.speed_reduction < 1)
+    r.fail("speed_reduction", "accepted: 0 (instantaneous) or ≥ 1");
   s.seed = static_cast<std::uint64_t>(r.integer("seed", static_cast<std::int64_t>(seed), 0, INT64_MAX));
   s.energy_mode = r.choice("energy_mode", "weighted", {"weighted", "sampled"}) == "weighted"
                       ? laser::RayEnergyMode::uniform_positions_weighted
                       : laser::RayEnergyMode::sampled_positions_equal;
-  s.min_energy_fraction = r.positive("min_energy_fraction", 1e-6, "(ray ends below this fraction of its energy)");
+  s.min_energy_fraction =
+      r.positive("min_energy_fraction", 1e-6, "(ray ends below this fraction of its energy)");
   s.reflectance = read_reflectance(r);
   return s;
 }
@@ -113,7 +120,8 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
   {
     auto b = root.table("bed");
     ld.bed_file = b.file_path("file");
-    if (ld.bed_file.empty()) b.fail("file", "a laser_dem scenario needs bed.file (the particles.csv of a settled bed)");
+    if (ld.bed_file.empty())
+      b.fail("file", "a laser_dem scenario needs bed.file (the particles.csv of a settled bed)");
     try {
       ld.particles = read_particle_file(ld.bed_file);
     } catch (const Error& e) {
@@ -126,7 +134,8 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
       hi = {std::max(hi.x, p.position.x + p.radius), std::max(hi.y, p.position.y + p.radius),
             std::max(hi.z, p.position.z + p.radius)};
     }
-    ld.container_size = b.vec3("container", {std::max(hi.x, 0.0), std::max(hi.y, 0.0), 2.0 * std::max(hi.z, 0.0)});
+    ld.container_size =
+        b.vec3("container", {std::max(hi.x, 0.0), std::max(hi.y, 0.0), 2.0 * std::max(hi.z, 0.0)});
     b.finish();
   }
   {
@@ -168,10 +177,12 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
     if (std::fabs(s0.direction.z) > 0.5) {
       const double tz = (hi.z - s0.focal_point.z) / s0.direction.z;
       const Vec3 at = s0.focal_point + tz * s0.direction;
-      if (at.x < lo.x - s0.radius || at.x > hi.x + s0.radius || at.y < lo.y - s0.radius || at.y > hi.y + s0.radius)
-        b.fail("focal_point", fmt::format("the beam (axis at x = {:g}, y = {:g} m, radius {:g} m) misses the bed, which "
-                                          "spans x in [{:g}, {:g}], y in [{:g}, {:g}] m",
-                                          at.x, at.y, s0.radius, lo.x, hi.x, lo.y, hi.y));
+      if (at.x < lo.x - s0.radius || at.x > hi.x + s0.radius || at.y < lo.y - s0.radius ||
+          at.y > hi.y + s0.radius)
+        b.fail("focal_point",
+               fmt::format("the beam (axis at x = {:g}, y = {:g} m, radius {:g} m) misses the bed, which "
+                           "spans x in [{:g}, {:g}], y in [{:g}, {:g}] m",
+                           at.x, at.y, s0.radius, lo.x, hi.x, lo.y, hi.y));
     }
     ld.beam_energy = ld.beam.energy(0.0, ld.end_time);
     b.finish();
@@ -193,15 +204,15 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
     auto& tp = ld.thermal;
     const std::string law = t.choice("law", "thesis", {"thesis", "batchelor_obrien", "liggghts"});
     tp.law = law == "thesis" ? dem::ConductanceLaw::thesis
-                             : (law == "liggghts" ? dem::ConductanceLaw::liggghts : dem::ConductanceLaw::batchelor_obrien);
+                             : (law == "liggghts" ? dem::ConductanceLaw::liggghts
+                                                  : dem::ConductanceLaw::batchelor_obrien);
     tp.contact_radius = t.choice("contact_radius", "intersection", {"intersection", "hertz"}) == "hertz"
                             ? dem::ContactRadiusModel::hertz
                             : dem::ContactRadiusModel::intersection;
-    tp.contact_conductivity =
-        t.choice("contact_conductivity", "particle_temperatures", {"particle_temperatures", "mean_temperature"}) ==
-                "mean_temperature"
-            ? dem::ContactConductivity::mean_temperature
-            : dem::ContactConductivity::particle_temperatures;
+    tp.contact_conductivity = t.choice("contact_conductivity", "particle_temperatures",
+                                       {"particle_temperatures", "mean_temperature"}) == "mean_temperature"
+                                  ? dem::ContactConductivity::mean_temperature
+                                  : dem::ContactConductivity::particle_temperatures;
     tp.integrator = t.choice("integrator", "trapezoidal", {"trapezoidal", "explicit_euler"}) == "trapezoidal"
                         ? dem::ThermalIntegrator::trapezoidal
                         : dem::ThermalIntegrator::explicit_euler;

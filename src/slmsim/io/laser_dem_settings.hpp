@@ -25,17 +25,17 @@ struct LaserDemSettings {
   std::string material_name = "iron";
   double youngs_modulus_scale = 1.0;
   material::Material material;
-  std::string mode = "thermal";            // thermal | thermo_mechanical
-  double dt = 1e-6;                        // s
-  double end_time = 1e-3;                  // s
+  std::string mode = "thermal";  // thermal | thermo_mechanical
+  double dt = 1e-6;              // s
+  double end_time = 1e-3;        // s
   Vec3 gravity{0, 0, -9.81};
   dem::ContactParameters contact;
-  double skin = 0.3;                       // units of r_max (thermo-mechanical mode)
+  double skin = 0.3;  // units of r_max (thermo-mechanical mode)
   // Beam
   laser::Beam beam;
-  double beam_energy = 0.0;                // J emitted over [0, end]
+  double beam_energy = 0.0;  // J emitted over [0, end]
   // Heat source
-  std::string source = "rays";             // rays | volumetric
+  std::string source = "rays";  // rays | volumetric
   laser::RayTracerSettings rays;
   laser::BeerLambertParameters volumetric;
   // Thermal model

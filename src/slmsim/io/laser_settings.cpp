@@ -1,11 +1,11 @@
 #include "slmsim/io/laser_settings.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/io/scenario.hpp"
@@ -56,7 +56,8 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
   {
     auto bed = root.table("bed");
     a.bed_file = bed.file_path("file");  // relative to the scenario file's folder
-    if (a.bed_file.empty()) bed.fail("file", "an absorptivity scenario needs bed.file (a particles.csv of a settled bed)");
+    if (a.bed_file.empty())
+      bed.fail("file", "an absorptivity scenario needs bed.file (a particles.csv of a settled bed)");
     std::vector<ParticleRecord> all;
     try {
       all = read_particle_file(a.bed_file);
@@ -73,7 +74,8 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
       }
       a.particles.push_back(p);
     }
-    if (a.particles.empty()) bed.fail("file", fmt::format("{}: the bed holds no (absorbing) particles", a.bed_file));
+    if (a.particles.empty())
+      bed.fail("file", fmt::format("{}: the bed holds no (absorbing) particles", a.bed_file));
     for (const auto& p : a.particles) {
       bed_box.expand(p.position - Vec3{p.radius, p.radius, p.radius});
       bed_box.expand(p.position + Vec3{p.radius, p.radius, p.radius});
@@ -85,8 +87,9 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
     auto b = root.table("beam");
     a.power = b.positive("power", 100.0, "W");
     a.radius = b.positive("radius", 100e-6, "m (beam radius R, eq. 9)");
-    a.profile = b.choice("profile", "gaussian", {"gaussian", "top_hat"}) == "gaussian" ? laser::BeamProfile::gaussian
-                                                                                     : laser::BeamProfile::top_hat;
+    a.profile = b.choice("profile", "gaussian", {"gaussian", "top_hat"}) == "gaussian"
+                    ? laser::BeamProfile::gaussian
+                    : laser::BeamProfile::top_hat;
     const Vec3 centre{0.5 * (bed_box.lo.x + bed_box.hi.x), 0.5 * (bed_box.lo.y + bed_box.hi.y), bed_box.hi.z};
     a.focal_point = b.vec3("focal_point", centre);
     a.direction = b.vec3("direction", {0.0, 0.0, -1.0});
@@ -101,13 +104,15 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
                            a.focal_point + e2 * a.radius, a.focal_point - e2 * a.radius};
     for (const Vec3& p : probes)
       if (!line_enters(bed_box, p, a.direction))
-        b.fail("focal_point",
-               fmt::format("the beam (axis through ({:g}, {:g}, {:g}) m along ({:g}, {:g}, {:g}), radius {:g} m) does "
-                           "not lie over the bed, which spans x ∈ [{:g}, {:g}], y ∈ [{:g}, {:g}], z ∈ [{:g}, {:g}] m; "
-                           "move beam.focal_point or make beam.radius smaller",
-                           a.focal_point.x, a.focal_point.y, a.focal_point.z, a.direction.x, a.direction.y,
-                           a.direction.z, a.radius, bed_box.lo.x, bed_box.hi.x, bed_box.lo.y, bed_box.hi.y,
-                           bed_box.lo.z, bed_box.hi.z));
+        b.fail(
+            "focal_point",
+            fmt::format(
+                "the beam (axis through ({:g}, {:g}, {:g}) m along ({:g}, {:g}, {:g}), radius {:g} m) does "
+                "not lie over the bed, which spans x ∈ [{:g}, {:g}], y ∈ [{:g}, {:g}], z ∈ [{:g}, {:g}] m; "
+                "move beam.focal_point or make beam.radius smaller",
+                a.focal_point.x, a.focal_point.y, a.focal_point.z, a.direction.x, a.direction.y,
+                a.direction.z, a.radius, bed_box.lo.x, bed_box.hi.x, bed_box.lo.y, bed_box.hi.y, bed_box.lo.z,
+                bed_box.hi.z));
     b.finish();
   }
   // --- rays --------------------------------------------------------------------------------
@@ -120,10 +125,11 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
     a.set_interval = r.positive("set_interval", 1e-6, "s (each ray set carries power × set_interval)");
     a.ray_seed = static_cast<std::uint64_t>(
         r.integer("seed", static_cast<std::int64_t>(sc.seed), 0, std::numeric_limits<std::int64_t>::max()));
-    a.energy_mode = r.choice("energy_mode", "uniform_positions_weighted",
-                             {"uniform_positions_weighted", "sampled_positions_equal"}) == "sampled_positions_equal"
-                        ? laser::RayEnergyMode::sampled_positions_equal
-                        : laser::RayEnergyMode::uniform_positions_weighted;
+    a.energy_mode =
+        r.choice("energy_mode", "uniform_positions_weighted",
+                 {"uniform_positions_weighted", "sampled_positions_equal"}) == "sampled_positions_equal"
+            ? laser::RayEnergyMode::sampled_positions_equal
+            : laser::RayEnergyMode::uniform_positions_weighted;
     a.min_energy_fraction = r.number("min_energy_fraction", 1e-6, "a fraction in [0, 1)");
     if (!(a.min_energy_fraction >= 0.0 && a.min_energy_fraction < 1.0))
       r.fail("min_energy_fraction", "accepted: a fraction in [0, 1) of the ray's initial energy");
@@ -163,9 +169,11 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
     auto d = root.table("depth");
     a.depth_bin = d.positive("bin", 10e-6, "m");
     a.surface_cell = d.non_negative("surface_cell", 0.0, "m (0: the mean particle radius)");
-    if (a.depth_bin > bed_box.size().z) d.fail("bin", fmt::format("larger than the bed height {:g} m", bed_box.size().z));
+    if (a.depth_bin > bed_box.size().z)
+      d.fail("bin", fmt::format("larger than the bed height {:g} m", bed_box.size().z));
     if (a.depth_bin < 1e-6 * bed_box.size().z)
-      d.fail("bin", fmt::format("smaller than 1e-6 of the bed height {:g} m (more than a million bins)", bed_box.size().z));
+      d.fail("bin", fmt::format("smaller than 1e-6 of the bed height {:g} m (more than a million bins)",
+                                bed_box.size().z));
     d.finish();
   }
   // --- optional ray paths ------------------------------------------------------------------

@@ -19,21 +19,21 @@ struct Scenario;
 
 struct AbsorptivitySettings {
   // [bed]
-  std::string bed_file;                  // particles.csv of a settled bed (resolved path)
-  std::vector<ParticleRecord> particles; // loaded at validation time (walls dropped unless include_walls)
-  bool include_walls = true;             // wall particles are absorbers too
+  std::string bed_file;                   // particles.csv of a settled bed (resolved path)
+  std::vector<ParticleRecord> particles;  // loaded at validation time (walls dropped unless include_walls)
+  bool include_walls = true;              // wall particles are absorbers too
   std::size_t walls_dropped = 0;
   // [beam] (instantaneous: every ray set is traced to its end)
-  double power = 100.0;                  // W
-  double radius = 100e-6;                // m
+  double power = 100.0;    // W
+  double radius = 100e-6;  // m
   laser::BeamProfile profile = laser::BeamProfile::gaussian;
-  Vec3 focal_point;                      // m; default: centre of the bed's xy extent at its top
-  Vec3 direction{0.0, 0.0, -1.0};        // normalised
+  Vec3 focal_point;                // m; default: centre of the bed's xy extent at its top
+  Vec3 direction{0.0, 0.0, -1.0};  // normalised
   // [rays]
   std::size_t rays_per_set = 100000;
   std::size_t sets = 1;
-  double set_interval = 1e-6;            // s: each set carries power × set_interval
-  std::uint64_t ray_seed = 1;            // default: the scenario seed
+  double set_interval = 1e-6;  // s: each set carries power × set_interval
+  std::uint64_t ray_seed = 1;  // default: the scenario seed
   laser::RayEnergyMode energy_mode = laser::RayEnergyMode::uniform_positions_weighted;
   double min_energy_fraction = 1e-6;
   std::size_t max_hits_per_ray = 100000;
@@ -41,10 +41,10 @@ struct AbsorptivitySettings {
   std::string reflectance_name = "zohdi";  // zohdi | static | fresnel
   laser::ReflectanceModel reflectance = laser::ZohdiReflectance{};
   // [depth]
-  double depth_bin = 10e-6;              // m, bin width of the absorbed energy per depth
-  double surface_cell = 0.0;             // m, column cell of the local surface height (0: mean radius)
+  double depth_bin = 10e-6;   // m, bin width of the absorbed energy per depth
+  double surface_cell = 0.0;  // m, column cell of the local surface height (0: mean radius)
   // [paths]
-  bool paths = false;                    // write ray_paths.vtp of one diagnostic ray set
+  bool paths = false;  // write ray_paths.vtp of one diagnostic ray set
   std::size_t path_rays = 200;
 
   /// Tracer settings derived from the keys above (domain automatic).

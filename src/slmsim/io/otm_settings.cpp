@@ -57,16 +57,20 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
   }
   {
     auto s = root.table("solver");
-    o.solver.scheme = s.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) == "backward_euler"
-                          ? otm::TimeScheme::backward_euler
-                          : otm::TimeScheme::crank_nicolson;
+    o.solver.scheme =
+        s.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) == "backward_euler"
+            ? otm::TimeScheme::backward_euler
+            : otm::TimeScheme::crank_nicolson;
     const std::string cap = s.choice("capacity", "lumped", {"lumped", "consistent"});
     o.solver.capacity = cap == "lumped" ? otm::CapacityModel::lumped : otm::CapacityModel::consistent;
     if (cap == "consistent" && o.generator.points_per_edge < 2)
-      s.fail("capacity", "the consistent capacity needs body.points_per_edge ≥ 2 (one point per cell leaves zero-energy modes)");
-    const std::string ls = s.choice("linear_solver", "matrix_free", {"matrix_free", "direct", "cg_diagonal", "cg_incomplete_cholesky"});
-    o.solver.linear_solver = ls == "matrix_free" ? otm::LinearSolverKind::matrix_free
-                             : ls == "direct"    ? otm::LinearSolverKind::direct
+      s.fail("capacity",
+             "the consistent capacity needs body.points_per_edge ≥ 2 (one point per cell leaves zero-energy "
+             "modes)");
+    const std::string ls = s.choice("linear_solver", "matrix_free",
+                                    {"matrix_free", "direct", "cg_diagonal", "cg_incomplete_cholesky"});
+    o.solver.linear_solver = ls == "matrix_free"   ? otm::LinearSolverKind::matrix_free
+                             : ls == "direct"      ? otm::LinearSolverKind::direct
                              : ls == "cg_diagonal" ? otm::LinearSolverKind::cg_diagonal
                                                    : otm::LinearSolverKind::cg_incomplete_cholesky;
     o.solver.temperature_tolerance = s.positive("temperature_tolerance", 1e-9, "K (Newton)");
@@ -102,7 +106,8 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
     auto r = root.table("rays");
     o.rays = read_rays(r, pulse, sc.seed);
     o.rays.absorb_first_hit_only = r.boolean("absorb_first_hit_only", true);  // thesis eq. 56
-    o.detection_radius = r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
+    o.detection_radius =
+        r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
     r.finish();
   }
   {

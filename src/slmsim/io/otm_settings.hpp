@@ -19,23 +19,23 @@ struct Scenario;
 
 struct OtmThermalSettings {
   otm::Body body;
-  otm::GeneratorSettings generator;      // spacing, points_per_edge, subsamples, density, Θ_0
+  otm::GeneratorSettings generator;  // spacing, points_per_edge, subsamples, density, Θ_0
   std::string material_name = "iron";
   material::Material material;
   otm::LmeParameters lme;
   otm::ThermalSettings solver;
-  double dt = 1e-6;                      // s
-  double end_time = 1e-3;                // s
+  double dt = 1e-6;        // s
+  double end_time = 1e-3;  // s
   // Dirichlet: nodes with z ≤ dirichlet_below_z get dirichlet_temperature (off when disabled).
   bool dirichlet = false;
   double dirichlet_below_z = 0.0;
   double dirichlet_temperature = 300.0;
   // Heat source.
   laser::Beam beam;
-  double beam_energy = 0.0;              // J emitted over [0, end]
-  std::string source = "rays";           // rays | volumetric
+  double beam_energy = 0.0;     // J emitted over [0, end]
+  std::string source = "rays";  // rays | volumetric
   laser::RayTracerSettings rays;
-  double detection_radius = 0.0;         // r_det (m), eq. 55
+  double detection_radius = 0.0;  // r_det (m), eq. 55
   laser::BeerLambertParameters volumetric;
 };
 

@@ -1,14 +1,13 @@
 #include "slmsim/io/output.hpp"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
 
@@ -47,7 +46,8 @@ void prepare_output_directory(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw Error(fmt::format("output folder '{}': cannot be created: {}", dir.string(), ec.message()));
-  if (!fs::is_directory(dir)) throw Error(fmt::format("output folder '{}': exists and is not a folder", dir.string()));
+  if (!fs::is_directory(dir))
+    throw Error(fmt::format("output folder '{}': exists and is not a folder", dir.string()));
   const fs::path probe = dir / ".slmsim-write-test";
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0)
@@ -73,8 +73,10 @@ void remove_previous_outputs(const fs::path& dir) {
 namespace {
 void append_values(std::string& s, const std::vector<double>& v, bool integer) {
   for (std::size_t i = 0; i < v.size(); ++i) {
-    if (integer) fmt::format_to(std::back_inserter(s), "{}", static_cast<long long>(v[i]));
-    else fmt::format_to(std::back_inserter(s), "{:.10g}", v[i]);
+    if (integer)
+      fmt::format_to(std::back_inserter(s), "{}", static_cast<long long>(v[i]));
+    else
+      fmt::format_to(std::back_inserter(s), "{:.10g}", v[i]);
     s += (i % 9 == 8) ? '\n' : ' ';
   }
   s += '\n';
@@ -85,20 +87,26 @@ std::string vtu_points(const std::vector<Vec3>& points, const std::vector<Field>
   const std::size_t n = points.size();
   std::string s;
   s.reserve(200 * n + 1024);
-  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n";
-  fmt::format_to(std::back_inserter(s), "<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
+  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
+       "byte_order=\"LittleEndian\">\n";
+  fmt::format_to(std::back_inserter(s),
+                 "<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
   s += "<PointData>\n";
   for (const Field& f : fields) {
     if (f.values.size() != static_cast<std::size_t>(f.components) * n)
-      throw Error(fmt::format("internal: field '{}' has {} values for {} points", f.name, f.values.size(), n));
-    fmt::format_to(std::back_inserter(s), "<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"ascii\">\n",
+      throw Error(
+          fmt::format("internal: field '{}' has {} values for {} points", f.name, f.values.size(), n));
+    fmt::format_to(std::back_inserter(s),
+                   "<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"ascii\">\n",
                    f.integer ? "Int64" : "Float64", f.name, f.components);
     append_values(s, f.values, f.integer);
     s += "</DataArray>\n";
   }
   s += "</PointData>\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const Vec3& p : points) fmt::format_to(std::back_inserter(s), "{:.12g} {:.12g} {:.12g}\n", p.x, p.y, p.z);
-  s += "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (const Vec3& p : points)
+    fmt::format_to(std::back_inserter(s), "{:.12g} {:.12g} {:.12g}\n", p.x, p.y, p.z);
+  s +=
+      "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (std::size_t i = 0; i < n; ++i) fmt::format_to(std::back_inserter(s), "{}\n", i);
   s += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
   for (std::size_t i = 0; i < n; ++i) fmt::format_to(std::back_inserter(s), "{}\n", i + 1);
@@ -113,12 +121,15 @@ std::string vtp_polylines(const std::vector<std::vector<Vec3>>& lines, const std
   std::size_t npts = 0;
   for (const auto& l : lines) npts += l.size();
   std::string s;
-  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n";
-  fmt::format_to(std::back_inserter(s), "<Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", npts, lines.size());
+  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+       "byte_order=\"LittleEndian\">\n<PolyData>\n";
+  fmt::format_to(std::back_inserter(s), "<Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", npts,
+                 lines.size());
   s += "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
   for (const auto& l : lines)
     for (const Vec3& p : l) fmt::format_to(std::back_inserter(s), "{:.12g} {:.12g} {:.12g}\n", p.x, p.y, p.z);
-  s += "</DataArray>\n</Points>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  s +=
+      "</DataArray>\n</Points>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   std::size_t k = 0;
   for (const auto& l : lines) {
     for (std::size_t i = 0; i < l.size(); ++i) fmt::format_to(std::back_inserter(s), "{} ", k++);
@@ -129,7 +140,8 @@ std::string vtp_polylines(const std::vector<std::vector<Vec3>>& lines, const std
   for (const auto& l : lines) fmt::format_to(std::back_inserter(s), "{}\n", k += l.size());
   s += "</DataArray>\n</Lines>\n";
   if (!values.empty()) {
-    fmt::format_to(std::back_inserter(s), "<CellData>\n<DataArray type=\"Float64\" Name=\"{}\" format=\"ascii\">\n", value_name);
+    fmt::format_to(std::back_inserter(s),
+                   "<CellData>\n<DataArray type=\"Float64\" Name=\"{}\" format=\"ascii\">\n", value_name);
     append_values(s, values, false);
     s += "</DataArray>\n</CellData>\n";
   }
@@ -144,7 +156,8 @@ void PvdSeries::write_frame(double time, const std::vector<Vec3>& points, const 
   files_.push_back(name);
   std::string pvd = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
   for (std::size_t i = 0; i < times_.size(); ++i)
-    fmt::format_to(std::back_inserter(pvd), "<DataSet timestep=\"{:.10g}\" part=\"0\" file=\"{}\"/>\n", times_[i], files_[i]);
+    fmt::format_to(std::back_inserter(pvd), "<DataSet timestep=\"{:.10g}\" part=\"0\" file=\"{}\"/>\n",
+                   times_[i], files_[i]);
   pvd += "</Collection>\n</VTKFile>\n";
   write_file_atomic(dir_ / (base_ + ".pvd"), pvd);
 }
@@ -179,7 +192,8 @@ CsvSeries::CsvSeries(fs::path path, std::vector<std::string> columns)
 
 void CsvSeries::add_row(const std::vector<double>& values) {
   if (values.size() != columns_.size())
-    throw Error(fmt::format("internal: CSV row has {} values for {} columns", values.size(), columns_.size()));
+    throw Error(
+        fmt::format("internal: CSV row has {} values for {} columns", values.size(), columns_.size()));
   std::string row;
   for (std::size_t i = 0; i < values.size(); ++i)
     fmt::format_to(std::back_inserter(row), "{}{:.10g}", i ? "," : "", values[i]);

@@ -39,7 +39,8 @@ std::string vtp_polylines(const std::vector<std::vector<Vec3>>& lines, const std
 class PvdSeries {
  public:
   PvdSeries() = default;
-  PvdSeries(std::filesystem::path dir, std::string basename) : dir_(std::move(dir)), base_(std::move(basename)) {}
+  PvdSeries(std::filesystem::path dir, std::string basename)
+      : dir_(std::move(dir)), base_(std::move(basename)) {}
   /// Writes frame `k` as BASE_00000k.vtu and updates BASE.pvd.
   void write_frame(double time, const std::vector<Vec3>& points, const std::vector<Field>& fields);
   std::size_t frames() const { return times_.size(); }

@@ -1,12 +1,12 @@
 #include "slmsim/io/particle_file.hpp"
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string_view>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
 
@@ -19,8 +19,9 @@ constexpr std::string_view kHeader = "id,x,y,z,radius,wall,material,temperature"
 std::string format_particle_file(const std::vector<ParticleRecord>& records) {
   std::string s = std::string(kHeader) + "\n";
   for (const auto& r : records)
-    fmt::format_to(std::back_inserter(s), "{},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{:.17g}\n", r.id, r.position.x,
-                   r.position.y, r.position.z, r.radius, r.wall ? 1 : 0, r.material, r.temperature);
+    fmt::format_to(std::back_inserter(s), "{},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{:.17g}\n", r.id,
+                   r.position.x, r.position.y, r.position.z, r.radius, r.wall ? 1 : 0, r.material,
+                   r.temperature);
   return s;
 }
 
@@ -39,8 +40,7 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line.empty() || line[0] == '#') continue;
     if (!header) {
-      if (line != kHeader)
-        throw Error(fmt::format("{}:{}: expected the header '{}'", file, lineno, kHeader));
+      if (line != kHeader) throw Error(fmt::format("{}:{}: expected the header '{}'", file, lineno, kHeader));
       header = true;
       continue;
     }
@@ -55,7 +55,8 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
         throw Error(fmt::format("{}:{}: column {} is not a finite number", file, lineno, k + 1));
       p = q;
       if (k < 7) {
-        if (p == end || *p != ',') throw Error(fmt::format("{}:{}: expected 8 comma-separated columns", file, lineno));
+        if (p == end || *p != ',')
+          throw Error(fmt::format("{}:{}: expected 8 comma-separated columns", file, lineno));
         ++p;
       }
     }
@@ -68,8 +69,12 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
     if (!(v[7] > 0)) throw Error(fmt::format("{}:{}: temperature must be positive (K)", file, lineno));
     if (v[6] < 0 || v[6] > 1000 || v[6] != std::floor(v[6]))
       throw Error(fmt::format("{}:{}: material must be a small non-negative integer", file, lineno));
-    out.push_back({static_cast<std::int64_t>(v[0]), {v[1], v[2], v[3]}, v[4], v[5] == 1,
-                   static_cast<std::int32_t>(v[6]), v[7]});
+    out.push_back({static_cast<std::int64_t>(v[0]),
+                   {v[1], v[2], v[3]},
+                   v[4],
+                   v[5] == 1,
+                   static_cast<std::int32_t>(v[6]),
+                   v[7]});
   }
   if (!header) throw Error(fmt::format("{}: empty particle file (expected the header '{}')", file, kHeader));
   return out;
@@ -77,12 +82,14 @@ std::vector<ParticleRecord> parse_particle_file(const std::string& text, const s
 
 std::vector<ParticleRecord> read_particle_file(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw Error(fmt::format("{}: no such particle file", path));
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(fmt::format("{}: no such particle file", path));
   // Refuse an oversized file before reading it into memory.
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) throw Error(fmt::format("{}: cannot read the size of the particle file: {}", path, ec.message()));
   if (size > kMaxParticleFileBytes)
-    throw Error(fmt::format("{}: particle file larger than {} MiB ({} bytes)", path, kMaxParticleFileBytes >> 20, size));
+    throw Error(fmt::format("{}: particle file larger than {} MiB ({} bytes)", path,
+                            kMaxParticleFileBytes >> 20, size));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("{}: cannot open the particle file", path));
   std::string text(static_cast<std::size_t>(size), '\0');

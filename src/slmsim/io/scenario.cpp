@@ -1,11 +1,11 @@
 #include "slmsim/io/scenario.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/constants.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
@@ -21,7 +21,8 @@ constexpr std::int64_t kMaxParticles = 1'000'000;
 // Largest container, in cells of one particle diameter (2 r_max) per edge.
 constexpr double kMaxContainerCells = 1e7;
 
-const std::string kDefaultScenario = R"(# Built-in default: a small iron powder bed with reduced stiffness (E/1000) that settles
+const std::string kDefaultScenario =
+    R"(# Built-in default: a small iron powder bed with reduced stiffness (E/1000) that settles
 # in about a minute on two cores. Run it with `slmsim run`; see docs/scenarios.md.
 kind = "powder_bed"
 title = "default: small reduced-stiffness iron powder bed"
@@ -70,7 +71,8 @@ void read_contact(TomlReader& c, dem::ContactParameters& cp) {
     if (*g < 0) c.fail("tangential_damping", "must not be negative (kg/s)");
     cp.tangential_damping = *g;
   } else {
-    cp.tangential_damping_ratio = c.non_negative("tangential_damping_ratio", 1.0, "(factor on the normal damping)");
+    cp.tangential_damping_ratio =
+        c.non_negative("tangential_damping_ratio", 1.0, "(factor on the normal damping)");
   }
   cp.rotation_in_relative_velocity =
       c.choice("tangential_velocity", "contact_point", {"contact_point", "translational"}) == "contact_point";
@@ -94,7 +96,8 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.source = p.choice("source", "generate", {"generate", "file"});
     if (pb.source == "file") {
       pb.particle_file = p.file_path("file");  // relative to the scenario file's folder
-      if (pb.particle_file.empty()) p.fail("file", "powder.source = \"file\" needs powder.file (a particles.csv of an earlier run)");
+      if (pb.particle_file.empty())
+        p.fail("file", "powder.source = \"file\" needs powder.file (a particles.csv of an earlier run)");
       try {
         pb.particles = read_particle_file(pb.particle_file);
       } catch (const Error& e) {
@@ -108,10 +111,13 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     const std::string dist = p.choice("distribution", "uniform", {"uniform", "normal", "lognormal"});
     auto& r = pb.radii;
     r.r_min = p.positive("r_min", 60e-6, "m");
-    if (r.r_min < 1e-7) p.fail("r_min", fmt::format("{:g} m is below 0.1 µm; accepted: a powder radius of at least 1e-7 m", r.r_min));
+    if (r.r_min < 1e-7)
+      p.fail("r_min",
+             fmt::format("{:g} m is below 0.1 µm; accepted: a powder radius of at least 1e-7 m", r.r_min));
     r.r_max = p.positive("r_max", 70e-6, "m");
     if (r.r_min > r.r_max)
-      p.fail("r_min", fmt::format("r_min = {:g} m exceeds r_max = {:g} m; accepted: 0 < r_min ≤ r_max", r.r_min, r.r_max));
+      p.fail("r_min", fmt::format("r_min = {:g} m exceeds r_max = {:g} m; accepted: 0 < r_min ≤ r_max",
+                                  r.r_min, r.r_max));
     if (dist == "uniform") {
       r.kind = dem::RadiusDistributionKind::uniform;
     } else if (dist == "normal") {
@@ -152,23 +158,29 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
       const auto cells = [&](double length) { return std::floor(length / (2.0 * r_max_all)) + 1.0; };
       const double n = cells(pb.container_size.x) * cells(pb.container_size.y) * cells(pb.container_size.z);
       if (!(n <= kMaxContainerCells))
-        c.fail("size", fmt::format("the container is {:.3g} particle diameters (2 r_max = {:g} m) in volume; accepted: "
-                                   "at most {:g}",
-                                   n, 2.0 * r_max_all, kMaxContainerCells));
+        c.fail(
+            "size",
+            fmt::format("the container is {:.3g} particle diameters (2 r_max = {:g} m) in volume; accepted: "
+                        "at most {:g}",
+                        n, 2.0 * r_max_all, kMaxContainerCells));
     }
     pb.walls = c.choice("walls", "planes", {"planes", "particles"});
     if (pb.walls == "particles") {
       pb.wall_particle_radius = c.positive("wall_particle_radius", r_max_all, "m");
       // The floor and four sides are tiled with wall particles: bound their number before allocation.
-      const auto per_edge = [&](double length) { return std::ceil(length / (2.0 * pb.wall_particle_radius)) + 1.0; };
+      const auto per_edge = [&](double length) {
+        return std::ceil(length / (2.0 * pb.wall_particle_radius)) + 1.0;
+      };
       const double nx = per_edge(pb.container_size.x), ny = per_edge(pb.container_size.y),
                    nz = per_edge(pb.container_size.z);
       const double walls = nx * ny + 2.0 * nz * (nx + ny);
       if (!(walls <= static_cast<double>(kMaxParticles)))
-        c.fail("walls", fmt::format("the container walls would need {:.3g} wall particles of radius {:g} m (at most {}); "
-                                    "use walls = \"planes\", a larger container.wall_particle_radius or a smaller "
-                                    "container.size",
-                                    walls, pb.wall_particle_radius, kMaxParticles));
+        c.fail(
+            "walls",
+            fmt::format("the container walls would need {:.3g} wall particles of radius {:g} m (at most {}); "
+                        "use walls = \"planes\", a larger container.wall_particle_radius or a smaller "
+                        "container.size",
+                        walls, pb.wall_particle_radius, kMaxParticles));
     }
     c.finish();
   }
@@ -176,8 +188,8 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     auto f = root.table("fill");
     pb.fill.bottom = f.non_negative("bottom", 0.0, "m");
     if (!(pb.fill.bottom < pb.container_size.z))
-      f.fail("bottom", fmt::format("{:g} m is not below the container top (container.size z = {:g} m)", pb.fill.bottom,
-                                   pb.container_size.z));
+      f.fail("bottom", fmt::format("{:g} m is not below the container top (container.size z = {:g} m)",
+                                   pb.fill.bottom, pb.container_size.z));
     pb.fill.gap = f.non_negative("gap", 0.02, "(fraction of 2 r_max)");
     pb.fill.jitter = f.number("jitter", 0.5, "a number in [0, 1]");
     if (pb.fill.jitter < 0 || pb.fill.jitter > 1) f.fail("jitter", "accepted: a number in [0, 1]");
@@ -198,10 +210,12 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.stable_dt = stable_time_step(pb.material, pb.youngs_modulus_scale, r_min_all, pb.container_size.z,
                                     norm(pb.gravity), pb.steps_per_contact);
     if (pb.dt > pb.stable_dt && !pb.allow_unstable_dt)
-      t.fail("dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the Hertz contact (contact time / {:g} "
-                               "for the smallest pair at the free-fall impact speed); use a smaller time.dt or set "
-                               "time.allow_unstable_dt = true",
-                               pb.dt, pb.stable_dt, pb.steps_per_contact));
+      t.fail("dt",
+             fmt::format(
+                 "Δt = {:g} s exceeds the stable limit {:.3g} s of the Hertz contact (contact time / {:g} "
+                 "for the smallest pair at the free-fall impact speed); use a smaller time.dt or set "
+                 "time.allow_unstable_dt = true",
+                 pb.dt, pb.stable_dt, pb.steps_per_contact));
     t.finish();
   }
   {
@@ -209,20 +223,25 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.settle = s.boolean("enabled", true);
     const double r_mean = 0.5 * (r_min_all + r_max_all);
     const double m_mean = pb.material.density(300.0) * 4.0 / 3.0 * constants::pi * r_mean * r_mean * r_mean;
-    pb.settle_kinetic_energy =
-        s.positive("kinetic_energy_per_particle", 0.5 * m_mean * 1e-6, "J (default: a particle of mean size at 1 mm/s)");
+    pb.settle_kinetic_energy = s.positive("kinetic_energy_per_particle", 0.5 * m_mean * 1e-6,
+                                          "J (default: a particle of mean size at 1 mm/s)");
     pb.settle_hold_time = s.non_negative("hold_time", 1e-3, "s");
     pb.settle_check_interval = s.positive("check_interval", 1e-4, "s");
-    pb.presettle_scale = s.non_negative("presettle_youngs_modulus_scale", 0.0, "(factor on E for a first, soft settling stage; 0: off)");
-    if (pb.presettle_scale >= 1) s.fail("presettle_youngs_modulus_scale", "accepted: 0 (off) or a factor in (0, 1)");
+    pb.presettle_scale = s.non_negative("presettle_youngs_modulus_scale", 0.0,
+                                        "(factor on E for a first, soft settling stage; 0: off)");
+    if (pb.presettle_scale >= 1)
+      s.fail("presettle_youngs_modulus_scale", "accepted: 0 (off) or a factor in (0, 1)");
     // Read (and validate) the soft-stage keys even when the stage is off, so a file can switch it with --set.
     const double soft_scale = pb.presettle_scale > 0 ? pb.presettle_scale : 1e-3;
     const double limit = stable_time_step(pb.material, pb.youngs_modulus_scale * soft_scale, r_min_all,
                                           pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
-    pb.presettle_dt = s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
+    pb.presettle_dt =
+        s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
     if (pb.presettle_scale > 0 && pb.presettle_dt > limit && !pb.allow_unstable_dt)
-      s.fail("presettle_dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the soft stage", pb.presettle_dt, limit));
-    pb.presettle_ramp_time = s.positive("presettle_ramp_time", 2e-3, "s (geometric ramp of E to the real value)");
+      s.fail("presettle_dt", fmt::format("Δt = {:g} s exceeds the stable limit {:.3g} s of the soft stage",
+                                         pb.presettle_dt, limit));
+    pb.presettle_ramp_time =
+        s.positive("presettle_ramp_time", 2e-3, "s (geometric ramp of E to the real value)");
     s.finish();
   }
   {
@@ -239,10 +258,11 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     const std::size_t cap = dem::lattice_capacity(f, r_max_all);
     if (pb.count > cap) {
       auto p = root.table("powder");
-      p.fail("count", fmt::format("{} particles of radius up to {:g} m do not fit into the container {:g} x {:g} x {:g} m "
-                                  "(its initial lattice holds {}); make container.size taller or lower powder.count",
-                                  pb.count, r_max_all, pb.container_size.x, pb.container_size.y, pb.container_size.z,
-                                  cap));
+      p.fail("count",
+             fmt::format(
+                 "{} particles of radius up to {:g} m do not fit into the container {:g} x {:g} x {:g} m "
+                 "(its initial lattice holds {}); make container.size taller or lower powder.count",
+                 pb.count, r_max_all, pb.container_size.x, pb.container_size.y, pb.container_size.z, cap));
     }
   }
 }
@@ -257,7 +277,8 @@ Scenario read(const toml::table& table, const std::string& file) {
   sc.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
   {
     auto o = root.table("output");
-    sc.output.interval = o.non_negative("interval", 2e-3, "s of simulated time (0: first and last frame only)");
+    sc.output.interval =
+        o.non_negative("interval", 2e-3, "s of simulated time (0: first and last frame only)");
     sc.output.series_interval = o.positive("series_interval", 1e-5, "s");
     sc.output.vtu = o.boolean("vtu", true);
     sc.output.plot = o.boolean("plot", true);
@@ -271,20 +292,27 @@ Scenario read(const toml::table& table, const std::string& file) {
     sc.checkpoint.on_signal = c.boolean("on_signal", true);
     c.finish();
   }
-  if (sc.kind == "powder_bed") read_powder_bed(root, sc);
-  else if (sc.kind == "absorptivity") read_absorptivity(root, sc);
-  else if (sc.kind == "laser_dem") read_laser_dem(root, sc);
-  else if (sc.kind == "otm_thermal") read_otm_thermal(root, sc);
+  if (sc.kind == "powder_bed")
+    read_powder_bed(root, sc);
+  else if (sc.kind == "absorptivity")
+    read_absorptivity(root, sc);
+  else if (sc.kind == "laser_dem")
+    read_laser_dem(root, sc);
+  else if (sc.kind == "otm_thermal")
+    read_otm_thermal(root, sc);
   root.finish();
   std::ostringstream ss;
-  ss << "# resolved scenario (all defaults filled in), from " << file << "\n" << toml::toml_formatter(resolved) << "\n";
+  ss << "# resolved scenario (all defaults filled in), from " << file << "\n"
+     << toml::toml_formatter(resolved) << "\n";
   sc.resolved_toml = ss.str();
   return sc;
 }
 
 }  // namespace
 
-std::vector<std::string> scenario_kinds() { return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal"}; }
+std::vector<std::string> scenario_kinds() {
+  return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal"};
+}
 
 const std::string& default_scenario_text() { return kDefaultScenario; }
 

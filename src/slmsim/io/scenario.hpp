@@ -18,30 +18,30 @@
 namespace slmsim::io {
 
 struct OutputSettings {
-  double interval = 2e-3;          // s of simulated time between VTU frames (0: first and last only)
-  double series_interval = 1e-5;   // s between CSV rows
+  double interval = 2e-3;         // s of simulated time between VTU frames (0: first and last only)
+  double series_interval = 1e-5;  // s between CSV rows
   bool vtu = true;
   bool plot = true;
   bool progress = true;
 };
 
 struct CheckpointSettings {
-  std::int64_t every_steps = 0;     // 0: off
-  double wall_interval = 600.0;     // s of wall time between checkpoints (0: off)
-  bool on_signal = true;            // SIGINT/SIGTERM write a checkpoint and stop
+  std::int64_t every_steps = 0;  // 0: off
+  double wall_interval = 600.0;  // s of wall time between checkpoints (0: off)
+  bool on_signal = true;         // SIGINT/SIGTERM write a checkpoint and stop
 };
 
 struct PowderBedSettings {
   std::string material_name = "iron";
   double youngs_modulus_scale = 1.0;
   material::Material material;
-  std::string source = "generate";   // generate | file
+  std::string source = "generate";  // generate | file
   std::string particle_file;
   std::vector<ParticleRecord> particles;  // loaded from particle_file at validation time
   std::size_t count = 1608;
   dem::RadiusDistribution radii;
   Vec3 container_size{1e-3, 1e-3, 5e-3};
-  std::string walls = "planes";      // planes | particles
+  std::string walls = "planes";  // planes | particles
   double wall_particle_radius = 65e-6;
   dem::LatticeFill fill;
   dem::ContactParameters contact;
@@ -49,24 +49,24 @@ struct PowderBedSettings {
   double dt = 1e-8;
   double end_time = 0.1;
   bool allow_unstable_dt = false;
-  double steps_per_contact = 20.0;   // required Hertz contact time / Δt
-  double stable_dt = 0.0;            // derived: the limit Δt was checked against
+  double steps_per_contact = 20.0;  // required Hertz contact time / Δt
+  double stable_dt = 0.0;           // derived: the limit Δt was checked against
   bool settle = true;
   double settle_kinetic_energy = 0.0;  // J per particle
   double settle_hold_time = 1e-3;
   double settle_check_interval = 1e-4;
   // Optional soft pre-settling: settle first with E·presettle_scale and Δt = presettle_dt, then
   // switch to the real modulus and Δt and settle again (same criterion).
-  double presettle_scale = 0.0;      // 0: off
+  double presettle_scale = 0.0;  // 0: off
   double presettle_dt = 0.0;
-  double presettle_ramp_time = 2e-3; // s over which E is ramped up geometrically to the real value
-  double skin = 0.3;                 // in units of r_max
+  double presettle_ramp_time = 2e-3;  // s over which E is ramped up geometrically to the real value
+  double skin = 0.3;                  // in units of r_max
   double initial_temperature = 300.0;
 };
 
 struct Scenario {
-  std::string file;      // where it came from ("<built-in default>" for the default)
-  std::string kind;      // powder_bed
+  std::string file;  // where it came from ("<built-in default>" for the default)
+  std::string kind;  // powder_bed
   std::string title;
   std::uint64_t seed = 1;
   OutputSettings output;
@@ -92,7 +92,7 @@ std::vector<std::string> scenario_kinds();
 
 /// Estimated largest stable time step of the Hertz contact: t_c(v)/steps_per_contact for the
 /// smallest pair at the free-fall impact speed over the container height (physics.md §3.2).
-double stable_time_step(const material::Material& m, double youngs_scale, double r_min, double container_height,
-                        double gravity, double steps_per_contact);
+double stable_time_step(const material::Material& m, double youngs_scale, double r_min,
+                        double container_height, double gravity, double steps_per_contact);
 
 }  // namespace slmsim::io

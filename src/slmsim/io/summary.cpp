@@ -36,8 +36,10 @@ Summary& Summary::operator=(Summary&&) noexcept = default;
 void Summary::set(const std::string& path, double v) {
   std::string leaf;
   // JSON has no inf/nan: store them as strings so the file stays valid.
-  if (std::isfinite(v)) impl_->parent(path, leaf).insert_or_assign(leaf, v);
-  else impl_->parent(path, leaf).insert_or_assign(leaf, std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
+  if (std::isfinite(v))
+    impl_->parent(path, leaf).insert_or_assign(leaf, v);
+  else
+    impl_->parent(path, leaf).insert_or_assign(leaf, std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
 }
 void Summary::set(const std::string& path, std::int64_t v) {
   std::string leaf;

@@ -1,31 +1,41 @@
 #include "slmsim/io/toml_reader.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include <fmt/format.h>
-
 namespace slmsim::io {
 
 namespace {
 const char* type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
-    default: return "a date/time";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
+    default:
+      return "a date/time";
   }
 }
 }  // namespace
 
 TomlReader::TomlReader(const toml::table* table, std::string file, std::string prefix, toml::table* resolved)
-    : table_(table ? table : &empty_), file_(std::move(file)), prefix_(std::move(prefix)), resolved_(resolved) {}
+    : table_(table ? table : &empty_),
+      file_(std::move(file)),
+      prefix_(std::move(prefix)),
+      resolved_(resolved) {}
 
 std::string TomlReader::where(const toml::node* n) const {
   if (n && n->source().begin.line > 0)
@@ -49,9 +59,12 @@ double TomlReader::number(const std::string& key, double fallback, const std::st
   const toml::node* n = node(key);
   double v = fallback;
   if (n) {
-    if (auto f = n->value_exact<double>()) v = *f;
-    else if (auto i = n->value_exact<std::int64_t>()) v = static_cast<double>(*i);
-    else fail(key, fmt::format("expected {}, got {}", accepted, type_name(*n)));
+    if (auto f = n->value_exact<double>())
+      v = *f;
+    else if (auto i = n->value_exact<std::int64_t>())
+      v = static_cast<double>(*i);
+    else
+      fail(key, fmt::format("expected {}, got {}", accepted, type_name(*n)));
     if (!std::isfinite(v)) fail(key, fmt::format("must be a finite number; accepted: {}", accepted));
   }
   if (resolved_) resolved_->insert_or_assign(key, v);
@@ -60,13 +73,15 @@ double TomlReader::number(const std::string& key, double fallback, const std::st
 
 double TomlReader::positive(const std::string& key, double fallback, const std::string& unit) {
   const double v = number(key, fallback, "a positive number in " + unit);
-  if (!(v > 0.0)) fail(key, fmt::format("must be positive (got {:g}); accepted: a positive number in {}", v, unit));
+  if (!(v > 0.0))
+    fail(key, fmt::format("must be positive (got {:g}); accepted: a positive number in {}", v, unit));
   return v;
 }
 
 double TomlReader::non_negative(const std::string& key, double fallback, const std::string& unit) {
   const double v = number(key, fallback, "a number ≥ 0 in " + unit);
-  if (!(v >= 0.0)) fail(key, fmt::format("must not be negative (got {:g}); accepted: a number ≥ 0 in {}", v, unit));
+  if (!(v >= 0.0))
+    fail(key, fmt::format("must not be negative (got {:g}); accepted: a number ≥ 0 in {}", v, unit));
   return v;
 }
 
@@ -78,13 +93,17 @@ std::optional<double> TomlReader::optional_number(const std::string& key, const 
   return number(key, 0.0, accepted);
 }
 
-std::int64_t TomlReader::integer(const std::string& key, std::int64_t fallback, std::int64_t min, std::int64_t max) {
+std::int64_t TomlReader::integer(const std::string& key, std::int64_t fallback, std::int64_t min,
+                                 std::int64_t max) {
   const toml::node* n = node(key);
   std::int64_t v = fallback;
   if (n) {
-    if (auto i = n->value_exact<std::int64_t>()) v = *i;
-    else fail(key, fmt::format("expected an integer in [{}, {}]", min, max));
-    if (v < min || v > max) fail(key, fmt::format("{} is out of range; accepted: an integer in [{}, {}]", v, min, max));
+    if (auto i = n->value_exact<std::int64_t>())
+      v = *i;
+    else
+      fail(key, fmt::format("expected an integer in [{}, {}]", min, max));
+    if (v < min || v > max)
+      fail(key, fmt::format("{} is out of range; accepted: an integer in [{}, {}]", v, min, max));
   }
   if (resolved_) resolved_->insert_or_assign(key, v);
   return v;
@@ -94,8 +113,10 @@ bool TomlReader::boolean(const std::string& key, bool fallback) {
   const toml::node* n = node(key);
   bool v = fallback;
   if (n) {
-    if (auto b = n->value_exact<bool>()) v = *b;
-    else fail(key, "expected true or false");
+    if (auto b = n->value_exact<bool>())
+      v = *b;
+    else
+      fail(key, "expected true or false");
   }
   if (resolved_) resolved_->insert_or_assign(key, v);
   return v;
@@ -105,8 +126,10 @@ std::string TomlReader::string(const std::string& key, const std::string& fallba
   const toml::node* n = node(key);
   std::string v = fallback;
   if (n) {
-    if (auto s = n->value_exact<std::string>()) v = *s;
-    else fail(key, "expected a string");
+    if (auto s = n->value_exact<std::string>())
+      v = *s;
+    else
+      fail(key, "expected a string");
   }
   if (resolved_) resolved_->insert_or_assign(key, v);
   return v;
@@ -119,7 +142,8 @@ std::string TomlReader::file_path(const std::string& key) {
   if (!v) fail(key, "expected a file path (a string)");
   if (v->empty()) fail(key, "the file path is empty");
   std::filesystem::path f(*v);
-  if (f.is_relative() && !file_.empty() && file_.front() != '<') f = std::filesystem::path(file_).parent_path() / f;
+  if (f.is_relative() && !file_.empty() && file_.front() != '<')
+    f = std::filesystem::path(file_).parent_path() / f;
   std::error_code ec;
   const auto absolute = std::filesystem::absolute(f, ec);
   std::string out = (ec ? f : absolute).lexically_normal().string();
@@ -143,9 +167,12 @@ std::vector<double> TomlReader::numbers(const std::string& key, const std::vecto
     if (!a) fail(key, "expected an array of numbers");
     v.clear();
     for (const auto& e : *a) {
-      if (auto f = e.value_exact<double>()) v.push_back(*f);
-      else if (auto i = e.value_exact<std::int64_t>()) v.push_back(static_cast<double>(*i));
-      else fail(key, "expected an array of numbers");
+      if (auto f = e.value_exact<double>())
+        v.push_back(*f);
+      else if (auto i = e.value_exact<std::int64_t>())
+        v.push_back(static_cast<double>(*i));
+      else
+        fail(key, "expected an array of numbers");
       if (!std::isfinite(v.back())) fail(key, "array entries must be finite numbers");
     }
   }
@@ -179,8 +206,9 @@ void TomlReader::finish() const {
   for (const auto& [k, v] : *table_) {
     const std::string key(k.str());
     if (std::find(used_.begin(), used_.end(), key) == used_.end()) {
-      throw Error(fmt::format("{}: unknown key '{}'{}", where(&v), path(key),
-                              used_.empty() ? "" : fmt::format("; accepted here: {}", fmt::join(used_, ", "))));
+      throw Error(
+          fmt::format("{}: unknown key '{}'{}", where(&v), path(key),
+                      used_.empty() ? "" : fmt::format("; accepted here: {}", fmt::join(used_, ", "))));
     }
   }
 }
@@ -188,8 +216,10 @@ void TomlReader::finish() const {
 toml::table parse_toml_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
-    throw Error(fmt::format("{}: {}", path, std::filesystem::exists(path, ec) ? "cannot open the scenario file: not a regular file"
-                                                                             : "cannot open the scenario file: no such file"));
+    throw Error(fmt::format("{}: {}", path,
+                            std::filesystem::exists(path, ec)
+                                ? "cannot open the scenario file: not a regular file"
+                                : "cannot open the scenario file: no such file"));
   // Refuse an oversized file before reading it into memory.
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > kMaxScenarioBytes) throw Error(fmt::format("{}: scenario file larger than 64 MiB", path));
@@ -205,8 +235,8 @@ toml::table parse_toml_text(const std::string& text, const std::string& name) {
   try {
     return toml::parse(std::string_view(text), std::string_view(name));
   } catch (const toml::parse_error& e) {
-    throw Error(fmt::format("{}:{}:{}: malformed TOML: {}", name, e.source().begin.line, e.source().begin.column,
-                            e.description()));
+    throw Error(fmt::format("{}:{}:{}: malformed TOML: {}", name, e.source().begin.line,
+                            e.source().begin.column, e.description()));
   }
 }
 
@@ -232,8 +262,10 @@ void apply_override(toml::table& root, const std::string& assignment) {
     if (dot == std::string::npos) {
       // The value parsed as TOML only when it defined exactly "v" (else it is taken as a string).
       const toml::node* v = ok && parsed.size() == 1 ? parsed.get("v") : nullptr;
-      if (v) t->insert_or_assign(part, *v);
-      else t->insert_or_assign(part, value);
+      if (v)
+        t->insert_or_assign(part, *v);
+      else
+        t->insert_or_assign(part, value);
       return;
     }
     auto [it, inserted] = t->insert(part, toml::table{});

@@ -30,7 +30,8 @@ class TomlReader {
   /// A file path: relative paths are taken relative to the scenario file's folder; the absolute
   /// path is recorded in the resolved scenario (so it runs from any folder). Empty if absent.
   std::string file_path(const std::string& key);
-  std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& accepted);
+  std::string choice(const std::string& key, const std::string& fallback,
+                     const std::vector<std::string>& accepted);
   Vec3 vec3(const std::string& key, const Vec3& fallback);
   std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback);
   bool has(const std::string& key) const;

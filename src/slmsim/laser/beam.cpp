@@ -29,7 +29,8 @@ double radial_density(BeamProfile profile, double r, double beam_radius) {
 }
 
 PowerSchedule PowerSchedule::constant(double power) {
-  require(std::isfinite(power) && power >= 0.0, "laser power must be finite and >= 0 W, got " + std::to_string(power));
+  require(std::isfinite(power) && power >= 0.0,
+          "laser power must be finite and >= 0 W, got " + std::to_string(power));
   PowerSchedule s;
   s.kind_ = Kind::constant;
   s.power_ = power;
@@ -54,7 +55,9 @@ PowerSchedule PowerSchedule::table(std::vector<double> times, std::vector<double
   for (std::size_t i = 0; i < times.size(); ++i) {
     require(std::isfinite(times[i]) && std::isfinite(powers[i]) && powers[i] >= 0.0,
             "power table row " + std::to_string(i + 1) + ": time and power must be finite, power >= 0");
-    if (i > 0) require(times[i] > times[i - 1], "power table row " + std::to_string(i + 1) + ": times must increase strictly");
+    if (i > 0)
+      require(times[i] > times[i - 1],
+              "power table row " + std::to_string(i + 1) + ": times must increase strictly");
   }
   PowerSchedule s;
   s.kind_ = Kind::table;
@@ -65,8 +68,10 @@ PowerSchedule PowerSchedule::table(std::vector<double> times, std::vector<double
 
 double PowerSchedule::power(double t) const {
   switch (kind_) {
-    case Kind::constant: return power_;
-    case Kind::pulse: return (t >= start_ && t < start_ + duration_) ? power_ : 0.0;
+    case Kind::constant:
+      return power_;
+    case Kind::pulse:
+      return (t >= start_ && t < start_ + duration_) ? power_ : 0.0;
     case Kind::table: {
       if (t < times_.front() || t > times_.back()) return 0.0;
       auto it = std::upper_bound(times_.begin(), times_.end(), t);
@@ -82,7 +87,8 @@ double PowerSchedule::power(double t) const {
 double PowerSchedule::energy(double t0, double t1) const {
   if (!(t1 > t0)) return 0.0;
   switch (kind_) {
-    case Kind::constant: return power_ * (t1 - t0);
+    case Kind::constant:
+      return power_ * (t1 - t0);
     case Kind::pulse: {
       const double a = std::max(t0, start_), b = std::min(t1, start_ + duration_);
       return b > a ? power_ * (b - a) : 0.0;

@@ -38,8 +38,8 @@ class PowerSchedule {
   static PowerSchedule table(std::vector<double> times, std::vector<double> powers);
 
   Kind kind() const { return kind_; }
-  double power(double t) const;                    // W
-  double energy(double t0, double t1) const;       // ∫_{t0}^{t1} P dt, exact for every kind (J)
+  double power(double t) const;               // W
+  double energy(double t0, double t1) const;  // ∫_{t0}^{t1} P dt, exact for every kind (J)
   double peak_power() const;
 
  private:
@@ -65,11 +65,11 @@ enum class PowerSource {
 
 struct Beam {
   PowerSchedule power = PowerSchedule::constant(0.0);
-  double radius = 0.0;                      // m
+  double radius = 0.0;  // m
   BeamProfile profile = BeamProfile::gaussian;
-  Vec3 direction{0.0, 0.0, -1.0};           // normalised by validate()
-  Vec3 focal_point{0.0, 0.0, 0.0};          // used when no path is attached
-  std::optional<ScanPath> path;             // focal point moves along it
+  Vec3 direction{0.0, 0.0, -1.0};   // normalised by validate()
+  Vec3 focal_point{0.0, 0.0, 0.0};  // used when no path is attached
+  std::optional<ScanPath> path;     // focal point moves along it
   PowerSource power_source = PowerSource::schedule;
 
   /// Throws slmsim::Error on a non-positive radius, zero direction, or a missing path for

@@ -9,8 +9,8 @@
 namespace slmsim::laser {
 
 void AbsorberView::validate() const {
-  require(radii.size() == centres.size(), "absorber view: " + std::to_string(centres.size()) + " centres but " +
-                                              std::to_string(radii.size()) + " radii");
+  require(radii.size() == centres.size(), "absorber view: " + std::to_string(centres.size()) +
+                                              " centres but " + std::to_string(radii.size()) + " radii");
   require(volumes.empty() || volumes.size() == centres.size(),
           "absorber view: volumes must be empty or one per absorber");
   for (std::size_t i = 0; i < centres.size(); ++i) {

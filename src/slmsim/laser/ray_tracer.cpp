@@ -1,14 +1,14 @@
 #include "slmsim/laser/ray_tracer.hpp"
 
+#include <fmt/format.h>
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
-
-#include <fmt/format.h>
-#include <omp.h>
 
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
@@ -19,12 +19,14 @@ namespace slmsim::laser {
 namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
-constexpr std::size_t block_size = 256;  // rays per work block (fixed: keeps results thread-count independent)
+constexpr std::size_t block_size =
+    256;  // rays per work block (fixed: keeps results thread-count independent)
 constexpr std::size_t sum_block = 4096;  // values per partial sum in the deterministic blocked sums
 
 bool box_holds(const Box& outer, const Box& inner) {
   return !outer.empty() && !inner.empty() && outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
-         outer.lo.z <= inner.lo.z && outer.hi.x >= inner.hi.x && outer.hi.y >= inner.hi.y && outer.hi.z >= inner.hi.z;
+         outer.lo.z <= inner.lo.z && outer.hi.x >= inner.hi.x && outer.hi.y >= inner.hi.y &&
+         outer.hi.z >= inner.hi.z;
 }
 
 }  // namespace
@@ -32,18 +34,22 @@ bool box_holds(const Box& outer, const Box& inner) {
 // Neumaier's compensated summation step.
 void RayTracer::CompensatedSum::add(double x) {
   const double t = sum + x;
-  if (std::fabs(sum) >= std::fabs(x)) comp += (sum - t) + x;
-  else comp += (x - t) + sum;
+  if (std::fabs(sum) >= std::fabs(x))
+    comp += (sum - t) + x;
+  else
+    comp += (x - t) + sum;
   sum = t;
 }
 
 RayTracer::RayTracer(RayTracerSettings s) : settings_(std::move(s)) {
-  require(settings_.set_interval > 0.0 && std::isfinite(settings_.set_interval), "ray-set interval must be > 0 s");
+  require(settings_.set_interval > 0.0 && std::isfinite(settings_.set_interval),
+          "ray-set interval must be > 0 s");
   require(settings_.rays_per_set < (std::size_t{1} << 32), "rays per set must be < 2^32");
   require(settings_.speed_reduction >= 0.0 && std::isfinite(settings_.speed_reduction),
           "ray speed reduction k_reduce must be >= 0 (0 = instantaneous)");
-  require(settings_.speed_reduction == 0.0 || settings_.speed_reduction >= 1.0,
-          "ray speed reduction k_reduce must be >= 1 (rays cannot be faster than light) or 0 (instantaneous)");
+  require(
+      settings_.speed_reduction == 0.0 || settings_.speed_reduction >= 1.0,
+      "ray speed reduction k_reduce must be >= 1 (rays cannot be faster than light) or 0 (instantaneous)");
   require(settings_.min_energy_fraction >= 0.0 && settings_.min_energy_fraction < 1.0,
           "minimum ray energy fraction must lie in [0, 1)");
   require(settings_.max_hits_per_ray >= 1, "max hits per ray must be >= 1");
@@ -286,8 +292,9 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         p = p + d * t;
         remaining -= t;
         const Vec3 pc = p - centre;
-        const Vec3 n = pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45 (normalised: |p − c| = r only to rounding)
-        const double cos_i = -dot(d, n);                    // eq. 48
+        const Vec3 n =
+            pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45 (normalised: |p − c| = r only to rounding)
+        const double cos_i = -dot(d, n);        // eq. 48
         const double R = reflectance(cos_i);
         const double e_reflected = R * e;
         const double e_absorbed = e - e_reflected;  // eq. 37
@@ -367,20 +374,25 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
     ledger_.rays_escaped += blk.rays_escaped;
     ledger_.rays_cut_off += blk.rays_cut_off;
     const std::size_t r0 = begin + b * block_size;
-    if (blk.alive > 0 && r0 != kept) std::move(rays_.begin() + static_cast<std::ptrdiff_t>(r0),
-                                               rays_.begin() + static_cast<std::ptrdiff_t>(r0 + blk.alive),
-                                               rays_.begin() + static_cast<std::ptrdiff_t>(kept));
+    if (blk.alive > 0 && r0 != kept)
+      std::move(rays_.begin() + static_cast<std::ptrdiff_t>(r0),
+                rays_.begin() + static_cast<std::ptrdiff_t>(r0 + blk.alive),
+                rays_.begin() + static_cast<std::ptrdiff_t>(kept));
     kept += blk.alive;
   }
   rays_.resize(kept);
 }
 
-void RayTracer::propagate(double distance, std::span<double> energy_out) { propagate_from(distance, 0, energy_out); }
+void RayTracer::propagate(double distance, std::span<double> energy_out) {
+  propagate_from(distance, 0, energy_out);
+}
 
 void RayTracer::propagate_from(double distance, std::size_t begin, std::span<double> energy_out) {
-  require(energy_out.size() == grid_.sphere_count(), "ray tracer: output span size differs from absorber count");
+  require(energy_out.size() == grid_.sphere_count(),
+          "ray tracer: output span size differs from absorber count");
   require(distance >= 0.0, "ray propagation distance must be >= 0");
-  std::visit([&](const auto& model) { propagate_impl(model, distance, begin, energy_out); }, settings_.reflectance);
+  std::visit([&](const auto& model) { propagate_impl(model, distance, begin, energy_out); },
+             settings_.reflectance);
   recount_in_flight();
   publish_ledger();
 }
@@ -448,7 +460,8 @@ void RayTracer::publish_ledger() {
 
 void RayTracer::advance(const Beam& beam, double t, double dt, std::span<double> energy_out) {
   require(dt > 0.0 && std::isfinite(dt) && std::isfinite(t), "ray tracer: time step must be > 0");
-  require(energy_out.size() == grid_.sphere_count(), "ray tracer: output span size differs from absorber count");
+  require(energy_out.size() == grid_.sphere_count(),
+          "ray tracer: output span size differs from absorber count");
   std::fill(energy_out.begin(), energy_out.end(), 0.0);
   const double dtr = settings_.set_interval;
   if (!started_) {
@@ -480,11 +493,14 @@ void write_ray_paths_vtp(const std::string& path, const std::vector<std::vector<
     if (!out) throw Error(fmt::format("{}: cannot open for writing", tmp));
     std::size_t npoints = 0;
     for (const auto& l : polylines) npoints += l.size();
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+           "byte_order=\"LittleEndian\">\n"
         << "  <PolyData>\n"
-        << fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" "
-                       "NumberOfPolys=\"0\">\n",
-                       npoints, polylines.size())
+        << fmt::format(
+               "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" "
+               "NumberOfStrips=\"0\" "
+               "NumberOfPolys=\"0\">\n",
+               npoints, polylines.size())
         << "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
     for (const auto& l : polylines)
       for (const Vec3& p : l) out << fmt::format("          {:.17g} {:.17g} {:.17g}\n", p.x, p.y, p.z);

@@ -30,8 +30,8 @@
 // partials are combined in block order. Results are bitwise identical for any thread count.
 #include <cstddef>
 #include <cstdint>
-#include <span>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -51,20 +51,20 @@ enum class RayEnergyMode {
 };
 
 struct RayTracerSettings {
-  std::size_t rays_per_set = 1000;       // n
-  double set_interval = 1.0e-7;          // Δt_ray (s)
+  std::size_t rays_per_set = 1000;  // n
+  double set_interval = 1.0e-7;     // Δt_ray (s)
   std::uint64_t seed = 1;
   RayEnergyMode energy_mode = RayEnergyMode::uniform_positions_weighted;
-  double speed_reduction = 0.0;          // k_reduce (eq. 11); 0 = instantaneous mode
-  double min_energy_fraction = 1.0e-6;   // a ray ends below this fraction of its initial energy
+  double speed_reduction = 0.0;         // k_reduce (eq. 11); 0 = instantaneous mode
+  double min_energy_fraction = 1.0e-6;  // a ray ends below this fraction of its initial energy
   ReflectanceModel reflectance = ZohdiReflectance{};
   /// Thesis §3.4 shortcut: deposit (1 − R)E at the first hit and drop the reflected part
   /// (booked as cut off). With StaticReflectance{1 − α} this is "absorptivity α, no reflection".
   bool absorb_first_hit_only = false;
-  Box domain;                            // rays leaving it escape; empty: absorber bounds + margin
-  double domain_margin = 0.0;            // margin for the automatic domain (0: 2 × max radius)
-  double cell_size = 0.0;                // grid cell (m); 0: 2 × mean radius
-  std::size_t max_hits_per_ray = 100000; // safety stop; remaining energy booked as cut off
+  Box domain;                             // rays leaving it escape; empty: absorber bounds + margin
+  double domain_margin = 0.0;             // margin for the automatic domain (0: 2 × max radius)
+  double cell_size = 0.0;                 // grid cell (m); 0: 2 × mean radius
+  std::size_t max_hits_per_ray = 100000;  // safety stop; remaining energy booked as cut off
 };
 
 /// Cumulative energies (J) since construction; in_flight is the energy of the rays alive now.
@@ -81,7 +81,7 @@ struct Ray {
   double energy = 0.0;      // J
   double min_energy = 0.0;  // J, end threshold
   std::int64_t last_hit = -1;
-  std::int64_t path = -1;   // index into recorded paths, or −1
+  std::int64_t path = -1;  // index into recorded paths, or −1
 };
 
 /// Allocator whose default construction leaves the memory as it is: resizing the ray store
@@ -163,7 +163,8 @@ class RayTracer {
     std::size_t alive = 0;
   };
   template <class Reflectance>
-  void propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin, std::span<double> energy_out);
+  void propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin,
+                      std::span<double> energy_out);
   void propagate_from(double distance, std::size_t begin, std::span<double> energy_out);
   /// Recounts the in-flight energy over the live rays (blocked, deterministic).
   void recount_in_flight();
@@ -183,7 +184,7 @@ class RayTracer {
   std::int64_t record_set_ = -1;
   std::vector<std::vector<Vec3>> paths_;
   std::uint64_t next_set_ = 0;
-  std::vector<double> emit_u_, emit_v_, emit_w_;           // emission scratch
+  std::vector<double> emit_u_, emit_v_, emit_w_;  // emission scratch
   std::vector<std::uint32_t> emit_key_, emit_slot_;
   std::vector<std::size_t> emit_bin_;
   std::vector<CompensatedSum> emit_partial_;

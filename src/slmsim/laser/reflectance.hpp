@@ -41,7 +41,9 @@ struct StaticReflectance {
 struct ZohdiReflectance {
   double n_ratio = 2.0;
   double mu_ratio = 1.0;
-  double operator()(double cos_incidence) const { return zohdi_reflectance(cos_incidence, n_ratio, mu_ratio); }
+  double operator()(double cos_incidence) const {
+    return zohdi_reflectance(cos_incidence, n_ratio, mu_ratio);
+  }
 };
 struct FresnelReflectance {
   double n = 1.0;

@@ -1,13 +1,13 @@
 #include "slmsim/laser/scan_path.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
 
@@ -128,12 +128,16 @@ ScanPath parse_scan_path(const std::string& text, const std::string& name, doubl
     const auto tokens = split(line);
     if (tokens.empty()) continue;
     if (lower(tokens[0]) == "units") {
-      if (!segments.empty() || seen_header) fail("the 'units' header must come once, before the first segment row");
+      if (!segments.empty() || seen_header)
+        fail("the 'units' header must come once, before the first segment row");
       if (tokens.size() != 2) fail("expected 'units si' or 'units mm'");
       const std::string u = lower(tokens[1]);
-      if (u == "si") millimetre = false;
-      else if (u == "mm") millimetre = true;
-      else fail(fmt::format("unknown units '{}' (expected 'si' or 'mm')", tokens[1]));
+      if (u == "si")
+        millimetre = false;
+      else if (u == "mm")
+        millimetre = true;
+      else
+        fail(fmt::format("unknown units '{}' (expected 'si' or 'mm')", tokens[1]));
       if (millimetre && !(nominal_power > 0.0 && std::isfinite(nominal_power)))
         fail("'units mm' gives power as a fraction of the nominal power: pass a nominal power > 0 W");
       seen_header = true;
@@ -143,9 +147,12 @@ ScanPath parse_scan_path(const std::string& text, const std::string& name, doubl
       fail(fmt::format("expected 6 columns 'Mode X Y Z Power Param', found {}", tokens.size()));
     ScanSegment s;
     s.source_line = line_no;
-    if (tokens[0] == "0") s.mode = SegmentMode::line;
-    else if (tokens[0] == "1") s.mode = SegmentMode::spot;
-    else fail(fmt::format("mode must be 0 (line) or 1 (spot/jump), got '{}'", tokens[0]));
+    if (tokens[0] == "0")
+      s.mode = SegmentMode::line;
+    else if (tokens[0] == "1")
+      s.mode = SegmentMode::spot;
+    else
+      fail(fmt::format("mode must be 0 (line) or 1 (spot/jump), got '{}'", tokens[0]));
     static const char* const column_names[] = {"Mode", "X", "Y", "Z", "Power", "Param"};
     double v[6] = {};
     for (int c = 1; c < 6; ++c)
@@ -193,7 +200,8 @@ ScanPath straight_tracks(const Vec3& start, const Vec3& track_direction, double 
   require(speed > 0.0 && std::isfinite(speed), "scan speed must be > 0");
   require(power >= 0.0 && std::isfinite(power), "track power must be >= 0");
   require(track_count >= 1, "track count must be >= 1");
-  require(track_count == 1 || (hatch_spacing > 0.0 && std::isfinite(hatch_spacing)), "hatch spacing must be > 0");
+  require(track_count == 1 || (hatch_spacing > 0.0 && std::isfinite(hatch_spacing)),
+          "hatch spacing must be > 0");
   const Vec3 u = normalized(Vec3{track_direction.x, track_direction.y, 0.0});
   const Vec3 hatch{-u.y, u.x, 0.0};
   std::vector<ScanSegment> segs;
@@ -212,10 +220,10 @@ void check_within_box(const ScanPath& path, const Box& box) {
   for (std::size_t i = 0; i < segs.size(); ++i) {
     if (!box.contains(segs[i].target)) {
       const Vec3& p = segs[i].target;
-      throw Error(fmt::format("scan path {} reaches ({:g}, {:g}, {:g}) m, outside the box [{:g}, {:g}] x [{:g}, {:g}] x "
-                              "[{:g}, {:g}] m",
-                              describe(segs[i], i), p.x, p.y, p.z, box.lo.x, box.hi.x, box.lo.y, box.hi.y, box.lo.z,
-                              box.hi.z));
+      throw Error(fmt::format(
+          "scan path {} reaches ({:g}, {:g}, {:g}) m, outside the box [{:g}, {:g}] x [{:g}, {:g}] x "
+          "[{:g}, {:g}] m",
+          describe(segs[i], i), p.x, p.y, p.z, box.lo.x, box.hi.x, box.lo.y, box.hi.y, box.lo.z, box.hi.z));
     }
   }
 }
@@ -230,8 +238,10 @@ ScanPathSummary summarize(const ScanPath& path) {
     s.bounds.expand(segs[i].target);
     s.max_power = std::max(s.max_power, segs[i].power);
     const double d = norm(segs[i].target - path.start_point(i));
-    if (segs[i].mode == SegmentMode::line) s.line_length += d;
-    else s.longest_jump = std::max(s.longest_jump, d);
+    if (segs[i].mode == SegmentMode::line)
+      s.line_length += d;
+    else
+      s.longest_jump = std::max(s.longest_jump, d);
   }
   return s;
 }

@@ -79,12 +79,12 @@ void check_within_box(const ScanPath& path, const Box& box);
 
 struct ScanPathSummary {
   std::size_t segment_count = 0;
-  double total_time = 0.0;       // s
-  double energy = 0.0;           // J, ∫ P dt
-  double line_length = 0.0;      // m, total length of mode-0 segments
-  double longest_jump = 0.0;     // m, longest mode-1 displacement
-  double max_power = 0.0;        // W
-  Box bounds;                    // of all points
+  double total_time = 0.0;    // s
+  double energy = 0.0;        // J, ∫ P dt
+  double line_length = 0.0;   // m, total length of mode-0 segments
+  double longest_jump = 0.0;  // m, longest mode-1 displacement
+  double max_power = 0.0;     // W
+  Box bounds;                 // of all points
 };
 ScanPathSummary summarize(const ScanPath& path);
 /// Human-readable multi-line summary (for `slmsim scanpath inspect`).

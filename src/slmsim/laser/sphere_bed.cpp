@@ -19,10 +19,12 @@ Box bed_box(std::size_t count, double r_mean, double packing_fraction, double he
   return b;
 }
 
-SphereBed random_sphere_bed(std::size_t count, double r_min, double r_max, const Box& box, std::uint64_t seed) {
+SphereBed random_sphere_bed(std::size_t count, double r_min, double r_max, const Box& box,
+                            std::uint64_t seed) {
   require(r_min > 0.0 && r_max >= r_min, "bed radii: need 0 < r_min <= r_max");
   const Vec3 size = box.size();
-  require(!box.empty() && size.x > 2 * r_max && size.y > 2 * r_max && size.z > 2 * r_max, "bed box too small");
+  require(!box.empty() && size.x > 2 * r_max && size.y > 2 * r_max && size.z > 2 * r_max,
+          "bed box too small");
   const double h = 2.0 * r_max;
   const int nx = std::max(1, static_cast<int>(size.x / h)), ny = std::max(1, static_cast<int>(size.y / h)),
             nz = std::max(1, static_cast<int>(size.z / h));

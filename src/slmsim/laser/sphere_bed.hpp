@@ -18,7 +18,8 @@ struct SphereBed {
 /// `count` spheres with radii uniform in [r_min, r_max], centres such that each sphere lies
 /// inside `box`, no two overlapping. Reproducible for a seed. Throws slmsim::Error if the box
 /// is too full (more than 200 failed attempts per sphere on average).
-SphereBed random_sphere_bed(std::size_t count, double r_min, double r_max, const Box& box, std::uint64_t seed);
+SphereBed random_sphere_bed(std::size_t count, double r_min, double r_max, const Box& box,
+                            std::uint64_t seed);
 
 /// A box of lateral size L × L and height L·height_ratio holding `count` spheres of mean
 /// radius r_mean at the given packing (solid volume fraction), with its lower corner at

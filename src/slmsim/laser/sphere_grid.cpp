@@ -19,7 +19,11 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   centres_.assign(absorbers.centres.begin(), absorbers.centres.end());
   radii_.assign(absorbers.radii.begin(), absorbers.radii.end());
   cell_start_.clear();
-  item_x_.clear(); item_y_.clear(); item_z_.clear(); item_r2_.clear(); item_id_.clear();
+  item_x_.clear();
+  item_y_.clear();
+  item_z_.clear();
+  item_r2_.clear();
+  item_id_.clear();
   bounds_ = Box{};
   nx_ = ny_ = nz_ = 0;
   if (n == 0) return;
@@ -32,7 +36,8 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   const Vec3 size = bounds_.size();
   // Keep the cell count bounded (a few per sphere at most) for sparse sets.
   for (;;) {
-    const double cx = std::ceil(size.x / cell_size), cy = std::ceil(size.y / cell_size), cz = std::ceil(size.z / cell_size);
+    const double cx = std::ceil(size.x / cell_size), cy = std::ceil(size.y / cell_size),
+                 cz = std::ceil(size.z / cell_size);
     const double cells = std::max(1.0, cx) * std::max(1.0, cy) * std::max(1.0, cz);
     if (cells <= 8.0 * static_cast<double>(n) + 64.0 && cells < 4.0e9) break;
     cell_size *= 1.25;
@@ -43,12 +48,15 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   nx_ = std::max(1, static_cast<int>(std::ceil(size.x * inv_cell_)));
   ny_ = std::max(1, static_cast<int>(std::ceil(size.y * inv_cell_)));
   nz_ = std::max(1, static_cast<int>(std::ceil(size.z * inv_cell_)));
-  const std::size_t ncell = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_) * static_cast<std::size_t>(nz_);
+  const std::size_t ncell =
+      static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_) * static_cast<std::size_t>(nz_);
   auto cell_range = [&](std::size_t i, int lo[3], int hi[3]) {
     for (int a = 0; a < 3; ++a) {
       const int na = a == 0 ? nx_ : (a == 1 ? ny_ : nz_);
-      lo[a] = std::clamp(static_cast<int>(std::floor((centres_[i][a] - radii_[i] - origin_[a]) * inv_cell_)), 0, na - 1);
-      hi[a] = std::clamp(static_cast<int>(std::floor((centres_[i][a] + radii_[i] - origin_[a]) * inv_cell_)), 0, na - 1);
+      lo[a] = std::clamp(static_cast<int>(std::floor((centres_[i][a] - radii_[i] - origin_[a]) * inv_cell_)),
+                         0, na - 1);
+      hi[a] = std::clamp(static_cast<int>(std::floor((centres_[i][a] + radii_[i] - origin_[a]) * inv_cell_)),
+                         0, na - 1);
     }
   };
   // Counting sort into cells (two passes), spheres in index order within a cell.
@@ -59,29 +67,42 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
     for (int z = lo[2]; z <= hi[2]; ++z)
       for (int y = lo[1]; y <= hi[1]; ++y)
         for (int x = lo[0]; x <= hi[0]; ++x)
-          ++count[static_cast<std::size_t>(x) + static_cast<std::size_t>(nx_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * static_cast<std::size_t>(z)) + 1];
+          ++count[static_cast<std::size_t>(x) +
+                  static_cast<std::size_t>(nx_) *
+                      (static_cast<std::size_t>(y) +
+                       static_cast<std::size_t>(ny_) * static_cast<std::size_t>(z)) +
+                  1];
   }
   for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
   const std::size_t items = count[ncell];
   require(items < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many cell entries");
   cell_start_ = count;
-  item_x_.resize(items); item_y_.resize(items); item_z_.resize(items); item_r2_.resize(items); item_id_.resize(items);
+  item_x_.resize(items);
+  item_y_.resize(items);
+  item_z_.resize(items);
+  item_r2_.resize(items);
+  item_id_.resize(items);
   for (std::size_t i = 0; i < n; ++i) {
     cell_range(i, lo, hi);
     for (int z = lo[2]; z <= hi[2]; ++z)
       for (int y = lo[1]; y <= hi[1]; ++y)
         for (int x = lo[0]; x <= hi[0]; ++x) {
-          const std::size_t c = static_cast<std::size_t>(x) + static_cast<std::size_t>(nx_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * static_cast<std::size_t>(z));
+          const std::size_t c =
+              static_cast<std::size_t>(x) +
+              static_cast<std::size_t>(nx_) *
+                  (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * static_cast<std::size_t>(z));
           const std::uint32_t k = count[c]++;
-          item_x_[k] = centres_[i].x; item_y_[k] = centres_[i].y; item_z_[k] = centres_[i].z;
+          item_x_[k] = centres_[i].x;
+          item_y_[k] = centres_[i].y;
+          item_z_[k] = centres_[i].z;
           item_r2_[k] = radii_[i] * radii_[i];
           item_id_[k] = static_cast<std::uint32_t>(i);
         }
   }
 }
 
-std::int64_t SphereGrid::first_hit(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max, std::int64_t skip,
-                                   double& t_hit, Vec3& centre) const {
+std::int64_t SphereGrid::first_hit(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
+                                   std::int64_t skip, double& t_hit, Vec3& centre) const {
   if (cell_start_.empty()) return -1;
   double t0, t1;
   if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
@@ -111,7 +132,8 @@ std::int64_t SphereGrid::first_hit(const Vec3& p, const Vec3& d, const Vec3& inv
   std::int64_t best_id = -1;
   std::uint32_t best_k = 0;
   for (;;) {
-    const std::size_t cell = static_cast<std::size_t>(ix) + sxs * static_cast<std::size_t>(iy) + sxy * static_cast<std::size_t>(iz);
+    const std::size_t cell = static_cast<std::size_t>(ix) + sxs * static_cast<std::size_t>(iy) +
+                             sxy * static_cast<std::size_t>(iz);
     const std::uint32_t b = cell_start_[cell], e = cell_start_[cell + 1];
     for (std::uint32_t k = b; k < e; ++k) {
       const double ox = X[k] - p.x, oy = Y[k] - p.y, oz = Z[k] - p.z;

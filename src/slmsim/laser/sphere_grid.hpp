@@ -36,7 +36,8 @@ inline bool intersect_sphere(const Vec3& p, const Vec3& d, const Vec3& c, double
 constexpr Vec3 reflect(const Vec3& d, const Vec3& n) { return d - n * (2.0 * dot(d, n)); }
 
 /// Slab test with precomputed inverse direction inv_d = 1/d (components may be ±inf).
-inline bool clip_to_box_inv(const Box& box, const Vec3& p, const Vec3& inv_d, double& t_enter, double& t_exit) {
+inline bool clip_to_box_inv(const Box& box, const Vec3& p, const Vec3& inv_d, double& t_enter,
+                            double& t_exit) {
   double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
     const double o = p[a], inv = inv_d[a];

@@ -62,12 +62,14 @@ SurfaceHeight SurfaceHeight::from_absorbers(const AbsorberView& absorbers, doubl
         const double xc = s.x0_ + (k + 0.5) * cell_size - c.x, yc = s.y0_ + (j + 0.5) * cell_size - c.y;
         const double rho2 = xc * xc + yc * yc;
         if (rho2 >= r * r) continue;
-        double& h = s.heights_[static_cast<std::size_t>(j) * static_cast<std::size_t>(s.nx_) + static_cast<std::size_t>(k)];
+        double& h = s.heights_[static_cast<std::size_t>(j) * static_cast<std::size_t>(s.nx_) +
+                               static_cast<std::size_t>(k)];
         h = std::max(h, c.z + std::sqrt(r * r - rho2));
       }
     const int kc = std::clamp(static_cast<int>(std::floor((c.x - s.x0_) / cell_size)), 0, s.nx_ - 1);
     const int jc = std::clamp(static_cast<int>(std::floor((c.y - s.y0_) / cell_size)), 0, s.ny_ - 1);
-    double& h = s.heights_[static_cast<std::size_t>(jc) * static_cast<std::size_t>(s.nx_) + static_cast<std::size_t>(kc)];
+    double& h = s.heights_[static_cast<std::size_t>(jc) * static_cast<std::size_t>(s.nx_) +
+                           static_cast<std::size_t>(kc)];
     h = std::max(h, c.z + r);
   }
   // Close pin holes: a column no sphere covers at its centre, but with at least 5 of its 8
@@ -76,7 +78,8 @@ SurfaceHeight SurfaceHeight::from_absorbers(const AbsorberView& absorbers, doubl
     std::vector<double> filled = s.heights_;
     for (int j = 0; j < s.ny_; ++j)
       for (int i = 0; i < s.nx_; ++i) {
-        const std::size_t c = static_cast<std::size_t>(j) * static_cast<std::size_t>(s.nx_) + static_cast<std::size_t>(i);
+        const std::size_t c =
+            static_cast<std::size_t>(j) * static_cast<std::size_t>(s.nx_) + static_cast<std::size_t>(i);
         if (std::isfinite(s.heights_[c])) continue;
         int covered = 0;
         double hmax = neg_inf;
@@ -84,7 +87,8 @@ SurfaceHeight SurfaceHeight::from_absorbers(const AbsorberView& absorbers, doubl
           for (int di = -1; di <= 1; ++di) {
             const int ii = i + di, jj = j + dj;
             if ((di == 0 && dj == 0) || ii < 0 || jj < 0 || ii >= s.nx_ || jj >= s.ny_) continue;
-            const double hn = s.heights_[static_cast<std::size_t>(jj) * static_cast<std::size_t>(s.nx_) + static_cast<std::size_t>(ii)];
+            const double hn = s.heights_[static_cast<std::size_t>(jj) * static_cast<std::size_t>(s.nx_) +
+                                         static_cast<std::size_t>(ii)];
             if (std::isfinite(hn)) {
               ++covered;
               hmax = std::max(hmax, hn);
@@ -114,7 +118,8 @@ VolumetricSource::VolumetricSource(BeerLambertParameters p) : parameters_(p) {
     require(std::isfinite(p.extinction_coefficient), "extinction coefficient must be finite");
     beta_ = p.extinction_coefficient;
   } else {
-    beta_ = extinction_coefficient(p.porosity, p.extinction_length > 0.0 ? p.extinction_length : p.penetration_depth);
+    beta_ = extinction_coefficient(p.porosity,
+                                   p.extinction_length > 0.0 ? p.extinction_length : p.penetration_depth);
   }
 }
 
@@ -143,8 +148,10 @@ double VolumetricSource::coverage(const BeamState& beam, const SurfaceHeight& su
 }
 
 VolumetricDeposit VolumetricSource::evaluate(const BeamState& beam, const AbsorberView& absorbers,
-                                             const SurfaceHeight& surface, std::span<double> power_out) const {
-  require(power_out.size() == absorbers.size(), "volumetric source: output span size differs from absorber count");
+                                             const SurfaceHeight& surface,
+                                             std::span<double> power_out) const {
+  require(power_out.size() == absorbers.size(),
+          "volumetric source: output span size differs from absorber count");
   require(beam.radius > 0.0, "volumetric source: beam radius must be > 0");
   const Vec3 d = normalized(beam.direction);
   require(d.z < -0.999, "volumetric source: depth is measured along z, the beam must point along -z");

@@ -66,13 +66,13 @@ struct BeerLambertParameters {
 };
 
 struct VolumetricDeposit {
-  double emitted_power = 0.0;       // P (W)
-  double target_power = 0.0;        // α P f_cov (W): what a corrected source deposits
-  double uncorrected_power = 0.0;   // Σ r_i V_i before correction (W)
-  double deposited_power = 0.0;     // Σ H_i (W), summed in absorber order
-  double correction_factor = 1.0;   // eq. 10 factor applied (1 when uncorrected)
-  double coverage = 0.0;            // f_cov
-  std::size_t heated_count = 0;     // absorbers with H_i > 0
+  double emitted_power = 0.0;      // P (W)
+  double target_power = 0.0;       // α P f_cov (W): what a corrected source deposits
+  double uncorrected_power = 0.0;  // Σ r_i V_i before correction (W)
+  double deposited_power = 0.0;    // Σ H_i (W), summed in absorber order
+  double correction_factor = 1.0;  // eq. 10 factor applied (1 when uncorrected)
+  double coverage = 0.0;           // f_cov
+  std::size_t heated_count = 0;    // absorbers with H_i > 0
 };
 
 class VolumetricSource {
@@ -85,8 +85,8 @@ class VolumetricSource {
   double power_density(const BeamState& beam, double radial_distance, double depth) const;
 
   /// Writes H_i (W) for every absorber into `power_out` (overwritten; size = absorbers).
-  VolumetricDeposit evaluate(const BeamState& beam, const AbsorberView& absorbers, const SurfaceHeight& surface,
-                             std::span<double> power_out) const;
+  VolumetricDeposit evaluate(const BeamState& beam, const AbsorberView& absorbers,
+                             const SurfaceHeight& surface, std::span<double> power_out) const;
 
   /// f_cov: fraction of ∫ I_r dA over the beam disc lying above covered columns
   /// (polar quadrature, 24 rings × 48 sectors; exactly 1 when every sample is covered).

@@ -13,10 +13,13 @@ ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<do
                                            const std::vector<double>& latent_heats) {
   require(centres.size() == widths.size() && centres.size() == latent_heats.size(),
           "apparent heat capacity: one width and one latent heat per window");
-  struct Window { double lo, hi, c; };
+  struct Window {
+    double lo, hi, c;
+  };
   std::vector<Window> windows;
   std::vector<double> breaks{0.0};
-  for (double x : cp.x()) if (x > 0.0) breaks.push_back(x);
+  for (double x : cp.x())
+    if (x > 0.0) breaks.push_back(x);
   for (std::size_t w = 0; w < centres.size(); ++w) {
     require(widths[w] > 0.0, "apparent heat capacity: the latent-heat interval must be positive");
     require(latent_heats[w] >= 0.0, "apparent heat capacity: latent heats must not be negative");
@@ -29,7 +32,8 @@ ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<do
   }
   std::sort(windows.begin(), windows.end(), [](const Window& a, const Window& b) { return a.lo < b.lo; });
   for (std::size_t w = 1; w < windows.size(); ++w)
-    require(windows[w].lo >= windows[w - 1].hi, "apparent heat capacity: the melting and boiling intervals overlap");
+    require(windows[w].lo >= windows[w - 1].hi,
+            "apparent heat capacity: the melting and boiling intervals overlap");
   std::sort(breaks.begin(), breaks.end());
   breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
   breaks.push_back(breaks.back() + 1.0);
@@ -39,7 +43,10 @@ ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<do
     const double a = breaks[i], b = breaks[i + 1];
     Segment s{a, b, cp(a), (cp(b) - cp(a)) / (b - a), h};
     for (const Window& w : windows)
-      if (a >= w.lo && b <= w.hi) { s.c0 = w.c; s.slope = 0.0; }
+      if (a >= w.lo && b <= w.hi) {
+        s.c0 = w.c;
+        s.slope = 0.0;
+      }
     h += s.c0 * (b - a) + 0.5 * s.slope * (b - a) * (b - a);
     segments_.push_back(s);
   }
@@ -82,11 +89,16 @@ double ApparentHeatCapacity::temperature(double h) const {
 
 const char* phase_name(Phase p) {
   switch (p) {
-    case Phase::solid: return "solid";
-    case Phase::melting: return "melting";
-    case Phase::liquid: return "liquid";
-    case Phase::evaporating: return "evaporating";
-    case Phase::vapour: return "vapour";
+    case Phase::solid:
+      return "solid";
+    case Phase::melting:
+      return "melting";
+    case Phase::liquid:
+      return "liquid";
+    case Phase::evaporating:
+      return "evaporating";
+    case Phase::vapour:
+      return "vapour";
   }
   return "unknown";
 }
@@ -145,7 +157,8 @@ Material iron() {
   return m;
 }
 
-// AISI 316L: Kim 1975 (ρ, c_p) and Pichler et al. 2022 (k), as in physics.md §4.3; latent heats from ORNL mist.
+// AISI 316L: Kim 1975 (ρ, c_p) and Pichler et al. 2022 (k), as in physics.md §4.3; latent heats from ORNL
+// mist.
 Material steel_316l() {
   Material m;
   m.name = "316L";
@@ -164,7 +177,8 @@ Material steel_316l() {
     k.push_back(2.27 + 1.76e-2 * T - 1.39e-6 * T * T);
   }
   m.density = Table(7954.0);
-  m.youngs_modulus = Table({300, 800, 1200, 1600, 1690}, {193e9, 160e9, 120e9, 60e9, 20e9}, "316L E");  // [M] beyond RT
+  m.youngs_modulus =
+      Table({300, 800, 1200, 1600, 1690}, {193e9, 160e9, 120e9, 60e9, 20e9}, "316L E");  // [M] beyond RT
   m.poisson_ratio = 0.26;
   m.specific_heat = Table(t, cp, "316L c_p");
   m.conductivity = Table(t, k, "316L k");

@@ -22,18 +22,18 @@ class ApparentHeatCapacity {
  public:
   ApparentHeatCapacity() = default;
   /// latent windows: centres, widths and latent heats (J/kg); windows must not overlap.
-  ApparentHeatCapacity(const Table& cp, const std::vector<double>& centres,
-                       const std::vector<double>& widths, const std::vector<double>& latent_heats);
+  ApparentHeatCapacity(const Table& cp, const std::vector<double>& centres, const std::vector<double>& widths,
+                       const std::vector<double>& latent_heats);
 
-  double operator()(double temperature) const;           // J/(kg K)
-  double enthalpy(double temperature) const;             // J/kg, H(0 K) = 0
-  double temperature(double h) const;                    // inverse of enthalpy(): Θ(h), h in J/kg
+  double operator()(double temperature) const;  // J/(kg K)
+  double enthalpy(double temperature) const;    // J/kg, H(0 K) = 0
+  double temperature(double h) const;           // inverse of enthalpy(): Θ(h), h in J/kg
 
  private:
   struct Segment {
-    double t0, t1;       // temperature range
-    double c0, slope;    // c = c0 + slope (Θ − t0)
-    double h0;           // enthalpy at t0
+    double t0, t1;     // temperature range
+    double c0, slope;  // c = c0 + slope (Θ − t0)
+    double h0;         // enthalpy at t0
   };
   std::size_t find_by_temperature(double t) const;
   std::vector<Segment> segments_;
@@ -44,11 +44,11 @@ const char* phase_name(Phase p);
 
 struct Material {
   std::string name;
-  Table density;               // kg/m^3 (DEM masses use density at the reference temperature)
-  Table youngs_modulus;        // Pa
+  Table density;         // kg/m^3 (DEM masses use density at the reference temperature)
+  Table youngs_modulus;  // Pa
   double poisson_ratio = 0.3;
-  Table specific_heat;         // J/(kg K), without latent heat
-  Table conductivity;          // W/(m K)
+  Table specific_heat;                    // J/(kg K), without latent heat
+  Table conductivity;                     // W/(m K)
   double melting_temperature = 0.0;       // K (centre of the melting interval)
   double boiling_temperature = 0.0;       // K
   double latent_heat_fusion = 0.0;        // J/kg

@@ -1,12 +1,12 @@
 #include "slmsim/otm/discretisation.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <tuple>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
 
@@ -76,9 +76,10 @@ double sphere_box_overlap(const Sphere& s, const Box& b) {
     }
   }
   if (crossings == 1) return volume;
-  throw Error(fmt::format("otm::Body: the overlap of the sphere at ({:g}, {:g}, {:g}) m, radius {:g} m with a box is not "
-                          "a single cap through one face; such unions are not supported",
-                          c.x, c.y, c.z, r));
+  throw Error(fmt::format(
+      "otm::Body: the overlap of the sphere at ({:g}, {:g}, {:g}) m, radius {:g} m with a box is not "
+      "a single cap through one face; such unions are not supported",
+      c.x, c.y, c.z, r));
 }
 
 struct Cell {
@@ -169,7 +170,8 @@ Discretisation generate(const Body& body, const GeneratorSettings& st) {
   require(st.spacing > 0.0, "otm::generate: the spacing must be positive");
   require(st.subsamples >= 1 && st.subsamples <= 64, "otm::generate: subsamples must be in [1, 64]");
   require(!body.spheres.empty() || !body.boxes.empty(), "otm::generate: the body is empty");
-  for (const auto& s : body.spheres) require(s.radius > 0.0, "otm::generate: a sphere radius must be positive");
+  for (const auto& s : body.spheres)
+    require(s.radius > 0.0, "otm::generate: a sphere radius must be positive");
   for (const auto& b : body.boxes)
     require(b.hi.x > b.lo.x && b.hi.y > b.lo.y && b.hi.z > b.lo.z, "otm::generate: a box must have hi > lo");
   const double h = st.spacing;
@@ -204,8 +206,9 @@ Discretisation generate(const Body& body, const GeneratorSettings& st) {
         for (int qk = 0; qk < q; ++qk)
           for (int qj = 0; qj < q; ++qj)
             for (int qi = 0; qi < q; ++qi) {
-              const Vec3 corner = st.origin + Vec3{static_cast<double>(i) * h + qi * hs, static_cast<double>(j) * h + qj * hs,
-                                                   static_cast<double>(k) * h + qk * hs};
+              const Vec3 corner =
+                  st.origin + Vec3{static_cast<double>(i) * h + qi * hs, static_cast<double>(j) * h + qj * hs,
+                                   static_cast<double>(k) * h + qk * hs};
               int inside = 0;
               Vec3 sum{0, 0, 0};
               for (int c = 0; c < s; ++c)
@@ -240,8 +243,8 @@ Discretisation generate(const Body& body, const GeneratorSettings& st) {
   // Make Σ V_p equal the exact volume to the last bit where possible: put the rounding residue of
   // the (ordered) sum on the largest point.
   {
-    const std::size_t big = static_cast<std::size_t>(std::max_element(mp.volume.begin(), mp.volume.end()) -
-                                                     mp.volume.begin());
+    const std::size_t big =
+        static_cast<std::size_t>(std::max_element(mp.volume.begin(), mp.volume.end()) - mp.volume.begin());
     for (int it = 0; it < 3; ++it) {
       const double residue = exact_volume - mp.total_volume();
       if (residue == 0.0) break;
@@ -253,13 +256,15 @@ Discretisation generate(const Body& body, const GeneratorSettings& st) {
   std::vector<std::tuple<std::int64_t, std::int64_t, std::int64_t>> corners;
   corners.reserve(point_cells.size() * 8);
   for (const auto& c : point_cells)
-    for (int m = 0; m < 8; ++m) corners.emplace_back(c.k + ((m >> 2) & 1), c.j + ((m >> 1) & 1), c.i + (m & 1));
+    for (int m = 0; m < 8; ++m)
+      corners.emplace_back(c.k + ((m >> 2) & 1), c.j + ((m >> 1) & 1), c.i + (m & 1));
   std::sort(corners.begin(), corners.end());
   corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
   d.nodes.resize(corners.size());
   for (std::size_t a = 0; a < corners.size(); ++a) {
     const auto [k, j, i] = corners[a];
-    const Vec3 x = st.origin + Vec3{static_cast<double>(i) * h, static_cast<double>(j) * h, static_cast<double>(k) * h};
+    const Vec3 x =
+        st.origin + Vec3{static_cast<double>(i) * h, static_cast<double>(j) * h, static_cast<double>(k) * h};
     d.nodes.positions[a] = x;
     d.nodes.reference_positions[a] = x;
     d.nodes.temperature[a] = st.initial_temperature;

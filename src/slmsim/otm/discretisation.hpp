@@ -11,7 +11,8 @@
 //     centroid of its inside samples, with the raw volume (inside samples / s^3) (h/q)^3.
 //   * The raw volumes are then scaled by one factor so that Σ V_p equals the body's exact
 //     volume (analytic, see Body::volume) to rounding. Mass m_p = ρ V_p.
-//   * Nodes are the 8 corners of every cell that holds a material point (lattice spacing h). Each material point is
+//   * Nodes are the 8 corners of every cell that holds a material point (lattice spacing h). Each material
+//   point is
 //     therefore strictly inside the convex hull of the nodes around it (LME needs this), and
 //     nodes may lie up to √3 h/2 outside a curved surface (like a background grid). Nodes of a
 //     box whose faces lie on lattice planes are exactly on the faces (Dirichlet faces).
@@ -59,10 +60,10 @@ struct Nodes {
 
 /// Material-point store (structure of arrays).
 struct MaterialPoints {
-  std::vector<Vec3> positions;    // m
-  std::vector<double> volume;     // m^3
-  std::vector<double> mass;       // kg (constant)
-  std::vector<double> density;    // kg/m^3
+  std::vector<Vec3> positions;      // m
+  std::vector<double> volume;       // m^3
+  std::vector<double> mass;         // kg (constant)
+  std::vector<double> density;      // kg/m^3
   std::vector<double> temperature;  // K, Θ_p = Σ_a N_a Θ_a (updated by the solver)
   std::size_t size() const { return positions.size(); }
   void resize(std::size_t n);
@@ -71,20 +72,20 @@ struct MaterialPoints {
 };
 
 struct GeneratorSettings {
-  double spacing = 0.0;        // h (m)
-  int subsamples = 4;          // s: samples per direction in each point's sub-cell, for the volume fractions
-  int points_per_edge = 1;     // q: material points per cell edge (q^3 per cell; q ≥ 2 for a
-                               // consistent capacity without zero-energy modes)
-  Vec3 origin{0, 0, 0};        // a lattice point
-  double density = 7870.0;     // kg/m^3
+  double spacing = 0.0;     // h (m)
+  int subsamples = 4;       // s: samples per direction in each point's sub-cell, for the volume fractions
+  int points_per_edge = 1;  // q: material points per cell edge (q^3 per cell; q ≥ 2 for a
+                            // consistent capacity without zero-energy modes)
+  Vec3 origin{0, 0, 0};     // a lattice point
+  double density = 7870.0;  // kg/m^3
   double initial_temperature = 300.0;  // K
 };
 
 struct Discretisation {
   Nodes nodes;
   MaterialPoints points;
-  double spacing = 0.0;        // h
-  double body_volume = 0.0;    // exact
+  double spacing = 0.0;      // h
+  double body_volume = 0.0;  // exact
 };
 
 /// Lattice discretisation of `body` as described above. Deterministic (cells in lexicographic

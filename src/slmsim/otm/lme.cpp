@@ -1,11 +1,11 @@
 #include "slmsim/otm/lme.hpp"
 
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Dense>
-#include <fmt/format.h>
 #include <nanoflann.hpp>
 
 #include "slmsim/core/error.hpp"
@@ -22,8 +22,8 @@ double support_radius(const LmeParameters& prm, double spacing) {
 namespace {
 
 // log Z and the weights for a given λ (stable: shift by the largest exponent).
-double evaluate(const Vec3& x, std::span<const Vec3> nodes, double beta, const Eigen::Vector3d& lambda, int dim,
-                std::span<double> p, Eigen::Vector3d& r, Eigen::Matrix3d& J) {
+double evaluate(const Vec3& x, std::span<const Vec3> nodes, double beta, const Eigen::Vector3d& lambda,
+                int dim, std::span<double> p, Eigen::Vector3d& r, Eigen::Matrix3d& J) {
   const std::size_t n = nodes.size();
   double fmax = -std::numeric_limits<double>::infinity();
   for (std::size_t a = 0; a < n; ++a) {
@@ -57,8 +57,9 @@ double evaluate(const Vec3& x, std::span<const Vec3> nodes, double beta, const E
 
 }  // namespace
 
-LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double beta, const LmeParameters& prm,
-                              std::span<double> p, std::span<Vec3> gradients, int dim) {
+LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double beta,
+                              const LmeParameters& prm, std::span<double> p, std::span<Vec3> gradients,
+                              int dim) {
   LmeResult res;
   const std::size_t n = nodes.size();
   if (n == 0 || p.size() != n) return res;
@@ -84,7 +85,8 @@ LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double
     Eigen::Matrix3d J_new;
     double logz_new = evaluate(x, nodes, beta, trial, dim, p, r_new, J_new);
     int cuts = 0;
-    while (logz_new > logz + 1e-14 * std::fabs(logz) + 1e-300 && cuts < 30 && r.norm() > prm.newton_tolerance * h) {
+    while (logz_new > logz + 1e-14 * std::fabs(logz) + 1e-300 && cuts < 30 &&
+           r.norm() > prm.newton_tolerance * h) {
       t *= 0.5;
       trial = lambda + t * step;
       logz_new = evaluate(x, nodes, beta, trial, dim, p, r_new, J_new);
@@ -127,12 +129,13 @@ struct NodeCloud {
     return false;
   }
 };
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, NodeCloud>, NodeCloud, 3>;
+using KdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, NodeCloud>, NodeCloud, 3>;
 
 }  // namespace
 
-ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions, double spacing,
-                                     const LmeParameters& prm) {
+ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions,
+                                     double spacing, const LmeParameters& prm) {
   require(spacing > 0.0, "LME: the nodal spacing must be positive");
   require(node_positions.size() < std::numeric_limits<std::uint32_t>::max(), "LME: too many nodes");
   ShapeFunctions sf;
@@ -188,15 +191,18 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
   }
   for (std::size_t q = 0; q < np; ++q) {
     if (failed[q] == 1)
-      throw Error(fmt::format("LME: point {} at ({:g}, {:g}, {:g}) m has {} nodes within the support radius {:g} m "
-                              "(at least 4 needed)",
-                              q, points[q].x, points[q].y, points[q].z, lists[q].size(), sf.support_radius),
-                  ErrorKind::physics);
+      throw Error(
+          fmt::format("LME: point {} at ({:g}, {:g}, {:g}) m has {} nodes within the support radius {:g} m "
+                      "(at least 4 needed)",
+                      q, points[q].x, points[q].y, points[q].z, lists[q].size(), sf.support_radius),
+          ErrorKind::physics);
     if (failed[q] == 2)
-      throw Error(fmt::format("LME: Newton did not converge at point {} ({:g}, {:g}, {:g}) m: is it outside the convex "
-                              "hull of its {} neighbour nodes?",
-                              q, points[q].x, points[q].y, points[q].z, lists[q].size()),
-                  ErrorKind::physics);
+      throw Error(
+          fmt::format(
+              "LME: Newton did not converge at point {} ({:g}, {:g}, {:g}) m: is it outside the convex "
+              "hull of its {} neighbour nodes?",
+              q, points[q].x, points[q].y, points[q].z, lists[q].size()),
+          ErrorKind::physics);
     sf.max_newton_iterations = std::max(sf.max_newton_iterations, iterations[q]);
   }
   return sf;

@@ -19,9 +19,9 @@
 namespace slmsim::otm {
 
 struct LmeParameters {
-  double gamma = 1.8;          // γ: locality (β = γ/h²)
-  double tolerance = 1e-6;     // TOL of the support radius
-  double enlarge = 1.01;       // enlarge factor on the support radius (thesis §4.5)
+  double gamma = 1.8;               // γ: locality (β = γ/h²)
+  double tolerance = 1e-6;          // TOL of the support radius
+  double enlarge = 1.01;            // enlarge factor on the support radius (thesis §4.5)
   double newton_tolerance = 1e-14;  // |r| / h at which Newton stops
   int max_iterations = 100;
 };
@@ -39,8 +39,9 @@ struct LmeResult {
 /// Shape functions at x for the neighbour nodes `nodes` (dimension 1, 2 or 3: only the first
 /// `dimension` coordinates are used). Writes p (size n) and, if non-empty, the gradients
 /// (size n; unused components are zero). Does not throw; check `converged`.
-LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double beta, const LmeParameters& parameters,
-                              std::span<double> p, std::span<Vec3> gradients, int dimension = 3);
+LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double beta,
+                              const LmeParameters& parameters, std::span<double> p, std::span<Vec3> gradients,
+                              int dimension = 3);
 
 /// Neighbourhoods and LME data of a set of evaluation points (material points or surface
 /// quadrature points) in compressed rows: the neighbours of point q are
@@ -63,7 +64,7 @@ struct ShapeFunctions {
 /// Radius search (nanoflann k-d tree over the nodes) and LME at every point, in parallel over
 /// points (results independent of thread count). Throws slmsim::Error (physics) naming the
 /// point when it has fewer than 4 neighbours or Newton fails (point outside the nodes' hull).
-ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions, double spacing,
-                                     const LmeParameters& parameters);
+ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions,
+                                     double spacing, const LmeParameters& parameters);
 
 }  // namespace slmsim::otm

@@ -1,12 +1,12 @@
 #include "slmsim/otm/thermal_solver.hpp"
 
+#include <fmt/format.h>
+
+#include <Eigen/IterativeLinearSolvers>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
-
-#include <Eigen/IterativeLinearSolvers>
-#include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
 
@@ -50,16 +50,18 @@ SurfaceQuadrature sphere_surface_quadrature(const Vec3& centre, double radius, s
   return s;
 }
 
-ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape, const material::Material& material,
-                             ThermalSettings settings)
+ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape,
+                             const material::Material& material, ThermalSettings settings)
     : d_(d), sf_(shape), material_(material), settings_(settings) {
-  require(sf_.size() == d_.points.size(), "ThermalSolver: shape functions and material points disagree in number");
+  require(sf_.size() == d_.points.size(),
+          "ThermalSolver: shape functions and material points disagree in number");
   fixed_value_.assign(d_.nodes.size(), 0.0);
   for (std::size_t a = 0; a < d_.nodes.size(); ++a)
     if (d_.nodes.fixed[a]) fixed_value_[a] = d_.nodes.temperature[a];
   lumped_mass_.assign(d_.nodes.size(), 0.0);
   for (std::size_t p = 0; p < d_.points.size(); ++p)
-    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) lumped_mass_[sf_.nodes[e]] += sf_.values[e] * d_.points.mass[p];
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
+      lumped_mass_[sf_.nodes[e]] += sf_.values[e] * d_.points.mass[p];
   update_points(d_.nodes.temperature, d_.points.temperature);
 }
 
@@ -87,9 +89,11 @@ void ThermalSolver::update_points(const std::vector<double>& theta, std::vector<
 double ThermalSolver::stored_energy() const {
   double s = 0.0;
   if (settings_.capacity == CapacityModel::consistent) {
-    for (std::size_t p = 0; p < d_.points.size(); ++p) s += d_.points.mass[p] * material_.enthalpy(d_.points.temperature[p]);
+    for (std::size_t p = 0; p < d_.points.size(); ++p)
+      s += d_.points.mass[p] * material_.enthalpy(d_.points.temperature[p]);
   } else {
-    for (std::size_t a = 0; a < d_.nodes.size(); ++a) s += lumped_mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
+    for (std::size_t a = 0; a < d_.nodes.size(); ++a)
+      s += lumped_mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
   return s;
 }
@@ -132,16 +136,18 @@ void ThermalSolver::conduction(const std::vector<double>& theta, const std::vect
   k_p.resize(np);
   for (std::size_t p = 0; p < np; ++p) {
     Vec3 grad{0, 0, 0};
-    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) grad += theta[sf_.nodes[e]] * sf_.gradients[e];
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
+      grad += theta[sf_.nodes[e]] * sf_.gradients[e];
     k_p[p] = material_.conductivity(theta_p[p]);
     const Vec3 flux = (d_.points.volume[p] * k_p[p]) * grad;
-    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
+      c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
   }
 }
 
 double ThermalSolver::residual(const std::vector<double>& theta, std::vector<double>& theta_p, double dt,
-                               std::span<const double> power, std::span<const double> flux, std::vector<double>& r,
-                               std::vector<double>& k_p) const {
+                               std::span<const double> power, std::span<const double> flux,
+                               std::vector<double>& r, std::vector<double>& k_p) const {
   const std::size_t np = d_.points.size(), nn = d_.nodes.size();
   update_points(theta, theta_p);
   const double th = settings_.scheme == TimeScheme::backward_euler ? 1.0 : 0.5;
@@ -157,10 +163,12 @@ double ThermalSolver::residual(const std::vector<double>& theta, std::vector<dou
       for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) r[sf_.nodes[e]] += sf_.values[e] * q;
     }
   } else {
-    for (std::size_t a = 0; a < nn; ++a) r[a] += (lumped_mass_[a] * material_.enthalpy(theta[a]) - old_energy_[a]) / dt;
+    for (std::size_t a = 0; a < nn; ++a)
+      r[a] += (lumped_mass_[a] * material_.enthalpy(theta[a]) - old_energy_[a]) / dt;
     if (!power.empty())
       for (std::size_t p = 0; p < np; ++p)
-        for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) r[sf_.nodes[e]] -= sf_.values[e] * power[p];
+        for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
+          r[sf_.nodes[e]] -= sf_.values[e] * power[p];
   }
   if (!flux.empty())
     for (std::size_t s = 0; s < surface_sf_.size(); ++s) {
@@ -185,12 +193,14 @@ void ThermalSolver::assemble_tangent(const std::vector<double>& theta, const std
   SpMatCol a = g_free_t_ * (wk.asDiagonal() * g_free_);
   if (settings_.capacity == CapacityModel::consistent) {
     Eigen::VectorXd wc(static_cast<Eigen::Index>(np));
-    for (std::size_t p = 0; p < np; ++p) wc[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
+    for (std::size_t p = 0; p < np; ++p)
+      wc[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
     a += SpMatCol(n_free_t_ * (wc.asDiagonal() * n_free_));
   } else {
     for (std::size_t f = 0; f < free_.size(); ++f) {
       const std::size_t n = free_[f];
-      a.coeffRef(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(f)) += lumped_mass_[n] * capp(theta[n]) / dt;
+      a.coeffRef(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(f)) +=
+          lumped_mass_[n] * capp(theta[n]) / dt;
     }
   }
   if (tangent_.nonZeros() != a.nonZeros()) pattern_analysed_ = false;
@@ -207,7 +217,8 @@ void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const 
   const auto& capp = material_.apparent_heat_capacity();
   mf_wk_.resize(3 * static_cast<Eigen::Index>(np));
   for (std::size_t p = 0; p < np; ++p)
-    for (int k = 0; k < 3; ++k) mf_wk_[static_cast<Eigen::Index>(3 * p + k)] = th * d_.points.volume[p] * k_p[p];
+    for (int k = 0; k < 3; ++k)
+      mf_wk_[static_cast<Eigen::Index>(3 * p + k)] = th * d_.points.volume[p] * k_p[p];
   mf_precond_.setZero(static_cast<Eigen::Index>(nf));
   // diag(Gᵀ W G) and the capacity diagonal, in point order per node (column-major transposes).
   for (Eigen::Index col = 0; col < g_free_t_.outerSize(); ++col)
@@ -215,9 +226,11 @@ void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const 
       mf_precond_[it.row()] += mf_wk_[col] * it.value() * it.value();
   if (settings_.capacity == CapacityModel::consistent) {
     mf_wc_.resize(static_cast<Eigen::Index>(np));
-    for (std::size_t p = 0; p < np; ++p) mf_wc_[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
+    for (std::size_t p = 0; p < np; ++p)
+      mf_wc_[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
     for (Eigen::Index col = 0; col < n_free_t_.outerSize(); ++col)
-      for (SpMatCol::InnerIterator it(n_free_t_, col); it; ++it) mf_precond_[it.row()] += mf_wc_[col] * it.value() * it.value();
+      for (SpMatCol::InnerIterator it(n_free_t_, col); it; ++it)
+        mf_precond_[it.row()] += mf_wc_[col] * it.value() * it.value();
     mf_diag_cap_.resize(0);
   } else {
     mf_diag_cap_.resize(static_cast<Eigen::Index>(nf));
@@ -266,7 +279,8 @@ void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {
         rz = rz_new;
       }
       linear_iterations_ += it;
-      if (it == settings_.max_cg_iterations) throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
+      if (it == settings_.max_cg_iterations)
+        throw Error("ThermalSolver: CG did not converge", ErrorKind::physics);
       break;
     }
     case LinearSolverKind::direct: {
@@ -275,7 +289,8 @@ void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {
         pattern_analysed_ = true;
       }
       ldlt_.factorize(tangent_);
-      if (ldlt_.info() != Eigen::Success) throw Error("ThermalSolver: LDLT factorisation failed", ErrorKind::physics);
+      if (ldlt_.info() != Eigen::Success)
+        throw Error("ThermalSolver: LDLT factorisation failed", ErrorKind::physics);
       x = ldlt_.solve(rhs);
       break;
     }
@@ -291,7 +306,8 @@ void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {
 
 StepReport ThermalSolver::step(double dt, std::span<const double> power, std::span<const double> flux) {
   require(dt > 0.0, "ThermalSolver::step: dt must be positive");
-  require(power.empty() || power.size() == d_.points.size(), "ThermalSolver::step: one power per material point");
+  require(power.empty() || power.size() == d_.points.size(),
+          "ThermalSolver::step: one power per material point");
   require(flux.empty() || (has_surface_ && flux.size() == surface_.points.size()),
           "ThermalSolver::step: one flux per surface point (and a surface set)");
   assembly_seconds_ = solve_seconds_ = 0.0;
@@ -306,10 +322,12 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
   // Energies of step n.
   if (settings_.capacity == CapacityModel::consistent) {
     old_energy_.resize(d_.points.size());
-    for (std::size_t p = 0; p < d_.points.size(); ++p) old_energy_[p] = d_.points.mass[p] * material_.enthalpy(theta_p[p]);
+    for (std::size_t p = 0; p < d_.points.size(); ++p)
+      old_energy_[p] = d_.points.mass[p] * material_.enthalpy(theta_p[p]);
   } else {
     old_energy_.resize(d_.nodes.size());
-    for (std::size_t a = 0; a < d_.nodes.size(); ++a) old_energy_[a] = lumped_mass_[a] * material_.enthalpy(theta[a]);
+    for (std::size_t a = 0; a < d_.nodes.size(); ++a)
+      old_energy_[a] = lumped_mass_[a] * material_.enthalpy(theta[a]);
   }
   std::vector<double> k_p;
   if (settings_.scheme == TimeScheme::crank_nicolson && !old_conduction_valid_) {
@@ -335,7 +353,8 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
     double step_len = 1.0, new_norm = 0.0;
     for (int cut = 0; cut < 12; ++cut) {
       theta_trial = theta;
-      for (std::size_t f = 0; f < free_.size(); ++f) theta_trial[free_[f]] += step_len * dx[static_cast<Eigen::Index>(f)];
+      for (std::size_t f = 0; f < free_.size(); ++f)
+        theta_trial[free_[f]] += step_len * dx[static_cast<Eigen::Index>(f)];
       new_norm = residual(theta_trial, theta_p_trial, dt, power, flux, r_trial, k_trial);
       if (new_norm <= rnorm || !std::isfinite(rnorm)) break;
       step_len *= 0.5;
@@ -352,7 +371,8 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
     // Converged: the correction was small, or (full step) the next correction, estimated from the
     // residual reduction, would be.
     const double predicted = prev > 0.0 ? change * rnorm / prev : 0.0;
-    if (change <= settings_.temperature_tolerance || (step_len == 1.0 && predicted <= settings_.temperature_tolerance) ||
+    if (change <= settings_.temperature_tolerance ||
+        (step_len == 1.0 && predicted <= settings_.temperature_tolerance) ||
         rnorm <= settings_.residual_tolerance * power_scale || rnorm == 0.0) {
       rep.converged = true;
       break;
@@ -361,9 +381,11 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
   rep.residual = rnorm;
   rep.linear_iterations = linear_iterations_;
   if (!rep.converged)
-    throw Error(fmt::format("ThermalSolver: Newton did not converge in {} iterations at t = {:g} s (max |ΔΘ| = {:g} K)",
-                            settings_.max_newton_iterations, time_, rep.max_temperature_change),
-                ErrorKind::physics);
+    throw Error(
+        fmt::format(
+            "ThermalSolver: Newton did not converge in {} iterations at t = {:g} s (max |ΔΘ| = {:g} K)",
+            settings_.max_newton_iterations, time_, rep.max_temperature_change),
+        ErrorKind::physics);
   // Ledger.
   double p_sum = 0.0, q_sum = 0.0, d_sum = 0.0;
   for (double p : power) p_sum += p;

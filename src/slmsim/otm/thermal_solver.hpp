@@ -31,11 +31,10 @@
 // diagonal or incomplete-Cholesky preconditioner (docs/otm.md has the measurements).
 // Determinism: assembly is serial in point order (Eigen products), residuals are summed per
 // node in point order; results do not depend on the thread count.
+#include <Eigen/Sparse>
 #include <cstddef>
 #include <span>
 #include <vector>
-
-#include <Eigen/Sparse>
 
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
@@ -57,7 +56,7 @@ struct ThermalSettings {
   double residual_tolerance = 1e-11;    // or when max |R| ≤ this × Σ|P_p| + Σ|q_s A_s| (W): the energy
                                         // error per step is then below this fraction of the input
   int max_newton_iterations = 40;
-  double cg_tolerance = 1e-12;          // relative residual of the CG solves
+  double cg_tolerance = 1e-12;  // relative residual of the CG solves
   int max_cg_iterations = 20000;
 };
 
@@ -121,11 +120,12 @@ class ThermalSolver {
   void build_operators();
   void update_points(const std::vector<double>& theta, std::vector<double>& theta_p) const;
   /// c_a(Θ) for all nodes; also returns k_p.
-  void conduction(const std::vector<double>& theta, const std::vector<double>& theta_p, std::vector<double>& c,
-                  std::vector<double>& k_p) const;
+  void conduction(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                  std::vector<double>& c, std::vector<double>& k_p) const;
   /// Residual at all nodes; returns max |R| over the free ones.
-  double residual(const std::vector<double>& theta, std::vector<double>& theta_p, double dt, std::span<const double> power,
-                  std::span<const double> flux, std::vector<double>& r, std::vector<double>& k_p) const;
+  double residual(const std::vector<double>& theta, std::vector<double>& theta_p, double dt,
+                  std::span<const double> power, std::span<const double> flux, std::vector<double>& r,
+                  std::vector<double>& k_p) const;
   void assemble_tangent(const std::vector<double>& theta, const std::vector<double>& theta_p,
                         const std::vector<double>& k_p, double dt);
   void solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x);
@@ -143,12 +143,13 @@ class ThermalSolver {
   std::vector<double> fixed_value_;
   std::vector<std::ptrdiff_t> free_index_;  // node -> free index, −1 for Dirichlet
   std::vector<std::size_t> free_;
-  std::vector<double> lumped_mass_;         // M_a
+  std::vector<double> lumped_mass_;  // M_a
   SurfaceQuadrature surface_;
   ShapeFunctions surface_sf_;
   bool has_surface_ = false;
   // Operators on the free nodes: N_f (points × free), G_f (3 points × free) and transposes.
-  SpMatCol n_free_, g_free_;  // column-major: Eigen runs these products serially (no thread spin on small systems)
+  SpMatCol n_free_,
+      g_free_;  // column-major: Eigen runs these products serially (no thread spin on small systems)
   SpMatCol n_free_t_, g_free_t_;
   SpMatCol tangent_;
   bool pattern_analysed_ = false;

@@ -8,9 +8,13 @@
 //      A_1 of the same material on the same bed; plus two analytical references: the flat
 //      surface at normal incidence 1 − R(0°) and a lone sphere under a collimated beam
 //      ∫₀¹ (1 − R(θ)) d(sin²θ) (physics.md §1.2);
-//   4. absorbed energy per depth of the particle top below the local surface (CSV + PNG), a VTU of the bed with the
+//   4. absorbed energy per depth of the particle top below the local surface (CSV + PNG), a VTU of the bed
+//   with the
 //      absorbed energy per particle, optional ray paths (.vtp) of one small diagnostic ray set;
 //   5. summary.json (written last).
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,9 +22,6 @@
 #include <filesystem>
 #include <limits>
 #include <vector>
-
-#include <fmt/format.h>
-#include <spdlog/spdlog.h>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/io/output.hpp"
@@ -62,8 +63,8 @@ struct Trace {
   double seconds = 0.0;
 };
 
-Trace trace(const laser::RayTracerSettings& settings, const laser::AbsorberView& view, const laser::Beam& beam,
-            double duration) {
+Trace trace(const laser::RayTracerSettings& settings, const laser::AbsorberView& view,
+            const laser::Beam& beam, double duration) {
   Trace out;
   laser::RayTracer tracer(settings);
   tracer.set_absorbers(view);
@@ -93,8 +94,8 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
   const laser::AbsorberView view{centres, radii, {}};
   const laser::Beam beam = a.beam();
   const double duration = static_cast<double>(a.sets) * a.set_interval;
-  spdlog::info("absorptivity: {} particles from {}, beam {:g} W, R = {:g} m, {} set(s) of {} rays", n, a.bed_file,
-               a.power, a.radius, a.sets, a.rays_per_set);
+  spdlog::info("absorptivity: {} particles from {}, beam {:g} W, R = {:g} m, {} set(s) of {} rays", n,
+               a.bed_file, a.power, a.radius, a.sets, a.rays_per_set);
 
   // 2. Multiple reflections.
   laser::RayTracerSettings multi = a.tracer_settings();
@@ -141,9 +142,9 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
   for (std::size_t b = 0; b < nbins; ++b)
     if (bin_multi[b] > 0.0 || bin_first[b] > 0.0) last = b;
   io::CsvSeries csv(opt.out_dir / "absorption_depth.csv",
-                    {"depth_min", "depth_max", "absorbed_energy", "fraction_of_absorbed", "fraction_of_emitted",
-                     "cumulative_fraction_of_absorbed", "single_bounce_energy", "single_bounce_fraction_of_emitted",
-                     "particles"});
+                    {"depth_min", "depth_max", "absorbed_energy", "fraction_of_absorbed",
+                     "fraction_of_emitted", "cumulative_fraction_of_absorbed", "single_bounce_energy",
+                     "single_bounce_fraction_of_emitted", "particles"});
   double cumulative = 0.0, depth50 = -1.0, depth90 = -1.0;
   for (std::size_t b = 0; b <= last; ++b) {
     cumulative += bin_multi[b];
@@ -151,7 +152,8 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
     const double hi = static_cast<double>(b + 1) * a.depth_bin;
     if (depth50 < 0 && cf >= 0.5) depth50 = hi;
     if (depth90 < 0 && cf >= 0.9) depth90 = hi;
-    csv.add_row({static_cast<double>(b) * a.depth_bin, hi, bin_multi[b], L.absorbed > 0 ? bin_multi[b] / L.absorbed : 0.0,
+    csv.add_row({static_cast<double>(b) * a.depth_bin, hi, bin_multi[b],
+                 L.absorbed > 0 ? bin_multi[b] / L.absorbed : 0.0,
                  L.emitted > 0 ? bin_multi[b] / L.emitted : 0.0, cf, bin_first[b],
                  first.ledger.emitted > 0 ? bin_first[b] / first.ledger.emitted : 0.0,
                  static_cast<double>(bin_count[b])});
@@ -159,8 +161,9 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
   csv.flush();
   bool plotted = false;
   if (sc.output.plot)
-    plotted = run_plot_tool("plot_absorption.py", opt.out_dir / "absorption_depth.csv", opt.out_dir / "absorption_depth.png",
-                              sc.title.empty() ? "absorbed energy per depth" : sc.title);
+    plotted = run_plot_tool("plot_absorption.py", opt.out_dir / "absorption_depth.csv",
+                            opt.out_dir / "absorption_depth.png",
+                            sc.title.empty() ? "absorbed energy per depth" : sc.title);
 
   // 4b. The bed with the absorbed energy per particle.
   if (sc.output.vtu) {
@@ -177,7 +180,8 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
     scalar("temperature", false, [&](std::size_t i) { return a.particles[i].temperature; });
     scalar("depth", false, [&](std::size_t i) { return depth[i]; });
     scalar("absorbed_energy", false, [&](std::size_t i) { return full.energy[i]; });
-    scalar("absorbed_fraction", false, [&](std::size_t i) { return L.emitted > 0 ? full.energy[i] / L.emitted : 0.0; });
+    scalar("absorbed_fraction", false,
+           [&](std::size_t i) { return L.emitted > 0 ? full.energy[i] / L.emitted : 0.0; });
     scalar("single_bounce_energy", false, [&](std::size_t i) { return first.energy[i]; });
     io::write_file_atomic(opt.out_dir / "bed_absorbed.vtu", io::vtu_points(centres, f));
   }
@@ -209,7 +213,8 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
   s.set("rays.sets", a.sets);
   s.set("rays.emitted", static_cast<std::int64_t>(L.rays_emitted));
   s.set("rays.hits", static_cast<std::int64_t>(L.hits));
-  s.set("rays.hits_per_ray", L.rays_emitted ? static_cast<double>(L.hits) / static_cast<double>(L.rays_emitted) : 0.0);
+  s.set("rays.hits_per_ray",
+        L.rays_emitted ? static_cast<double>(L.hits) / static_cast<double>(L.rays_emitted) : 0.0);
   s.set("rays.escaped", static_cast<std::int64_t>(L.rays_escaped));
   s.set("rays.cut_off", static_cast<std::int64_t>(L.rays_cut_off));
   s.set("rays.first_hit_fraction", hit_fraction);
@@ -233,13 +238,15 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
   s.set("timing.rays_per_s", full.seconds > 0 ? static_cast<double>(L.rays_emitted) / full.seconds : 0.0);
   s.set("outputs.plot", plotted);
   s.set("outputs.ray_paths", path_count);
-  spdlog::info("ledger (J): emitted {:.6g} = absorbed {:.6g} + escaped {:.6g} + cut off {:.6g} + in flight {:.3g} "
-               "(relative imbalance {:.2e})",
-               L.emitted, L.absorbed, L.escaped, L.cut_off, L.in_flight, L.relative_imbalance());
-  spdlog::info("absorptivity: effective {:.4f} (multiple reflections, {:.2f} hits/ray) vs single bounce {:.4f}; "
-               "flat surface {:.4f}, lone sphere {:.4f}; 50 % absorbed within {:.3g} m",
-               A_eff, L.rays_emitted ? static_cast<double>(L.hits) / static_cast<double>(L.rays_emitted) : 0.0, A_first,
-               A_flat, A_sphere, depth50);
+  spdlog::info(
+      "ledger (J): emitted {:.6g} = absorbed {:.6g} + escaped {:.6g} + cut off {:.6g} + in flight {:.3g} "
+      "(relative imbalance {:.2e})",
+      L.emitted, L.absorbed, L.escaped, L.cut_off, L.in_flight, L.relative_imbalance());
+  spdlog::info(
+      "absorptivity: effective {:.4f} (multiple reflections, {:.2f} hits/ray) vs single bounce {:.4f}; "
+      "flat surface {:.4f}, lone sphere {:.4f}; 50 % absorbed within {:.3g} m",
+      A_eff, L.rays_emitted ? static_cast<double>(L.hits) / static_cast<double>(L.rays_emitted) : 0.0,
+      A_first, A_flat, A_sphere, depth50);
   s.write(opt.out_dir / "summary.json");
   return s;
 }

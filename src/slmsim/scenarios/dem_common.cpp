@@ -1,8 +1,8 @@
 #include "slmsim/scenarios/dem_common.hpp"
 
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/powder.hpp"
@@ -22,7 +22,10 @@ dem::System build_dem_system(const io::PowderBedSettings& pb, std::uint64_t seed
     const auto& records = pb.particles;
     std::vector<io::ParticleRecord> walls;
     for (const auto& r : records) {
-      if (r.wall) { walls.push_back(r); continue; }
+      if (r.wall) {
+        walls.push_back(r);
+        continue;
+      }
       p.add(r.position, r.radius, rho, E, nu, r.material, false, r.temperature);
       p.id.back() = static_cast<std::int32_t>(r.id);
       r_max = std::max(r_max, r.radius);
@@ -94,16 +97,22 @@ std::vector<io::ParticleRecord> particle_records(const dem::Particles& p) {
 }
 
 std::vector<std::string> dem_series_columns() {
-  return {"time", "kinetic_energy", "kinetic_energy_per_particle", "potential_energy", "max_speed", "contacts",
-          "wall_contacts", "max_overlap_ratio", "neighbour_builds"};
+  return {"time",     "kinetic_energy", "kinetic_energy_per_particle", "potential_energy", "max_speed",
+          "contacts", "wall_contacts",  "max_overlap_ratio",           "neighbour_builds"};
 }
 
 std::vector<double> dem_series_row(const dem::System& s) {
   const auto d = s.diagnostics();
   const auto& st = s.statistics();
   const double n = static_cast<double>(std::max<std::size_t>(s.particles().free_count, 1));
-  return {s.time(), d.kinetic_energy, d.kinetic_energy / n, d.potential_energy, d.max_speed,
-          static_cast<double>(st.contacts), static_cast<double>(st.wall_contacts), st.max_overlap_ratio,
+  return {s.time(),
+          d.kinetic_energy,
+          d.kinetic_energy / n,
+          d.potential_energy,
+          d.max_speed,
+          static_cast<double>(st.contacts),
+          static_cast<double>(st.wall_contacts),
+          st.max_overlap_ratio,
           static_cast<double>(s.neighbours().builds())};
 }
 
@@ -114,15 +123,17 @@ void check_dem_state(const dem::System& s) {
     const auto& p = s.particles();
     for (std::size_t i = 0; i < p.free_count; ++i) {
       if (!is_finite(p.position[i]) || !is_finite(p.velocity[i]))
-        throw Error(fmt::format("step {} (t = {:g} s): particle {} has a non-finite position or velocity; the time "
-                                "step is probably too large",
-                                s.step_count(), s.time(), p.id[i]),
-                    ErrorKind::physics);
+        throw Error(
+            fmt::format("step {} (t = {:g} s): particle {} has a non-finite position or velocity; the time "
+                        "step is probably too large",
+                        s.step_count(), s.time(), p.id[i]),
+            ErrorKind::physics);
     }
-    throw Error(fmt::format("step {} (t = {:g} s): an overlap reached {:.3g} of a radius (limit 0.5); the contact is "
-                            "too soft or the time step too large",
-                            s.step_count(), s.time(), st.max_overlap_ratio),
-                ErrorKind::physics);
+    throw Error(
+        fmt::format("step {} (t = {:g} s): an overlap reached {:.3g} of a radius (limit 0.5); the contact is "
+                    "too soft or the time step too large",
+                    s.step_count(), s.time(), st.max_overlap_ratio),
+        ErrorKind::physics);
   }
 }
 

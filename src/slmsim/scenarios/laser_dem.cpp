@@ -4,19 +4,19 @@
 // 2. the heat source (ray tracer or volumetric Beer-Lambert) and the thermal model,
 // 3. the loop: [mechanics] -> laser power per particle -> thermal step -> remove vapour,
 // 4. outputs: VTU (temperature, state, absorbed energy), CSV energy ledger, summary.json.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cmath>
 #include <optional>
 
-#include <fmt/format.h>
-#include <spdlog/spdlog.h>
-
 #include "slmsim/core/binary.hpp"
 #include "slmsim/core/interrupt.hpp"
-#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/core/progress.hpp"
 #include "slmsim/dem/system.hpp"
 #include "slmsim/dem/thermal.hpp"
+#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/laser/ray_tracer.hpp"
 #include "slmsim/laser/volumetric_source.hpp"
@@ -59,8 +59,9 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
     const double E = ld.material.youngs_modulus(ld.material.reference_temperature);
     double r_max = 0;
     for (double r : p.radius) r_max = std::max(r_max, r);
-    system.emplace(std::move(p), dem::ContactModel(ld.contact), dem::open_box_walls({0, 0, 0}, ld.container_size),
-                   (1 - ld.material.poisson_ratio * ld.material.poisson_ratio) / E, ld.gravity, ld.dt, ld.skin * r_max);
+    system.emplace(
+        std::move(p), dem::ContactModel(ld.contact), dem::open_box_walls({0, 0, 0}, ld.container_size),
+        (1 - ld.material.poisson_ratio * ld.material.poisson_ratio) / E, ld.gravity, ld.dt, ld.skin * r_max);
     system->initialise_accelerations();
   } else {
     fixed_bed = bed_particles(ld);
@@ -85,9 +86,9 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   // 3. Outputs.
   io::PvdSeries frames(opt.out_dir, "particles");
   io::CsvSeries series(opt.out_dir / "series.csv",
-                       {"time", "emitted", "absorbed", "reflected_out", "in_flight", "cut_off", "stored_change",
-                        "carried_away", "surface_loss", "max_temperature", "mean_temperature", "solid", "melting",
-                        "liquid", "evaporating", "removed"});
+                       {"time", "emitted", "absorbed", "reflected_out", "in_flight", "cut_off",
+                        "stored_change", "carried_away", "surface_loss", "max_temperature",
+                        "mean_temperature", "solid", "melting", "liquid", "evaporating", "removed"});
   std::uint64_t removed_total = 0;
   double max_temperature_ever = 0.0;
   const auto row = [&](double t) {
@@ -102,9 +103,10 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
     const double escaped = tracer ? tracer->ledger().escaped : volumetric_unabsorbed;
     const double in_flight = tracer ? tracer->ledger().in_flight : 0.0;
     const double cut = tracer ? tracer->ledger().cut_off : 0.0;
-    series.add_row({t, emitted, L.absorbed, escaped, in_flight, cut, L.stored - L.initial_stored, L.carried_away,
-                    L.surface_loss, tmax, p.size() ? tsum / static_cast<double>(p.size()) : 0.0,
-                    static_cast<double>(c.solid), static_cast<double>(c.melting), static_cast<double>(c.liquid),
+    series.add_row({t, emitted, L.absorbed, escaped, in_flight, cut, L.stored - L.initial_stored,
+                    L.carried_away, L.surface_loss, tmax,
+                    p.size() ? tsum / static_cast<double>(p.size()) : 0.0, static_cast<double>(c.solid),
+                    static_cast<double>(c.melting), static_cast<double>(c.liquid),
                     static_cast<double>(c.evaporating), static_cast<double>(removed_total)});
   };
   // Peak temperature of each particle so far (by id), to show the molten track.
@@ -134,8 +136,10 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
     w.put_string("laser_dem");
     w.put(scenario_hash);
     w.put<std::int64_t>(step);
-    if (mechanics) system->serialize(w);
-    else p.serialize(w);
+    if (mechanics)
+      system->serialize(w);
+    else
+      p.serialize(w);
     w.put(thermal.ledger());
     if (tracer) tracer->serialize(w);
     w.put(emitted);
@@ -155,8 +159,10 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
       throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
                               opt.out_dir.string()));
     first_step = r.get<std::int64_t>();
-    if (mechanics) system->restore(r);
-    else p = dem::Particles::deserialize(r);
+    if (mechanics)
+      system->restore(r);
+    else
+      p = dem::Particles::deserialize(r);
     thermal.restore_ledger(r.get<dem::ThermalLedger>());
     if (tracer) {
       tracer->set_absorbers(absorbers(p));
@@ -182,7 +188,8 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   // 4. Loop.
   const long long steps = std::llround(ld.end_time / ld.dt);
   const long long steps_per_row = std::max(1LL, std::llround(sc.output.series_interval / ld.dt));
-  const long long steps_per_frame = sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / ld.dt)) : 0;
+  const long long steps_per_frame =
+      sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / ld.dt)) : 0;
   Progress progress("laser_dem", ld.end_time, opt.progress && sc.output.progress);
   double seconds_laser = 0, seconds_thermal = 0, seconds_mechanics = 0;
   int max_iterations = 0;
@@ -218,7 +225,8 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
     seconds_laser += since(t0);
     // Heat conduction and the energy balance (eq. 36–41).
     t0 = clock();
-    const auto report = mechanics ? thermal.step(p, system->neighbours(), power, ld.dt) : thermal.step(p, power, ld.dt);
+    const auto report =
+        mechanics ? thermal.step(p, system->neighbours(), power, ld.dt) : thermal.step(p, power, ld.dt);
     max_iterations = std::max(max_iterations, report.iterations);
     if (report.vaporised > 0) {
       const auto removed = thermal.remove_vaporised(p);
@@ -285,7 +293,8 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   s.set("result.evaporating", c.evaporating);
   s.set("result.max_temperature", max_temperature_ever);
   std::size_t melted = 0;
-  for (double T : peak_by_id) melted += T >= ld.material.melting_temperature - 0.5 * ld.material.melting_interval;
+  for (double T : peak_by_id)
+    melted += T >= ld.material.melting_temperature - 0.5 * ld.material.melting_interval;
   s.set("result.particles_melted", melted);  // peak temperature reached the melting window (incl. vaporised)
   s.set("result.steps", static_cast<std::int64_t>(steps));
   s.set("result.max_trapezoidal_iterations", max_iterations);
@@ -300,14 +309,16 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   s.set("output.frames", frames.frames());
   if (sc.output.vtu) s.set("output.pvd", "particles.pvd");
   s.set("output.series", "series.csv");
-  if (sc.output.plot && plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "laser_dem: " + sc.title))
+  if (sc.output.plot &&
+      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "laser_dem: " + sc.title))
     s.set("output.plot", "series.png");
   s.write(opt.out_dir / "summary.json");
-  spdlog::info("laser_dem: emitted {:.4g} J, absorbed {:.4g} J ({:.1f} %), vaporised {} particles, T_max {:.0f} K, "
-               "{:.2f} s (laser {:.2f}, thermal {:.2f}, mechanics {:.2f}); balance error {:.2e}",
-               emitted, L.absorbed, emitted > 0 ? 100 * L.absorbed / emitted : 0.0, removed_total,
-               max_temperature_ever, loop_seconds, seconds_laser, seconds_thermal, seconds_mechanics,
-               L.balance_error());
+  spdlog::info(
+      "laser_dem: emitted {:.4g} J, absorbed {:.4g} J ({:.1f} %), vaporised {} particles, T_max {:.0f} K, "
+      "{:.2f} s (laser {:.2f}, thermal {:.2f}, mechanics {:.2f}); balance error {:.2e}",
+      emitted, L.absorbed, emitted > 0 ? 100 * L.absorbed / emitted : 0.0, removed_total,
+      max_temperature_ever, loop_seconds, seconds_laser, seconds_thermal, seconds_mechanics,
+      L.balance_error());
   return s;
 }
 

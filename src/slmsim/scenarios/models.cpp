@@ -3,7 +3,8 @@
 namespace slmsim::scenarios {
 
 const std::string& models_table() {
-  static const std::string table = R"(part        key                              keyword            description
+  static const std::string table =
+      R"(part        key                              keyword            description
 ----        ---                              -------            -----------
 scenario    kind                             powder_bed         drop a polydisperse powder into a container and settle it (thesis §3.5)
 scenario    kind                             absorptivity       effective absorptivity of a settled bed with multiple reflections (rays)

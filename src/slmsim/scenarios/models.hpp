@@ -3,4 +3,4 @@
 namespace slmsim::scenarios {
 /// The checked-in table of every model with its keyword and a one-line description.
 const std::string& models_table();
-}
+}  // namespace slmsim::scenarios

@@ -5,13 +5,13 @@
 // spheres (eq. 55–57) or the volumetric Beer–Lambert source on the points (eq. 5–10),
 // 3. the loop: laser power per point -> implicit thermal step (Newton, CG),
 // 4. outputs: VTU of the material points, CSV energy ledger, summary.json (Table 1 quantities).
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <optional>
-
-#include <fmt/format.h>
 
 #include "slmsim/core/interrupt.hpp"
 #include "slmsim/core/progress.hpp"
@@ -33,7 +33,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
 
   // 1. Discretisation and shape functions.
   otm::Discretisation d = otm::generate(o.body, o.generator);
-  const otm::ShapeFunctions sf = otm::build_shape_functions(d.points.positions, d.nodes.positions, d.spacing, o.lme);
+  const otm::ShapeFunctions sf =
+      otm::build_shape_functions(d.points.positions, d.nodes.positions, d.spacing, o.lme);
   otm::ThermalSolver solver(d, sf, o.material, o.solver);
   std::size_t fixed = 0;
   if (o.dirichlet)
@@ -48,7 +49,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
 
   // 2. Heat source.
   std::vector<double> radii(np, o.detection_radius), equivalent(np);
-  for (std::size_t p = 0; p < np; ++p) equivalent[p] = std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
+  for (std::size_t p = 0; p < np; ++p)
+    equivalent[p] = std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
   std::optional<laser::RayTracer> tracer;
   std::optional<laser::VolumetricSource> volumetric;
   std::optional<laser::SurfaceHeight> surface;
@@ -64,9 +66,10 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
 
   // 3. Outputs.
   io::PvdSeries frames(opt.out_dir, "points");
-  io::CsvSeries series(opt.out_dir / "series.csv", {"time", "emitted", "absorbed", "stored_change", "dirichlet",
-                                                    "imbalance", "max_temperature", "mean_temperature",
-                                                    "min_temperature", "newton_iterations", "cg_iterations"});
+  io::CsvSeries series(
+      opt.out_dir / "series.csv",
+      {"time", "emitted", "absorbed", "stored_change", "dirichlet", "imbalance", "max_temperature",
+       "mean_temperature", "min_temperature", "newton_iterations", "cg_iterations"});
   double max_temperature_ever = 0.0;
   int newton_total = 0, cg_total = 0, newton_max = 0;
   const auto stats = [&] {
@@ -93,7 +96,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     fields.push_back({"absorbed_energy", 1, false, absorbed_per_point});
     std::vector<double> phase(np);
     for (std::size_t p = 0; p < np; ++p)
-      phase[p] = static_cast<double>(o.material.phase_from_enthalpy(o.material.enthalpy(d.points.temperature[p])));
+      phase[p] =
+          static_cast<double>(o.material.phase_from_enthalpy(o.material.enthalpy(d.points.temperature[p])));
     fields.push_back({"phase", 1, true, phase});
     frames.write_frame(t, d.points.positions, fields);
   };
@@ -103,7 +107,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   // 4. Loop.
   const long long steps = std::llround(o.end_time / o.dt);
   const long long steps_per_row = std::max(1LL, std::llround(sc.output.series_interval / o.dt));
-  const long long steps_per_frame = sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / o.dt)) : 0;
+  const long long steps_per_frame =
+      sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / o.dt)) : 0;
   Progress progress("otm_thermal", o.end_time, opt.progress && sc.output.progress);
   double seconds_laser = 0, seconds_thermal = 0;
   int newton_row = 0, cg_row = 0;
@@ -121,7 +126,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       state.power = step_energy / o.dt;
       std::fill(power.begin(), power.end(), 0.0);
       if (step_energy > 0) {
-        const auto dep = volumetric->evaluate(state, {d.points.positions, equivalent, d.points.volume}, *surface, power);
+        const auto dep =
+            volumetric->evaluate(state, {d.points.positions, equivalent, d.points.volume}, *surface, power);
         volumetric_lost += step_energy - dep.deposited_power * o.dt;
         uncorrected_power_max = std::max(uncorrected_power_max, dep.uncorrected_power);
         correction_max = std::max(correction_max, dep.correction_factor);
@@ -148,7 +154,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
-    if (interrupt_signal() != 0) throw Error("interrupted (otm_thermal runs have no checkpoints yet; rerun)", ErrorKind::physics);
+    if (interrupt_signal() != 0)
+      throw Error("interrupted (otm_thermal runs have no checkpoints yet; rerun)", ErrorKind::physics);
     progress.update(t1, s + 1, fmt::format("T_max {:.0f} K", max_temperature_ever));
   }
   progress.finish(o.end_time, steps);
@@ -160,7 +167,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   const auto& L = solver.ledger();
   const auto st = stats();
   const double h0 = initial_stored / total_mass;  // mean specific enthalpy at the start
-  const double analytical = o.material.temperature_from_enthalpy(h0 + (L.absorbed + L.dirichlet) / total_mass);
+  const double analytical =
+      o.material.temperature_from_enthalpy(h0 + (L.absorbed + L.dirichlet) / total_mass);
   io::Summary s;
   describe_run(s, sc, opt);
   s.set("discretisation.nodes", d.nodes.size());
@@ -174,7 +182,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("discretisation.dirichlet_nodes", fixed);
   s.set("energy.emitted", emitted);
   s.set("energy.absorbed", L.absorbed);
-  s.set("energy.reflected_out", tracer ? tracer->ledger().escaped + tracer->ledger().cut_off : volumetric_lost);
+  s.set("energy.reflected_out",
+        tracer ? tracer->ledger().escaped + tracer->ledger().cut_off : volumetric_lost);
   s.set("energy.in_flight", tracer ? tracer->ledger().in_flight : 0.0);
   s.set("energy.stored_change", L.stored);
   s.set("energy.dirichlet", L.dirichlet);
@@ -203,7 +212,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("output.frames", frames.frames());
   if (sc.output.vtu) s.set("output.pvd", "points.pvd");
   s.set("output.series", "series.csv");
-  if (sc.output.plot && plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_thermal: " + sc.title))
+  if (sc.output.plot &&
+      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_thermal: " + sc.title))
     s.set("output.plot", "series.png");
   s.write(opt.out_dir / "summary.json");
   return s;

@@ -3,19 +3,19 @@
 //
 // Stages: 1. particles and walls, 2. time-step check, 3. loop with CSV/VTU output and the
 // settling criterion, 4. final state (particles.csv, VTU), packing fractions, summary.json.
-#include <chrono>
-#include <cmath>
-
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
 
 #include "slmsim/core/binary.hpp"
 #include "slmsim/core/interrupt.hpp"
 #include "slmsim/core/progress.hpp"
-#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/dem/packing.hpp"
 #include "slmsim/dem/powder.hpp"
 #include "slmsim/dem/system.hpp"
+#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/scenarios/dem_common.hpp"
@@ -29,8 +29,9 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
 
   // 1. Particles and walls.
   io::PowderBedSettings stage = pb;
-  const bool use_presettle = pb.presettle_scale > 0 && pb.settle;  // the soft stage ends by the settle criterion
-  if (use_presettle) {  // the system starts soft; a resumed run restores its own state
+  const bool use_presettle =
+      pb.presettle_scale > 0 && pb.settle;  // the soft stage ends by the settle criterion
+  if (use_presettle) {                      // the system starts soft; a resumed run restores its own state
     stage.youngs_modulus_scale *= pb.presettle_scale;
     stage.dt = pb.presettle_dt;
   }
@@ -41,8 +42,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   int ramp_steps_done = 0;
   dem::Particles& p = system.particles();
   const Vec3 lo{0, 0, 0}, hi = pb.container_size;
-  spdlog::info("powder bed: {} free particles, {} wall particles, Δt = {:g} s (stable limit {:.3g} s)", p.free_count,
-               p.size() - p.free_count, pb.dt, pb.stable_dt);
+  spdlog::info("powder bed: {} free particles, {} wall particles, Δt = {:g} s (stable limit {:.3g} s)",
+               p.free_count, p.size() - p.free_count, pb.dt, pb.stable_dt);
 
   // 2. Outputs, and the state a checkpoint carries.
   io::PvdSeries frames(opt.out_dir, "particles");
@@ -129,7 +130,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     }
     if (ramp_start >= 0 && every(t_prev, t, pb.settle_check_interval)) {
       // Stiffness ramp: E_k = E_soft (E/E_soft)^(k/n), Δt_k = Δt (E/E_k)^(2/5) (Hertz: t_c ∝ E^(-2/5)).
-      const int n = std::max(1, static_cast<int>(std::lround(pb.presettle_ramp_time / pb.settle_check_interval)));
+      const int n =
+          std::max(1, static_cast<int>(std::lround(pb.presettle_ramp_time / pb.settle_check_interval)));
       ++ramp_steps_done;
       system.scale_stiffness(std::pow(1.0 / pb.presettle_scale, 1.0 / n));
       const double remaining = static_cast<double>(n - ramp_steps_done) / n;  // fraction of the ramp left
@@ -142,7 +144,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
       }
     }
     if (pb.settle && ramp_start < 0 && every(t_prev, t, pb.settle_check_interval)) {
-      const double ke = system.diagnostics().kinetic_energy / static_cast<double>(std::max<std::size_t>(p.free_count, 1));
+      const double ke =
+          system.diagnostics().kinetic_energy / static_cast<double>(std::max<std::size_t>(p.free_count, 1));
       if (ke < pb.settle_kinetic_energy) {
         if (quiet_since < 0) quiet_since = t;
         if (t - quiet_since >= pb.settle_hold_time) {
@@ -179,7 +182,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     progress.update(system.time(), s, fmt::format("{} contacts", system.statistics().contacts));
   }
   progress.finish(system.time(), system.step_count());
-  const double loop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+  const double loop_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
 
   // 4. Final state.
   if (!row_written) series.add_row(dem_series_row(system));
@@ -214,20 +218,24 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   s.set("energy.potential_final", d.potential_energy);
   s.set("energy.dissipated", initial_potential - d.potential_energy - d.kinetic_energy);
   s.set("timing.loop_seconds", loop_seconds);
-  s.set("timing.total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
-  s.set("timing.particle_steps_per_second",
-        loop_seconds > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / loop_seconds : 0.0);
+  s.set("timing.total_seconds",
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
+  s.set(
+      "timing.particle_steps_per_second",
+      loop_seconds > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / loop_seconds : 0.0);
   s.set("output.frames", frames.frames());
   if (sc.output.vtu) s.set("output.pvd", "particles.pvd");
   s.set("output.series", "series.csv");
   s.set("output.particles", "particles.csv");
-  if (sc.output.plot && plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "powder bed: " + sc.title))
+  if (sc.output.plot &&
+      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "powder bed: " + sc.title))
     s.set("output.plot", "series.png");
   s.write(opt.out_dir / "summary.json");
-  spdlog::info("{} after {:.4g} s simulated ({} steps, {:.1f} s wall); packing fraction bulk {:.3f}, overall {:.3f}; "
-               "max overlap/r {:.2e}",
-               settled ? "settled" : "not settled (end time reached)", system.time(), steps, loop_seconds,
-               packing.bulk, packing.overall, system.statistics().max_overlap_ratio);
+  spdlog::info(
+      "{} after {:.4g} s simulated ({} steps, {:.1f} s wall); packing fraction bulk {:.3f}, overall {:.3f}; "
+      "max overlap/r {:.2e}",
+      settled ? "settled" : "not settled (end time reached)", system.time(), steps, loop_seconds,
+      packing.bulk, packing.overall, system.statistics().max_overlap_ratio);
   return s;
 }
 

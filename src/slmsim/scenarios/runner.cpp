@@ -1,9 +1,10 @@
 #include "slmsim/scenarios/runner.hpp"
 
-#include <omp.h>
-
 #include <fcntl.h>
+#include <fmt/format.h>
+#include <omp.h>
 #include <spawn.h>
+#include <spdlog/spdlog.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -11,11 +12,8 @@
 #include <sstream>
 #include <vector>
 
-#include <fmt/format.h>
-#include <spdlog/spdlog.h>
-
-#include "slmsim/core/error.hpp"
 #include "slmsim/core/binary.hpp"
+#include "slmsim/core/error.hpp"
 #include "slmsim/core/interrupt.hpp"
 #include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
@@ -44,7 +42,8 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
 
 std::string load_newest_checkpoint(const std::filesystem::path& dir) {
   const auto files = io::list_checkpoints(dir);
-  if (files.empty()) throw Error(fmt::format("{}: no checkpoint to resume from (checkpoint_*.bin)", dir.string()));
+  if (files.empty())
+    throw Error(fmt::format("{}: no checkpoint to resume from (checkpoint_*.bin)", dir.string()));
   for (const auto& f : files) {
     try {
       auto payload = io::read_checkpoint(f);
@@ -54,7 +53,8 @@ std::string load_newest_checkpoint(const std::filesystem::path& dir) {
       spdlog::warn("{}; trying the previous checkpoint", e.what());
     }
   }
-  throw Error(fmt::format("{}: no valid checkpoint (all {} are corrupt or truncated)", dir.string(), files.size()));
+  throw Error(
+      fmt::format("{}: no valid checkpoint (all {} are corrupt or truncated)", dir.string(), files.size()));
 }
 
 CheckpointClock::CheckpointClock(const io::CheckpointSettings& settings, long long stop_at_step)
@@ -94,8 +94,8 @@ void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions
   if (!options.command_line.empty()) s.set("run.command_line", options.command_line);
 }
 
-bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv, const std::filesystem::path& png,
-                   const std::string& title) {
+bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv,
+                   const std::filesystem::path& png, const std::string& title) {
   const std::filesystem::path script = std::filesystem::path(SLMSIM_SOURCE_DIR) / "tools" / script_name;
   if (!std::filesystem::exists(script)) {
     spdlog::warn("plot skipped: {} not found", script.string());
@@ -124,7 +124,8 @@ bool run_plot_tool(const std::string& script_name, const std::filesystem::path& 
   return true;
 }
 
-bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title) {
+bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png,
+                 const std::string& title) {
   return run_plot_tool("plot_series.py", csv, png, title);
 }
 

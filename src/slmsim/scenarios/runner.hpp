@@ -12,10 +12,10 @@ namespace slmsim::scenarios {
 
 struct RunOptions {
   std::filesystem::path out_dir = "out";
-  int threads = 0;          // 0: OpenMP default
+  int threads = 0;  // 0: OpenMP default
   bool progress = true;
-  std::string command_line; // echoed into summary.json
-  bool resume = false;      // continue from the newest valid checkpoint in out_dir
+  std::string command_line;     // echoed into summary.json
+  bool resume = false;          // continue from the newest valid checkpoint in out_dir
   long long stop_at_step = -1;  // test hook: behave as if interrupted after this step
 };
 
@@ -65,9 +65,10 @@ std::uint64_t scenario_fingerprint(const io::Scenario& scenario, const RunOption
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);
 /// Runs tools/SCRIPT CSV PNG --title TITLE with Debian's python3 (no shell); false (and a warning)
 /// if the script or matplotlib is unavailable.
-bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv, const std::filesystem::path& png,
-                   const std::string& title);
+bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv,
+                   const std::filesystem::path& png, const std::string& title);
 /// Turns a CSV series into a PNG with tools/plot_series.py; returns false (and warns) if unavailable.
-bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title);
+bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png,
+                 const std::string& title);
 
 }  // namespace slmsim::scenarios
