@@ -1,0 +1,505 @@
+#include "slmsim/otm/tm_solver.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseLU>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "slmsim/core/error.hpp"
+#include "slmsim/otm/stabilisation.hpp"
+
+namespace slmsim::otm {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+Eigen::Vector3d to_eigen(const Vec3& v) { return {v.x, v.y, v.z}; }
+}  // namespace
+
+ThermoMechanicalSolver::ThermoMechanicalSolver(Discretisation& d, const material::Material& material,
+                                               const MechanicsParameters& mechanics,
+                                               const TmSettings& settings)
+    : d_(d), material_(material), mp_(mechanics), settings_(settings), nd_(settings.thermal ? 4 : 3) {
+  require(d.spacing > 0.0, "ThermoMechanicalSolver: the discretisation has no spacing");
+  sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, d_.spacing, settings_.lme);
+  const std::size_t np = d_.points.size(), nn = d_.nodes.size();
+  pm_.resize(np);
+  for (std::size_t p = 0; p < np; ++p) pm_.initial_volume[p] = d_.points.volume[p];
+  velocity_.assign(nn, Vec3{0, 0, 0});
+  fixed_u_.assign(nn, 0);
+  fixed_t_.assign(nn, 0);
+  fixed_value_t_.assign(nn, 0.0);
+  for (std::size_t a = 0; a < nn; ++a)
+    if (a < d_.nodes.fixed.size() && d_.nodes.fixed[a]) fix_temperature(a, d_.nodes.temperature[a]);
+  update_masses();
+  for (std::size_t p = 0; p < np; ++p) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
+  initial_stored_ = stored_heat();
+}
+
+void ThermoMechanicalSolver::fix_displacement(std::size_t a) {
+  require(a < d_.nodes.size(), "ThermoMechanicalSolver: node index out of range");
+  fixed_u_[a] = 1;
+  velocity_[a] = Vec3{0, 0, 0};
+}
+
+void ThermoMechanicalSolver::fix_temperature(std::size_t a, double theta) {
+  require(a < d_.nodes.size(), "ThermoMechanicalSolver: node index out of range");
+  fixed_t_[a] = 1;
+  fixed_value_t_[a] = theta;
+  d_.nodes.temperature[a] = theta;
+}
+
+void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exact_area) {
+  const SurfacePoints sp =
+      otm::detect_surface(d_.points.positions, d_.points.volume, d_.spacing, s, exact_area);
+  pm_.surface = sp.surface;
+  pm_.normal = sp.normal;
+  pm_.area = sp.area;
+}
+
+void ThermoMechanicalSolver::update_masses() {
+  mass_.assign(d_.nodes.size(), 0.0);
+  for (std::size_t p = 0; p < sf_.size(); ++p)
+    for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k)
+      mass_[sf_.nodes[k]] += sf_.values[k] * d_.points.mass[p];
+}
+
+Eigen::VectorXd ThermoMechanicalSolver::predictor(double dt) const {
+  const std::size_t nn = d_.nodes.size();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dof_count()));
+  for (std::size_t a = 0; a < nn; ++a) {
+    const auto b = static_cast<Eigen::Index>(nd_ * a);
+    if (!fixed_u_[a] && mass_[a] > 0.0)
+      for (int i = 0; i < 3; ++i) x(b + i) = dt * velocity_[a][i];
+    if (nd_ == 4) x(b + 3) = fixed_t_[a] ? fixed_value_t_[a] : d_.nodes.temperature[a];
+  }
+  return x;
+}
+
+void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen::VectorXd& r,
+                                      Eigen::SparseMatrix<double>* K, std::span<const double> power,
+                                      bool constrained) const {
+  const std::size_t nn = d_.nodes.size(), np = d_.points.size();
+  const Eigen::Index ndof = static_cast<Eigen::Index>(dof_count());
+  require(x.size() == ndof, "ThermoMechanicalSolver::evaluate: wrong unknown vector size");
+  require(power.empty() || power.size() == np,
+          "ThermoMechanicalSolver: one power per material point expected");
+  const bool thermal = nd_ == 4;
+  r.setZero(ndof);
+  auto is_fixed = [&](std::size_t a, int k) {
+    if (mass_[a] <= 0.0) return true;
+    return k < 3 ? fixed_u_[a] != 0 : fixed_t_[a] != 0;
+  };
+  std::vector<Eigen::Triplet<double>> trip;
+  if (K) {
+    std::size_t est = 0;
+    for (std::size_t p = 0; p < np; ++p) est += sf_.neighbours(p) * sf_.neighbours(p);
+    trip.reserve(est * static_cast<std::size_t>(nd_ * nd_) + dof_count());
+  }
+  const double h = d_.spacing;
+  LocalVector w;
+  LocalMatrix D;
+  std::vector<Vec3> xl;
+  Eigen::MatrixXd B, Kl, DB;
+  Eigen::VectorXd rl;
+  for (std::size_t p = 0; p < np; ++p) {
+    const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
+    const auto nl = static_cast<Eigen::Index>(n) * nd_;
+    Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
+    double th = 0.0;
+    Eigen::Vector3d G = Eigen::Vector3d::Zero();
+    B.setZero(13, nl);
+    for (std::size_t m = 0; m < n; ++m) {
+      const std::size_t a = sf_.nodes[o + m];
+      const double N = sf_.values[o + m];
+      const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
+      const Eigen::Vector3d u = x.segment<3>(static_cast<Eigen::Index>(nd_ * a));
+      dF += u * g.transpose();
+      const double tha = thermal ? x(static_cast<Eigen::Index>(nd_ * a + 3)) : d_.nodes.temperature[a];
+      th += N * tha;
+      G += tha * g;
+      const auto c = static_cast<Eigen::Index>(m) * nd_;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) B(3 * i + j, c + i) = g(j);
+      if (thermal) {
+        B(9, c + 3) = N;
+        for (int j = 0; j < 3; ++j) B(10 + j, c + 3) = g(j);
+      }
+    }
+    LocalContext ctx;
+    ctx.F_n = pm_.F[p];
+    ctx.volume_n = d_.points.volume[p];
+    ctx.dt = dt;
+    ctx.surface = !pm_.surface.empty() && pm_.surface[p];
+    if (ctx.surface) {
+      ctx.area_n = pm_.area[p];
+      ctx.normal_n = pm_.normal[p];
+    }
+    ctx.conductivity = thermal ? &material_.conductivity : nullptr;
+    local_response(mp_, ctx, local_variables(dF, th, G), w, K ? &D : nullptr);
+    rl.noalias() = B.transpose() * w;
+    if (K) {
+      // Kl = Bᵀ D B exploiting the sparsity of B (3 entries per displacement column, 4 per
+      // temperature column); plain loops: no (threaded) GEMM for these small blocks.
+      DB.resize(13, nl);
+      for (std::size_t m = 0; m < n; ++m) {
+        const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
+        const auto c = static_cast<Eigen::Index>(m) * nd_;
+        for (int i = 0; i < 3; ++i)
+          DB.col(c + i) = D.col(3 * i) * g(0) + D.col(3 * i + 1) * g(1) + D.col(3 * i + 2) * g(2);
+        if (thermal)
+          DB.col(c + 3) =
+              D.col(9) * sf_.values[o + m] + D.col(10) * g(0) + D.col(11) * g(1) + D.col(12) * g(2);
+      }
+      Kl.resize(nl, nl);
+      for (std::size_t m = 0; m < n; ++m) {
+        const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
+        const auto c = static_cast<Eigen::Index>(m) * nd_;
+        for (int i = 0; i < 3; ++i)
+          Kl.row(c + i) = g(0) * DB.row(3 * i) + g(1) * DB.row(3 * i + 1) + g(2) * DB.row(3 * i + 2);
+        if (thermal)
+          Kl.row(c + 3) =
+              sf_.values[o + m] * DB.row(9) + g(0) * DB.row(10) + g(1) * DB.row(11) + g(2) * DB.row(12);
+      }
+    }
+    // Hourglass stabilisation (coefficients frozen at the step-start temperature of the point).
+    const bool stab_u = settings_.stabilisation > 0.0;
+    const bool stab_t = thermal && settings_.thermal_stabilisation > 0.0;
+    if (stab_u || stab_t) {
+      xl.resize(n);
+      for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
+      const Eigen::MatrixXd S =
+          hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
+                              std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
+      const double thn = d_.points.temperature[p];
+      const double V = d_.points.volume[p];
+      if (stab_u) {
+        const double phi = liquid_fraction(mp_, thn);
+        const double mu = (1.0 - phi) * mp_.shear_modulus + phi * mp_.viscosity / dt;
+        const double cs = settings_.stabilisation * mu * V / (h * h);
+        Eigen::VectorXd ui(static_cast<Eigen::Index>(n));
+        for (int i = 0; i < 3; ++i) {
+          for (std::size_t m = 0; m < n; ++m)
+            ui(static_cast<Eigen::Index>(m)) = x(static_cast<Eigen::Index>(nd_ * sf_.nodes[o + m] + i));
+          const Eigen::VectorXd f = cs * (S * ui);
+          for (std::size_t l = 0; l < n; ++l)
+            rl(static_cast<Eigen::Index>(l) * nd_ + i) += f(static_cast<Eigen::Index>(l));
+          if (K)
+            for (std::size_t l = 0; l < n; ++l)
+              for (std::size_t l2 = 0; l2 < n; ++l2)
+                Kl(static_cast<Eigen::Index>(l) * nd_ + i, static_cast<Eigen::Index>(l2) * nd_ + i) +=
+                    cs * S(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(l2));
+        }
+      }
+      if (stab_t) {
+        const double ct = settings_.thermal_stabilisation * material_.conductivity(thn) * V / (h * h);
+        Eigen::VectorXd tv(static_cast<Eigen::Index>(n));
+        for (std::size_t m = 0; m < n; ++m)
+          tv(static_cast<Eigen::Index>(m)) = x(static_cast<Eigen::Index>(nd_ * sf_.nodes[o + m] + 3));
+        const Eigen::VectorXd f = ct * (S * tv);
+        for (std::size_t l = 0; l < n; ++l)
+          rl(static_cast<Eigen::Index>(l) * nd_ + 3) += f(static_cast<Eigen::Index>(l));
+        if (K)
+          for (std::size_t l = 0; l < n; ++l)
+            for (std::size_t l2 = 0; l2 < n; ++l2)
+              Kl(static_cast<Eigen::Index>(l) * nd_ + 3, static_cast<Eigen::Index>(l2) * nd_ + 3) +=
+                  ct * S(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(l2));
+      }
+    }
+    for (std::size_t m = 0; m < n; ++m) {
+      const std::size_t a = sf_.nodes[o + m];
+      for (int k = 0; k < nd_; ++k) {
+        const auto row = static_cast<Eigen::Index>(nd_ * a + static_cast<std::size_t>(k));
+        r(row) += rl(static_cast<Eigen::Index>(m) * nd_ + k);
+        if (!K || (constrained && is_fixed(a, k))) continue;
+        for (std::size_t m2 = 0; m2 < n; ++m2) {
+          const std::size_t b = sf_.nodes[o + m2];
+          for (int k2 = 0; k2 < nd_; ++k2) {
+            if (constrained && is_fixed(b, k2)) continue;
+            const double v =
+                Kl(static_cast<Eigen::Index>(m) * nd_ + k, static_cast<Eigen::Index>(m2) * nd_ + k2);
+            if (v != 0.0)
+              trip.emplace_back(static_cast<int>(row),
+                                static_cast<int>(nd_ * b + static_cast<std::size_t>(k2)), v);
+          }
+        }
+      }
+    }
+    if (thermal && !power.empty())
+      for (std::size_t m = 0; m < n; ++m)
+        r(static_cast<Eigen::Index>(nd_ * sf_.nodes[o + m] + 3)) -= sf_.values[o + m] * power[p];
+  }
+  // Nodal terms: inertia, gravity, heat capacity (lumped).
+  const auto& capp = material_.apparent_heat_capacity();
+  for (std::size_t a = 0; a < nn; ++a) {
+    const double M = mass_[a];
+    const auto b = static_cast<Eigen::Index>(nd_ * a);
+    for (int i = 0; i < 3; ++i) {
+      r(b + i) += M * (x(b + i) / dt - velocity_[a][i]) / dt - M * settings_.gravity[i];
+      if (K && !(constrained && is_fixed(a, i)))
+        trip.emplace_back(static_cast<int>(b + i), static_cast<int>(b + i), M / (dt * dt));
+    }
+    if (thermal) {
+      const double tha = x(b + 3);
+      r(b + 3) += M * (material_.enthalpy(tha) - material_.enthalpy(d_.nodes.temperature[a])) / dt;
+      if (K && !(constrained && is_fixed(a, 3)))
+        trip.emplace_back(static_cast<int>(b + 3), static_cast<int>(b + 3), M * capp(tha) / dt);
+    }
+  }
+  if (constrained) {
+    for (std::size_t a = 0; a < nn; ++a)
+      for (int k = 0; k < nd_; ++k)
+        if (is_fixed(a, k)) {
+          const auto row = static_cast<Eigen::Index>(nd_ * a + static_cast<std::size_t>(k));
+          r(row) = 0.0;
+          if (K) trip.emplace_back(static_cast<int>(row), static_cast<int>(row), 1.0);
+        }
+  }
+  if (K) {
+    K->resize(ndof, ndof);
+    K->setFromTriplets(trip.begin(), trip.end());
+  }
+}
+
+TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> power) {
+  require(dt > 0.0, "ThermoMechanicalSolver: the time step must be positive");
+  TmStepReport rep;
+  const auto t_start = Clock::now();
+  const std::size_t nn = d_.nodes.size();
+  const double h = d_.spacing;
+  Eigen::VectorXd x = predictor(dt), r, r_try, x_try;
+  Eigen::SparseMatrix<double> K, K_try;
+  auto t0 = Clock::now();
+  evaluate(dt, x, r, &K, power, true);
+  rep.assembly_seconds += seconds_since(t0);
+  Eigen::VectorXd scale = K.diagonal().cwiseAbs();
+  for (Eigen::Index i = 0; i < scale.size(); ++i) scale(i) = scale(i) > 0.0 ? 1.0 / scale(i) : 1.0;
+  auto merit = [&](const Eigen::VectorXd& v) { return v.cwiseProduct(scale).norm(); };
+  double m0 = merit(r), m = m0;
+  rep.residual_history.push_back(m);
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  Eigen::BiCGSTAB<Eigen::SparseMatrix<double>, Eigen::IncompleteLUT<double>> bicg;
+  bool analysed = false;
+  if (m0 == 0.0) rep.converged = true;
+  for (int it = 1; it <= settings_.max_newton_iterations && !rep.converged; ++it) {
+    t0 = Clock::now();
+    Eigen::VectorXd dx;
+    if (settings_.linear_solver == TmLinearSolver::sparse_lu) {
+      K.makeCompressed();
+      if (!analysed) {
+        lu.analyzePattern(K);
+        analysed = true;
+      }
+      lu.factorize(K);
+      if (lu.info() != Eigen::Success)
+        throw Error(
+            fmt::format(
+                "OTM thermo-mechanical step at t = {:g} s: SparseLU factorisation of the Jacobian failed "
+                "(Newton iteration {})",
+                time_, it),
+            ErrorKind::physics);
+      dx = lu.solve(-r);
+    } else {
+      bicg.setTolerance(settings_.bicgstab_tolerance);
+      bicg.preconditioner().setDroptol(1e-6);
+      bicg.compute(K);
+      dx = bicg.solve(-r);
+      if (bicg.info() != Eigen::Success)
+        throw Error(
+            fmt::format(
+                "OTM thermo-mechanical step at t = {:g} s: BiCGSTAB did not converge (Newton iteration {})",
+                time_, it),
+            ErrorKind::physics);
+    }
+    rep.solve_seconds += seconds_since(t0);
+    t0 = Clock::now();
+    double alpha = 1.0;
+    bool accepted = false;
+    for (int ls = 0; ls <= settings_.line_search_steps; ++ls) {
+      x_try = x + alpha * dx;
+      bool ok = true;
+      try {
+        evaluate(dt, x_try, r_try, &K_try, power, true);
+      } catch (const Error&) {
+        ok = false;  // an inverted point: shorten the step
+      }
+      if (ok) {
+        const double mt = merit(r_try);
+        if (mt <= (1.0 - 1e-4 * alpha) * m || ls == settings_.line_search_steps || mt <= 1e-14 * m0) {
+          m = mt;
+          accepted = true;
+          break;
+        }
+      }
+      alpha *= 0.5;
+      ++rep.line_search_cuts;
+    }
+    rep.assembly_seconds += seconds_since(t0);
+    if (!accepted)
+      throw Error(fmt::format("OTM thermo-mechanical step at t = {:g} s: the line search found no admissible "
+                              "displacement (Newton iteration {})",
+                              time_, it),
+                  ErrorKind::physics);
+    x.swap(x_try);
+    r.swap(r_try);
+    K.swap(K_try);
+    rep.residual_history.push_back(m);
+    rep.newton_iterations = it;
+    double du = 0.0, dth = 0.0;
+    for (std::size_t a = 0; a < nn; ++a) {
+      for (int i = 0; i < 3; ++i)
+        du = std::max(du, std::abs(alpha * dx(static_cast<Eigen::Index>(nd_ * a) + i)));
+      if (nd_ == 4) dth = std::max(dth, std::abs(alpha * dx(static_cast<Eigen::Index>(nd_ * a) + 3)));
+    }
+    if ((du <= settings_.displacement_tolerance * h && dth <= settings_.temperature_tolerance) ||
+        m <= settings_.residual_tolerance * m0)
+      rep.converged = true;
+  }
+  if (!rep.converged)
+    throw Error(
+        fmt::format("OTM thermo-mechanical step at t = {:g} s (dt = {:g} s): Newton did not converge in {} "
+                    "iterations (scaled residual {:g}, first {:g})",
+                    time_, dt, settings_.max_newton_iterations, m, m0),
+        ErrorKind::physics);
+
+  t0 = Clock::now();
+  rep.max_displacement = commit(dt, x, power);
+  rep.update_seconds = seconds_since(t0);
+  (void)t_start;
+  return rep;
+}
+
+double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::span<const double> power) {
+  require(x.size() == static_cast<Eigen::Index>(dof_count()),
+          "ThermoMechanicalSolver::commit: wrong unknown vector size");
+  const std::size_t nn = d_.nodes.size(), np = d_.points.size();
+  const double h = d_.spacing;
+  // Dirichlet heat from the unconstrained residual, then points, nodes, rebuild.
+  const bool thermal = nd_ == 4;
+  if (thermal) {
+    Eigen::VectorXd ru;
+    evaluate(dt, x, ru, nullptr, power, false);
+    double qd = 0.0;
+    for (std::size_t a = 0; a < nn; ++a)
+      if (fixed_t_[a] || mass_[a] <= 0.0)
+        qd += ru(static_cast<Eigen::Index>(nd_ * a + 3));  // reaction = heat supplied
+    ledger_.dirichlet += qd * dt;
+    for (const double P : power) ledger_.absorbed += P * dt;
+  }
+  LocalVector w;
+  for (std::size_t p = 0; p < np; ++p) {
+    const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
+    Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d du = Eigen::Vector3d::Zero(), G = Eigen::Vector3d::Zero();
+    double th = 0.0;
+    for (std::size_t m2 = 0; m2 < n; ++m2) {
+      const std::size_t a = sf_.nodes[o + m2];
+      const double N = sf_.values[o + m2];
+      const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m2]);
+      const Eigen::Vector3d u = x.segment<3>(static_cast<Eigen::Index>(nd_ * a));
+      dF += u * g.transpose();
+      du += N * u;
+      const double tha = thermal ? x(static_cast<Eigen::Index>(nd_ * a + 3)) : d_.nodes.temperature[a];
+      th += N * tha;
+      G += tha * g;
+    }
+    if (thermal) {
+      LocalContext ctx;
+      ctx.F_n = pm_.F[p];
+      ctx.volume_n = d_.points.volume[p];
+      ctx.dt = dt;
+      local_response(mp_, ctx, local_variables(dF, th, G), w, nullptr);
+      ledger_.structural += w(9) * dt;
+    }
+    const double jd = dF.determinant();
+    const Eigen::Matrix3d tau = kirchhoff_stress(mp_, pm_.F[p], dF, th, dt);
+    pm_.F[p] = dF * pm_.F[p];
+    const double J = pm_.F[p].determinant();
+    pm_.cauchy[p] = tau / J;
+    if (liquid_fraction(mp_, th) >= 1.0) pm_.F[p] = std::cbrt(J) * Eigen::Matrix3d::Identity();
+    if (!pm_.surface.empty() && pm_.surface[p]) {
+      const Eigen::Vector3d v = dF.inverse().transpose() * pm_.normal[p];
+      pm_.area[p] *= jd * v.norm();
+      pm_.normal[p] = v.normalized();
+    }
+    d_.points.positions[p] += Vec3{du(0), du(1), du(2)};
+    d_.points.volume[p] *= jd;
+    d_.points.density[p] = d_.points.mass[p] / d_.points.volume[p];
+    d_.points.temperature[p] = th;
+  }
+  std::vector<Vec3> momentum(nn);
+  std::vector<double> energy(nn, 0.0);
+  double umax = 0.0;
+  for (std::size_t a = 0; a < nn; ++a) {
+    const auto b = static_cast<Eigen::Index>(nd_ * a);
+    const Vec3 u{x(b), x(b + 1), x(b + 2)};
+    umax = std::max(umax, norm(u));
+    velocity_[a] = u / dt;
+    momentum[a] = mass_[a] * velocity_[a];
+    d_.nodes.positions[a] += u;
+    if (thermal) d_.nodes.temperature[a] = x(b + 3);
+    energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
+  }
+  if (settings_.rebuild_shape_functions) {
+    const std::vector<double> old_mass = mass_;
+    sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme);
+    update_masses();
+    for (std::size_t a = 0; a < nn; ++a) {
+      const double M = mass_[a];
+      if (M <= 0.0) continue;
+      if (old_mass[a] > 0.0) {
+        velocity_[a] = momentum[a] / M;
+        if (thermal && !fixed_t_[a])
+          d_.nodes.temperature[a] = material_.temperature_from_enthalpy(energy[a] / M);
+      }
+      if (thermal && fixed_t_[a]) ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]) - energy[a];
+    }
+    for (std::size_t p = 0; p < np; ++p) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
+  }
+  for (std::size_t a = 0; a < nn; ++a)
+    if (fixed_u_[a]) velocity_[a] = Vec3{0, 0, 0};
+  if (thermal) ledger_.stored = stored_heat() - initial_stored_;
+  time_ += dt;
+  return umax;
+}
+
+Vec3 ThermoMechanicalSolver::momentum() const {
+  Vec3 s{0, 0, 0};
+  for (std::size_t a = 0; a < mass_.size(); ++a) s += mass_[a] * velocity_[a];
+  return s;
+}
+
+double ThermoMechanicalSolver::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t a = 0; a < mass_.size(); ++a) e += 0.5 * mass_[a] * norm2(velocity_[a]);
+  return e;
+}
+
+double ThermoMechanicalSolver::surface_energy() const {
+  double e = 0.0;
+  for (std::size_t p = 0; p < pm_.surface.size(); ++p)
+    if (pm_.surface[p]) e += surface_tension(mp_, d_.points.temperature[p]) * pm_.area[p];
+  return e;
+}
+
+double ThermoMechanicalSolver::stored_heat() const {
+  double e = 0.0;
+  for (std::size_t a = 0; a < mass_.size(); ++a) e += mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
+  return e;
+}
+
+double ThermoMechanicalSolver::mean_pressure() const {
+  double s = 0.0, v = 0.0;
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    s += d_.points.volume[p] * (-pm_.cauchy[p].trace() / 3.0);
+    v += d_.points.volume[p];
+  }
+  return s / v;
+}
+
+}  // namespace slmsim::otm

@@ -1,0 +1,134 @@
+#pragma once
+// Implicit thermo-mechanical OTM solver (thesis §4.1 eq. 49, 51, 53, 54; physics.md §5.1, §5.3–5.5;
+// docs/otm_mechanics.md). Unknowns per node a: the displacement increment u_a of the step (m) and,
+// if `thermal`, the temperature Θ_a (K) at the step end. LME data of configuration n are frozen
+// during the Newton iterations of the step n → n+1.
+//
+// Residuals (backward Euler on velocities, v^{n+1} = u/Δt; lumped masses M_a = Σ_p N_a m_p):
+//   R^u_a = M_a (u_a/Δt − v_a^n)/Δt + Σ_p w_F,p ∇ₙN_a − M_a g + ∂Π_stab/∂u_a                     (N)
+//   R^Θ_a = M_a [H(Θ_a) − H(Θ_a^n)]/Δt + Σ_p [N_a w_9,p + ∇ₙN_a·w_G,p] − Σ_p N_a P_p + ∂Π^Θ_stab/∂Θ_a (W)
+// with the point quantities w of mechanics.hpp (stress, surface tension, structural heating,
+// conduction on the current configuration) and the hourglass stabilisation of stabilisation.hpp.
+// Newton–Raphson on the full coupled system with the exact Jacobian (the local tangents by
+// automatic differentiation, eq. 54 with all four blocks), a backtracking line search on the
+// Jacobi-scaled residual norm, Dirichlet dofs eliminated (identity rows).
+// After convergence: points move with the shape functions, F ← ΔF F, V ← det ΔF V, ρ = m/V, surface
+// areas and normals by Nanson, nodes move by u; the LME functions are rebuilt on the moved nodes.
+// Across the rebuild each node keeps its momentum M_a v_a and its enthalpy M_a H(Θ_a), so total
+// momentum and energy are conserved exactly by the remap (docs/otm_mechanics.md).
+// Units: SI.
+#include <Eigen/Sparse>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/lme.hpp"
+#include "slmsim/otm/mechanics.hpp"
+#include "slmsim/otm/surface.hpp"
+
+namespace slmsim::otm {
+
+enum class TmLinearSolver { sparse_lu, bicgstab_ilut };
+
+struct TmSettings {
+  bool thermal = true;  // temperature unknowns; false: isothermal at the current Θ
+  int max_newton_iterations = 30;
+  double displacement_tolerance = 1e-10;  // Newton stops when max|δu| ≤ this × h ...
+  double temperature_tolerance = 1e-8;    // ... and max|δΘ| ≤ this (K)
+  double residual_tolerance = 1e-13;      // or when the scaled residual ≤ this × the first one
+  int line_search_steps = 10;
+  TmLinearSolver linear_solver = TmLinearSolver::sparse_lu;
+  double stabilisation = 0.05;         // β of the mechanical hourglass control (0: off)
+  double thermal_stabilisation = 0.0;  // β of the thermal one (0: off)
+  Vec3 gravity{0, 0, 0};               // m/s²
+  LmeParameters lme;                   // used for the rebuilds
+  bool rebuild_shape_functions = true;
+  double bicgstab_tolerance = 1e-12;
+};
+
+struct TmStepReport {
+  int newton_iterations = 0;
+  int line_search_cuts = 0;
+  bool converged = false;
+  std::vector<double> residual_history;  // scaled residual norm at each iterate (first = predictor)
+  double max_displacement = 0.0;         // m
+  double assembly_seconds = 0.0, solve_seconds = 0.0, update_seconds = 0.0;
+};
+
+/// Cumulative energies (J) since the start.
+struct TmLedger {
+  double stored = 0.0;      // Σ_a M_a H(Θ_a) − initial
+  double absorbed = 0.0;    // Σ P_p Δt
+  double dirichlet = 0.0;   // heat in through Dirichlet temperature nodes
+  double structural = 0.0;  // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
+  double imbalance() const { return stored - (absorbed + dirichlet - structural); }
+};
+
+class ThermoMechanicalSolver {
+ public:
+  /// `d` must outlive the solver; its nodes and points are the state it updates.
+  ThermoMechanicalSolver(Discretisation& d, const material::Material& material,
+                         const MechanicsParameters& mechanics, const TmSettings& settings);
+
+  void fix_displacement(std::size_t a);
+  void fix_temperature(std::size_t a, double theta);
+  /// Detects the surface points (surface.hpp) and gives them areas (calibrated to exact_area if > 0).
+  void detect_surface(const SurfaceSettings& s, double exact_area = 0.0);
+  std::vector<Vec3>& velocities() { return velocity_; }
+  const std::vector<Vec3>& velocities() const { return velocity_; }
+
+  /// One step of length dt; point_power: P_p (W) per material point (empty: none). Throws
+  /// slmsim::Error (physics) if Newton fails.
+  TmStepReport step(double dt, std::span<const double> point_power = {});
+
+  /// Number of unknowns per node (3 or 4) and the full unknown vector's size.
+  int dofs_per_node() const { return nd_; }
+  std::size_t dof_count() const { return static_cast<std::size_t>(nd_) * d_.nodes.size(); }
+  /// The predictor (u = Δt v^n, Θ = Θ^n) as a full unknown vector.
+  Eigen::VectorXd predictor(double dt) const;
+  /// Residual r and (if K) the Jacobian at the full unknown vector x for a step dt. constrained:
+  /// Dirichlet rows/columns replaced by the identity (residual 0 there).
+  void evaluate(double dt, const Eigen::VectorXd& x, Eigen::VectorXd& r, Eigen::SparseMatrix<double>* K,
+                std::span<const double> point_power = {}, bool constrained = false) const;
+
+  /// Applies the converged (or a prescribed) full unknown vector x of a step dt: moves points and
+  /// nodes, updates F, V, ρ, σ, surface areas, ledgers, rebuilds the LME functions. Returns max |u_a|.
+  double commit(double dt, const Eigen::VectorXd& x, std::span<const double> point_power = {});
+
+  const ShapeFunctions& shape() const { return sf_; }
+  const PointMechanics& point_mechanics() const { return pm_; }
+  PointMechanics& point_mechanics() { return pm_; }
+  const std::vector<double>& nodal_mass() const { return mass_; }
+  const TmLedger& ledger() const { return ledger_; }
+  double time() const { return time_; }
+  Vec3 momentum() const;          // Σ M_a v_a (kg m/s)
+  double kinetic_energy() const;  // Σ ½ M_a |v_a|² (J)
+  double surface_energy() const;  // Σ γ(Θ_p) a_p (J)
+  double stored_heat() const;     // Σ M_a H(Θ_a) (J)
+  /// Volume-weighted mean pressure −tr σ/3 over the points (Pa).
+  double mean_pressure() const;
+  const MechanicsParameters& mechanics() const { return mp_; }
+  TmSettings& settings() { return settings_; }
+
+ private:
+  void rebuild();
+  void update_masses();
+  Discretisation& d_;
+  const material::Material& material_;
+  MechanicsParameters mp_;
+  TmSettings settings_;
+  int nd_ = 4;
+  ShapeFunctions sf_;
+  PointMechanics pm_;
+  std::vector<Vec3> velocity_;
+  std::vector<double> mass_;
+  std::vector<std::uint8_t> fixed_u_, fixed_t_;
+  std::vector<double> fixed_value_t_;
+  TmLedger ledger_;
+  double initial_stored_ = 0.0;
+  double time_ = 0.0;
+};
+
+}  // namespace slmsim::otm
