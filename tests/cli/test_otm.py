@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Meshfree OTM thermal solver heated by a laser (kind = "otm_thermal", issue 5).
 
-- otm_table1.toml (thesis Table 1), reduced (spacing 5 um, dt 1e-5 s, end 1.5 ms): for rays and the
-  corrected volumetric source the particle absorbs (1 - R) P t = 4.5e-4 J; the uncorrected source
-  absorbs less; the mass-weighted end temperature equals H^-1(H(300 K) + E/m) to 1e-6 relative;
-  the energy ledger closes to 1e-9; the VTU opens with meshio.
+- otm_table1.toml (thesis Table 1), reduced (spacing 5 um, dt 1e-5 s, end 1.5 ms), Newton at the
+  default 1e-9 K: for rays and the corrected volumetric source the particle absorbs
+  (1 - R) P t = 4.5e-4 J; the uncorrected source absorbs less; the mean, lowest and highest end
+  temperatures equal H^-1(H(300 K) + E/m) to 1e-6 relative; the energy ledger closes to 1e-12;
+  the VTU opens with meshio.
 - bad input: a sphere with a negative radius, an unsupported body overlap, a consistent capacity
   with one point per cell: exit 2, key named, no summary written.
 """
@@ -18,8 +19,7 @@ import cliutil  # noqa: E402
 from cliutil import run, describe, work_path, write  # noqa: E402
 
 REDUCED = ["--set", "body.spacing=5e-6", "--set", "time.dt=1e-5", "--set", "time.end=1.5e-3",
-           "--set", "rays.set_interval=1e-5", "--set", "output.interval=5e-4", "--set", "output.plot=false",
-           "--set", "solver.temperature_tolerance=1e-4"]
+           "--set", "rays.set_interval=1e-5", "--set", "output.interval=5e-4", "--set", "output.plot=false"]
 
 
 def scenario(name):
@@ -41,11 +41,13 @@ class OtmTable1(unittest.TestCase):
         print(f"\n{name}: absorbed {e['absorbed']:.6e} J, analytical end T {r['analytical_end_temperature']:.4f} K, "
               f"simulated {r['end_temperature']:.4f} K, max T {r['max_temperature']:.1f} K, "
               f"{s['discretisation']['material_points']} points, {s['timing']['total_seconds']:.1f} s", file=sys.stderr)
-        self.assertLess(abs(e["balance_error_relative"]), 1e-8)  # Newton stops at 1e-4 K here
-        # Issue 5 asks for 1e-6; not met yet: with one material point per cell the lumped scheme keeps
-        # non-decaying (zero-energy) nodal modes, so the points do not reach one temperature (the
-        # ledger itself closes). Checked loosely here until that is fixed (docs/otm.md, open items).
-        self.assertLess(abs(r["end_temperature_relative_error"]), 1e-2)
+        self.assertLess(abs(e["balance_error_relative"]), 1e-12)
+        # Issue 5: the simulated end temperature equals the analytical one to 1e-6 relative, at
+        # every material point (the stabilisation lets the nodes equilibrate; docs/otm.md).
+        ana = r["analytical_end_temperature"]
+        self.assertLess(abs(r["end_temperature_relative_error"]), 1e-6)
+        self.assertLess(abs(r["end_temperature_min"] - ana), 1e-6 * ana)
+        self.assertLess(abs(r["end_temperature_max"] - ana), 1e-6 * ana)
         self.assertAlmostEqual(s["discretisation"]["volume_sum"], s["discretisation"]["body_volume"],
                                delta=1e-14 * s["discretisation"]["body_volume"])
         return out, s

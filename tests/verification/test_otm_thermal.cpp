@@ -4,10 +4,12 @@
 // energy ledger closed to solver tolerance.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <span>
 #include <vector>
 
 #include "slmsim/material/material.hpp"
@@ -264,4 +266,127 @@ TEST(OtmThermalVerification, SphereTimeConvergence) {
                 scheme == TimeScheme::backward_euler ? "BE" : "CN", da, db, dc, order(da, db, 2),
                 order(db, dc, 2));
   }
+}
+
+namespace {
+
+// Table 1 in miniature: an isolated iron sphere (R = 20 µm, h = 5 µm) heated through the melting
+// window by a source on its top points, then left to equilibrate. The end temperature must equal
+// H⁻¹(H(Θ_0) + E/m) at every material point (issue 5: 1e-6 relative).
+struct EquilibrationResult {
+  double analytical = 0.0, mean = 0.0, min = 0.0, max = 0.0, imbalance = 0.0, absorbed = 0.0;
+  int max_newton = 0;
+};
+
+EquilibrationResult run_equilibration(double stabilisation, CapacityModel capacity, int points_per_edge) {
+  const auto iron = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = 5e-6;
+  gs.points_per_edge = points_per_edge;
+  gs.density = iron.density(300.0);
+  gs.initial_temperature = 300.0;
+  auto d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
+  LmeParameters lme;
+  const auto sf = build_shape_functions(d.points.positions, d.nodes.positions, gs.spacing, lme);
+  ThermalSettings ts;
+  ts.stabilisation = stabilisation;
+  ts.capacity = capacity;
+  ThermalSolver solver(d, sf, iron, ts);
+  // 0.45 W for 1 ms on the points above z = 10 µm (volume weighted), then 0.5 ms without source.
+  std::vector<double> power(d.points.size(), 0.0), none;
+  double v_top = 0.0;
+  for (std::size_t p = 0; p < d.points.size(); ++p)
+    if (d.points.positions[p].z > 10e-6) v_top += d.points.volume[p];
+  for (std::size_t p = 0; p < d.points.size(); ++p)
+    if (d.points.positions[p].z > 10e-6) power[p] = 0.45 * d.points.volume[p] / v_top;
+  const double dt = 5e-5;
+  EquilibrationResult r;
+  for (int s = 0; s < 30; ++s) {
+    const auto rep = solver.step(dt, s < 20 ? std::span<const double>(power) : std::span<const double>(none));
+    r.max_newton = std::max(r.max_newton, rep.newton_iterations);
+  }
+  const double m = d.points.total_mass();
+  r.analytical = iron.temperature_from_enthalpy(iron.enthalpy(300.0) + solver.ledger().absorbed / m);
+  r.min = 1e300;
+  r.max = -1e300;
+  for (std::size_t p = 0; p < d.points.size(); ++p) {
+    r.mean += d.points.mass[p] * d.points.temperature[p] / m;
+    r.min = std::min(r.min, d.points.temperature[p]);
+    r.max = std::max(r.max, d.points.temperature[p]);
+  }
+  r.imbalance = solver.ledger().imbalance();
+  r.absorbed = solver.ledger().absorbed;
+  return r;
+}
+
+}  // namespace
+
+TEST(OtmThermalVerification, IsolatedParticleReachesAnalyticalEndTemperature) {
+  // Newton with the exact line search converges at the default 1e-9 K through the latent windows
+  // (step() throws otherwise); the stabilisation removes the non-decaying nodal modes.
+  const auto r = run_equilibration(1.0, CapacityModel::lumped, 1);
+  std::printf(
+      "isolated particle (stabilised, lumped): analytical %.9f K, mean %.9f K, min %.9f K, max %.9f K, "
+      "imbalance %.2e J of %.3e J, max Newton %d\n",
+      r.analytical, r.mean, r.min, r.max, r.imbalance, r.absorbed, r.max_newton);
+  EXPECT_NEAR(r.absorbed, 0.45e-3, 1e-15);
+  EXPECT_GT(r.analytical, 1850.0);  // above the melting window: the latent heat was crossed
+  EXPECT_LT(std::fabs(r.imbalance), 1e-12 * r.absorbed);
+  EXPECT_LT(std::fabs(r.mean - r.analytical), 1e-6 * r.analytical);
+  EXPECT_LT(std::fabs(r.min - r.analytical), 1e-6 * r.analytical);
+  EXPECT_LT(std::fabs(r.max - r.analytical), 1e-6 * r.analytical);
+  EXPECT_LE(r.max_newton, 25);
+}
+
+TEST(OtmThermalVerification, UnstabilisedOnePointPerCellDoesNotEquilibrate) {
+  // The reason for the stabilisation: without it the same run keeps a spread of kelvins.
+  const auto r = run_equilibration(0.0, CapacityModel::lumped, 1);
+  std::printf("isolated particle (unstabilised): analytical %.6f K, min %.6f K, max %.6f K\n", r.analytical,
+              r.min, r.max);
+  EXPECT_LT(std::fabs(r.imbalance), 1e-12 * r.absorbed);
+  EXPECT_GT(r.max - r.min, 1e-2);
+}
+
+TEST(OtmThermalVerification, StabilisationVanishesForLinearFieldsAndConservesEnergy) {
+  // ε_pa = 0 for linear nodal fields (patch test kept), Σ_a s_a = 0 for any field (ledger kept),
+  // and Θᵀ s > 0 for a non-affine field (the term damps the spurious modes).
+  const double h = 5e-6;
+  GeneratorSettings gs;
+  gs.spacing = h;
+  const auto iron = material::preset("iron");
+  gs.density = iron.density(300.0);
+  auto d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
+  LmeParameters lme;
+  const auto sf = build_shape_functions(d.points.positions, d.nodes.positions, h, lme);
+  ThermalSettings plain, stab;
+  plain.stabilisation = 0.0;
+  stab.stabilisation = 10.0;
+  ThermalSolver s0(d, sf, iron, plain), s1(d, sf, iron, stab);
+  std::vector<double> linear(d.nodes.size()), rough(d.nodes.size());
+  double scale = 0.0;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+    const Vec3 x = d.nodes.positions[a];
+    linear[a] = 1000.0 + 1e7 * (x.x + 2 * x.y - 3 * x.z);
+    rough[a] = 1000.0 + 100.0 * std::sin(1.7 * static_cast<double>(a));  // non-affine nodal noise
+  }
+  const auto c0 = s0.internal_heat_flow(linear), c1 = s1.internal_heat_flow(linear);
+  double diff = 0.0;
+  for (std::size_t a = 0; a < c0.size(); ++a) {
+    diff = std::max(diff, std::fabs(c1[a] - c0[a]));
+    scale = std::max(scale, std::fabs(c0[a]));
+  }
+  const auto r0 = s0.internal_heat_flow(rough), r1 = s1.internal_heat_flow(rough);
+  double sum = 0.0, sum_abs = 0.0, work = 0.0;
+  for (std::size_t a = 0; a < r0.size(); ++a) {
+    sum += r1[a] - r0[a];
+    sum_abs += std::fabs(r1[a] - r0[a]);
+    work += (rough[a] - 1000.0) * (r1[a] - r0[a]);
+  }
+  std::printf(
+      "stabilisation: linear field max |s_a| = %.2e W (conduction %.2e W); rough field Σ s_a = %.2e "
+      "of Σ|s_a| = %.2e, Θᵀs = %.3e\n",
+      diff, scale, sum, sum_abs, work);
+  EXPECT_LT(diff, 1e-10 * scale);
+  EXPECT_LT(std::fabs(sum), 1e-12 * sum_abs);
+  EXPECT_GT(work, 0.0);
 }

@@ -76,6 +76,8 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
     o.solver.temperature_tolerance = s.positive("temperature_tolerance", 1e-9, "K (Newton)");
     o.solver.max_newton_iterations = static_cast<int>(s.integer("max_newton_iterations", 40, 1, 1000));
     o.solver.cg_tolerance = s.positive("cg_tolerance", 1e-12, "(relative CG residual)");
+    o.solver.stabilisation =
+        s.non_negative("stabilisation", 1.0, "(τ_s of the nodal-mode stabilisation, docs/otm.md; 0: off)");
     s.finish();
   }
   {

@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <tuple>
+#include <utility>
 
 #include "slmsim/core/error.hpp"
 
@@ -62,6 +65,20 @@ ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape,
   for (std::size_t p = 0; p < d_.points.size(); ++p)
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
       lumped_mass_[sf_.nodes[e]] += sf_.values[e] * d_.points.mass[p];
+  moments_.assign(d_.points.size(), {0, 0, 0, 0, 0, 0});
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    auto& m = moments_[p];
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
+      const double w = sf_.values[e];
+      m[0] += w * dd.x * dd.x;
+      m[1] += w * dd.y * dd.y;
+      m[2] += w * dd.z * dd.z;
+      m[3] += w * dd.x * dd.y;
+      m[4] += w * dd.x * dd.z;
+      m[5] += w * dd.y * dd.z;
+    }
+  }
   update_points(d_.nodes.temperature, d_.points.temperature);
 }
 
@@ -134,6 +151,7 @@ void ThermalSolver::conduction(const std::vector<double>& theta, const std::vect
   const std::size_t np = d_.points.size();
   c.assign(d_.nodes.size(), 0.0);
   k_p.resize(np);
+  const double tau = settings_.stabilisation / (d_.spacing * d_.spacing);
   for (std::size_t p = 0; p < np; ++p) {
     Vec3 grad{0, 0, 0};
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
@@ -142,6 +160,80 @@ void ThermalSolver::conduction(const std::vector<double>& theta, const std::vect
     const Vec3 flux = (d_.points.volume[p] * k_p[p]) * grad;
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
       c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
+    if (tau > 0.0) {
+      // Stabilisation: ε_pa = Θ_a − Θ_p − ∇Θ_p·(x_a − x_p) (header comment).
+      const double cp = tau * d_.points.volume[p] * k_p[p];
+      const Vec3 xp = d_.points.positions[p];
+      double s = 0.0;
+      Vec3 v{0, 0, 0};
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+        const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
+        const double we = sf_.values[e] * (theta[sf_.nodes[e]] - theta_p[p] - dot(grad, dd));
+        s += we;
+        v += we * dd;
+      }
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+        const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
+        const double eps = theta[sf_.nodes[e]] - theta_p[p] - dot(grad, dd);
+        c[sf_.nodes[e]] += cp * (sf_.values[e] * (eps - s) - dot(sf_.gradients[e], v));
+      }
+    }
+  }
+}
+
+void ThermalSolver::set_stabilisation_coefficients(const std::vector<double>& k_p) {
+  const double tau = settings_.stabilisation / (d_.spacing * d_.spacing);
+  stab_c_.resize(d_.points.size());
+  for (std::size_t p = 0; p < d_.points.size(); ++p) stab_c_[p] = tau * d_.points.volume[p] * k_p[p];
+}
+
+void ThermalSolver::apply_stabilisation(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    const std::size_t e0 = sf_.offsets[p], e1 = sf_.offsets[p + 1];
+    const Vec3 xp = d_.points.positions[p];
+    double xv = 0.0;
+    Vec3 g{0, 0, 0};
+    for (std::size_t e = e0; e < e1; ++e) {
+      const auto f = free_index_[sf_.nodes[e]];
+      if (f < 0) continue;
+      const double xf = x[f];
+      xv += sf_.values[e] * xf;
+      g += xf * sf_.gradients[e];
+    }
+    double s = 0.0;
+    Vec3 v{0, 0, 0};
+    for (std::size_t e = e0; e < e1; ++e) {
+      const auto f = free_index_[sf_.nodes[e]];
+      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
+      const double we = sf_.values[e] * ((f < 0 ? 0.0 : x[f]) - xv - dot(g, dd));
+      s += we;
+      v += we * dd;
+    }
+    const double cp = stab_c_[p];
+    for (std::size_t e = e0; e < e1; ++e) {
+      const auto f = free_index_[sf_.nodes[e]];
+      if (f < 0) continue;
+      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
+      const double eps = x[f] - xv - dot(g, dd);
+      y[f] += cp * (sf_.values[e] * (eps - s) - dot(sf_.gradients[e], v));
+    }
+  }
+}
+
+void ThermalSolver::stabilisation_diagonal(Eigen::VectorXd& diag) const {
+  // S_bb = c_p [N_b − N_b² − 2 N_b ∇N_b·d_b + ∇N_bᵀ J_p ∇N_b] (Σ_a N_a d_pa = 0).
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    const auto& m = moments_[p];
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+      const auto f = free_index_[sf_.nodes[e]];
+      if (f < 0) continue;
+      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
+      const Vec3 gr = sf_.gradients[e];
+      const double n = sf_.values[e];
+      const double jgg = m[0] * gr.x * gr.x + m[1] * gr.y * gr.y + m[2] * gr.z * gr.z +
+                         2.0 * (m[3] * gr.x * gr.y + m[4] * gr.x * gr.z + m[5] * gr.y * gr.z);
+      diag[f] += stab_c_[p] * (n - n * n - 2.0 * n * dot(gr, dd) + jgg);
+    }
   }
 }
 
@@ -203,6 +295,37 @@ void ThermalSolver::assemble_tangent(const std::vector<double>& theta, const std
           lumped_mass_[n] * capp(theta[n]) / dt;
     }
   }
+  if (settings_.stabilisation > 0.0) {
+    // S_bc = c_p [N_b δ_bc − N_b N_c − N_b ∇N_c·d_b − N_c ∇N_b·d_c + ∇N_bᵀ J_p ∇N_c] (free b, c).
+    set_stabilisation_coefficients(k_p);
+    std::vector<Eigen::Triplet<double>> ts;
+    for (std::size_t p = 0; p < np; ++p) {
+      const auto& m = moments_[p];
+      const double cp = th * stab_c_[p];
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+        const auto fb = free_index_[sf_.nodes[e]];
+        if (fb < 0) continue;
+        const Vec3 db = d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
+        const Vec3 gb = sf_.gradients[e];
+        const Vec3 jgb{m[0] * gb.x + m[3] * gb.y + m[4] * gb.z, m[3] * gb.x + m[1] * gb.y + m[5] * gb.z,
+                       m[4] * gb.x + m[5] * gb.y + m[2] * gb.z};
+        const double nb = sf_.values[e];
+        for (std::size_t g = sf_.offsets[p]; g < sf_.offsets[p + 1]; ++g) {
+          const auto fc = free_index_[sf_.nodes[g]];
+          if (fc < 0) continue;
+          const Vec3 dc = d_.nodes.positions[sf_.nodes[g]] - d_.points.positions[p];
+          const double nc = sf_.values[g];
+          double v =
+              -nb * nc - nb * dot(sf_.gradients[g], db) - nc * dot(gb, dc) + dot(jgb, sf_.gradients[g]);
+          if (e == g) v += nb;
+          ts.emplace_back(fb, fc, cp * v);
+        }
+      }
+    }
+    SpMatCol sm(a.rows(), a.cols());
+    sm.setFromTriplets(ts.begin(), ts.end());
+    a += sm;
+  }
   if (tangent_.nonZeros() != a.nonZeros()) pattern_analysed_ = false;
   tangent_ = std::move(a);
   tangent_.makeCompressed();
@@ -238,6 +361,11 @@ void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const 
       mf_diag_cap_[static_cast<Eigen::Index>(f)] = lumped_mass_[free_[f]] * capp(theta[free_[f]]) / dt;
     mf_precond_ += mf_diag_cap_;
   }
+  if (settings_.stabilisation > 0.0) {
+    set_stabilisation_coefficients(k_p);
+    for (double& c : stab_c_) c *= th;
+    stabilisation_diagonal(mf_precond_);
+  }
   mf_precond_ = mf_precond_.cwiseInverse();
   assembly_seconds_ += seconds_since(t0);
 }
@@ -253,6 +381,7 @@ void ThermalSolver::apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd&
     mf_tmp1_.array() *= mf_wc_.array();
     y.noalias() += n_free_t_ * mf_tmp1_;
   }
+  if (settings_.stabilisation > 0.0) apply_stabilisation(x, y);
 }
 
 void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {
@@ -350,16 +479,59 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
       assemble_tangent(theta, theta_p, k_p, dt);
     for (std::size_t f = 0; f < free_.size(); ++f) rhs[static_cast<Eigen::Index>(f)] = -r[free_[f]];
     solve(rhs, dx);
-    double step_len = 1.0, new_norm = 0.0;
-    for (int cut = 0; cut < 12; ++cut) {
+    // Exact line search on φ(s) = Φ(Θ + s d): φ'(s) = R(Θ + s d)·d (header comment).
+    const auto trial = [&](double len) {
       theta_trial = theta;
       for (std::size_t f = 0; f < free_.size(); ++f)
-        theta_trial[free_[f]] += step_len * dx[static_cast<Eigen::Index>(f)];
-      new_norm = residual(theta_trial, theta_p_trial, dt, power, flux, r_trial, k_trial);
-      if (new_norm <= rnorm || !std::isfinite(rnorm)) break;
-      step_len *= 0.5;
+        theta_trial[free_[f]] += len * dx[static_cast<Eigen::Index>(f)];
+      const double n = residual(theta_trial, theta_p_trial, dt, power, flux, r_trial, k_trial);
+      ++rep.line_search_evaluations;
+      double g = 0.0;
+      for (std::size_t f = 0; f < free_.size(); ++f)
+        g += r_trial[free_[f]] * dx[static_cast<Eigen::Index>(f)];
+      return std::pair<double, double>{n, std::isfinite(n) ? g : std::numeric_limits<double>::infinity()};
+    };
+    double g0 = 0.0;
+    for (std::size_t f = 0; f < free_.size(); ++f) g0 += r[free_[f]] * dx[static_cast<Eigen::Index>(f)];
+    double step_len = 1.0;
+    const double full = dx.size() ? dx.cwiseAbs().maxCoeff() : 0.0;
+    auto [new_norm, g1] = trial(1.0);
+    // No line search once the full correction is within the tolerance (φ' is round-off there).
+    if (full > settings_.temperature_tolerance && g0 < 0.0 && g1 > 0.1 * -g0) {
+      // Overshoot: bracket [0, 1] with φ'(0) < 0 < φ'(1); Illinois regula falsi on φ'.
+      double a = 0.0, ga = g0, b = 1.0, gb = g1;
+      if (!std::isfinite(gb)) {  // a NaN/inf state (far outside the tables): halve first
+        while (!std::isfinite(gb) && b > 1e-6) {
+          b *= 0.5;
+          std::tie(new_norm, gb) = trial(b);
+        }
+      }
+      int side = 0;
+      for (int k = 0; k < 30 && std::fabs(gb) > 0.1 * -g0; ++k) {
+        if (!(gb > 0.0)) break;  // bracket lost (non-convex k(Θ) part): take b
+        double c = b - gb * (b - a) / (gb - ga);
+        if (!(c > a && c < b)) c = 0.5 * (a + b);
+        auto [nc, gc] = trial(c);
+        if (gc > 0.0) {
+          b = c;
+          gb = gc;
+          if (side == 1) ga *= 0.5;
+          side = 1;
+        } else {
+          a = c;
+          ga = gc;
+          if (side == -1) gb *= 0.5;
+          side = -1;
+        }
+        if (std::fabs(gc) <= 0.1 * -g0) {
+          b = c;
+          break;
+        }
+      }
+      step_len = b;
+      std::tie(new_norm, g1) = trial(step_len);
     }
-    const double change = step_len * (dx.size() ? dx.cwiseAbs().maxCoeff() : 0.0);
+    const double change = step_len * full;
     theta.swap(theta_trial);
     theta_p.swap(theta_p_trial);
     r.swap(r_trial);
@@ -368,10 +540,11 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
     rnorm = new_norm;
     rep.newton_iterations = it + 1;
     rep.max_temperature_change = change;
-    // Converged: the correction was small, or (full step) the next correction, estimated from the
-    // residual reduction, would be.
+    // Converged: the full Newton correction was small; or, on a full step (a short line-search
+    // step says nothing about the distance to the solution), the next correction, estimated from
+    // the residual reduction, would be; or the residual is negligible against the power put in.
     const double predicted = prev > 0.0 ? change * rnorm / prev : 0.0;
-    if (change <= settings_.temperature_tolerance ||
+    if (full <= settings_.temperature_tolerance ||
         (step_len == 1.0 && predicted <= settings_.temperature_tolerance) ||
         rnorm <= settings_.residual_tolerance * power_scale || rnorm == 0.0) {
       rep.converged = true;
@@ -380,12 +553,20 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
   }
   rep.residual = rnorm;
   rep.linear_iterations = linear_iterations_;
-  if (!rep.converged)
-    throw Error(
-        fmt::format(
-            "ThermalSolver: Newton did not converge in {} iterations at t = {:g} s (max |ΔΘ| = {:g} K)",
-            settings_.max_newton_iterations, time_, rep.max_temperature_change),
-        ErrorKind::physics);
+  for (std::size_t a : free_)
+    if (std::fabs(r[a]) >= rnorm) {
+      rep.worst_node = a;
+      break;
+    }
+  if (!rep.converged) {
+    const std::string what = fmt::format(
+        "Newton did not converge in {} iterations at t = {:g} s: max |ΔΘ| = {:g} K (tolerance {:g} K), "
+        "max |R| = {:g} W at node {} (Θ = {:g} K)",
+        settings_.max_newton_iterations, time_, rep.max_temperature_change, settings_.temperature_tolerance,
+        rnorm, rep.worst_node, theta.empty() ? 0.0 : theta[rep.worst_node]);
+    if (throw_on_failure_) throw Error("ThermalSolver: " + what, ErrorKind::physics);
+    return rep;
+  }
   // Ledger.
   double p_sum = 0.0, q_sum = 0.0, d_sum = 0.0;
   for (double p : power) p_sum += p;
@@ -399,6 +580,38 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
   if (settings_.scheme == TimeScheme::crank_nicolson) conduction(theta, theta_p, old_conduction_, k_p);
   time_ += dt;
   return rep;
+}
+
+std::vector<double> ThermalSolver::internal_heat_flow(const std::vector<double>& nodal) const {
+  require(nodal.size() == d_.nodes.size(), "ThermalSolver::internal_heat_flow: one value per node");
+  std::vector<double> theta_p, c, k_p;
+  update_points(nodal, theta_p);
+  conduction(nodal, theta_p, c, k_p);
+  return c;
+}
+
+void ThermalSolver::serialize(BinaryWriter& w) const {
+  w.put_string("otm_thermal_solver");
+  w.put_vector(d_.nodes.temperature);
+  w.put_vector(d_.points.temperature);
+  w.put(ledger_);
+  w.put(time_);
+  w.put_vector(old_conduction_);
+  w.put<std::uint8_t>(old_conduction_valid_ ? 1 : 0);
+}
+
+void ThermalSolver::restore(BinaryReader& r) {
+  if (r.get_string() != "otm_thermal_solver") throw Error("checkpoint: no OTM thermal solver state");
+  auto nodes = r.get_vector<double>();
+  auto points = r.get_vector<double>();
+  if (nodes.size() != d_.nodes.size() || points.size() != d_.points.size())
+    throw Error("checkpoint: the OTM discretisation differs from the scenario's");
+  d_.nodes.temperature = std::move(nodes);
+  d_.points.temperature = std::move(points);
+  ledger_ = r.get<ThermalLedger>();
+  time_ = r.get<double>();
+  old_conduction_ = r.get_vector<double>();
+  old_conduction_valid_ = r.get<std::uint8_t>() != 0;
 }
 
 }  // namespace slmsim::otm

@@ -22,6 +22,25 @@
 // converged solution is not affected). A backtracking line search on |R| guards the jumps of
 // c_app at the latent windows. Dirichlet nodes are eliminated.
 //
+// Stabilisation (thermal analogue of the hourglass control of physics.md §5.4; docs/theory.md):
+// with smooth LME functions sampled at few material points the conduction matrix has
+// near-zero-energy nodal modes (measured on a 40 µm sphere, h = 5 µm: slowest non-constant
+// mode 10⁻⁵ of the physical l = 1 mode with one point per cell, 0.03 with eight), so the nodes
+// never equilibrate. The term
+//   Π_s = Σ_p (c_p/2) Σ_a N_a(x_p) ε_pa²,  ε_pa = Θ_a − Θ_p − ∇Θ_p·(x_a − x_p),  c_p = τ_s k_p V_p / h²
+// vanishes for every linear field (consistency and the patch test are kept) and for constants
+// (Σ_a ∂Π_s/∂Θ_a = 0: the energy ledger is untouched); it penalises the non-affine part of the
+// nodal field around each point. Its residual is added to c_a:
+//   s_a = Σ_p c_p [N_a ε_pa − N_a Σ_b N_b ε_pb − ∇N_a·Σ_b N_b ε_pb (x_b − x_p)].
+// τ_s = 1 (default) lifts all spurious modes above the physical l = 1 mode.
+//
+// Newton: the direction is d = −J⁻¹R with the SPD tangent J (c_app, frozen k and c_p). The
+// residual is (for frozen k) the gradient of a convex functional
+// Φ = Σ m/Δt [G(Θ) − H^n Θ] + ½ Θᵀ(K + S)Θ − fᵀΘ (G' = H), so the step length s solves
+// φ'(s) = R(Θ + s d)·d = 0 (exact line search, Illinois regula falsi, accepted when
+// φ'(s) ≤ 0.1 |φ'(0)|). This makes the iteration converge monotonically across the kinks of H
+// at the latent windows, where plain Newton cycles. Convergence is declared on a full step only.
+//
 // Energy: since Σ_a N_a = 1 and Σ_a ∇N_a = 0, Σ_a R_a = ΔS/Δt − P − Q_N − Q_D with the stored
 // energy S = Σ_p m_p H(Θ_p) (consistent) or Σ_a M_a H(Θ_a) (lumped); the free residuals vanish
 // at convergence, and the Dirichlet reactions are the boundary heat flow Q_D. The ledger
@@ -32,10 +51,12 @@
 // Determinism: assembly is serial in point order (Eigen products), residuals are summed per
 // node in point order; results do not depend on the thread count.
 #include <Eigen/Sparse>
+#include <array>
 #include <cstddef>
 #include <span>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/lme.hpp"
@@ -58,6 +79,7 @@ struct ThermalSettings {
   int max_newton_iterations = 40;
   double cg_tolerance = 1e-12;  // relative residual of the CG solves
   int max_cg_iterations = 20000;
+  double stabilisation = 1.0;  // τ_s of the nodal-mode stabilisation (0: off); see above
 };
 
 /// Cumulative energies (J) since the start.
@@ -74,7 +96,9 @@ struct StepReport {
   int newton_iterations = 0;
   int linear_iterations = 0;  // CG iterations over the step
   double max_temperature_change = 0.0;
-  double residual = 0.0;  // max |R| over free nodes at the end (W)
+  double residual = 0.0;            // max |R| over free nodes at the end (W)
+  std::size_t worst_node = 0;       // node with the largest |R|
+  int line_search_evaluations = 0;  // residual evaluations of the line searches
   bool converged = false;
 };
 
@@ -113,6 +137,15 @@ class ThermalSolver {
   std::size_t free_count() const { return free_.size(); }
   double last_assembly_seconds() const { return assembly_seconds_; }
   double last_solve_seconds() const { return solve_seconds_; }
+  /// Conduction plus stabilisation heat flow c_a (W) of a nodal field (all nodes), for tests.
+  std::vector<double> internal_heat_flow(const std::vector<double>& nodal_temperature) const;
+  /// Checkpoint: nodal and point temperatures, ledger, time and the Crank–Nicolson state
+  /// (the discretisation, shape functions and Dirichlet nodes are rebuilt from the scenario).
+  void serialize(BinaryWriter& w) const;
+  void restore(BinaryReader& r);
+  /// When set, a step whose Newton iteration fails returns the report (converged = false) with
+  /// the last iterate as the state instead of throwing (the caller stops the run).
+  void set_throw_on_failure(bool on) { throw_on_failure_ = on; }
 
  private:
   using SpMat = Eigen::SparseMatrix<double, Eigen::RowMajor>;
@@ -132,6 +165,14 @@ class ThermalSolver {
   void prepare_matrix_free(const std::vector<double>& theta, const std::vector<double>& theta_p,
                            const std::vector<double>& k_p, double dt);
   void apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// y += S x (stabilisation with the frozen coefficients stab_c_) on free-node vectors.
+  void apply_stabilisation(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// Diagonal of S on the free nodes (added to d).
+  void stabilisation_diagonal(Eigen::VectorXd& d) const;
+  void set_stabilisation_coefficients(const std::vector<double>& k_p);
+  std::vector<double> stab_c_;                  // c_p frozen for the tangent
+  std::vector<std::array<double, 6>> moments_;  // J_p = Σ_a N_a d_pa d_paᵀ (xx yy zz xy xz yz)
+  bool throw_on_failure_ = true;
   Eigen::VectorXd mf_wk_, mf_wc_, mf_diag_cap_, mf_precond_;
   mutable Eigen::VectorXd mf_tmp3_, mf_tmp1_;
   int linear_iterations_ = 0;
