@@ -6,6 +6,8 @@
   (1 - R) P t = 4.5e-4 J; the uncorrected source absorbs less; the mean, lowest and highest end
   temperatures equal H^-1(H(300 K) + E/m) to 1e-6 relative; the energy ledger closes to 1e-12;
   the VTU opens with meshio.
+- a Newton failure (max_newton_iterations = 1): exit 3, step/quantity/residual named, diagnostic.vtu,
+  checkpoint, no summary.
 - bad input: a sphere with a negative radius, an unsupported body overlap, a consistent capacity
   with one point per cell: exit 2, key named, no summary written.
 """
@@ -73,6 +75,27 @@ class OtmTable1(unittest.TestCase):
                                                    "volumetric.volume_correction=false"])
         self.assertLess(s["energy"]["absorbed"], 4.5e-4)
         self.assertGreater(s["energy"]["absorbed"], 0.0)
+
+
+class OtmNewtonGuard(unittest.TestCase):
+    def test_failed_newton_stops_with_status_3(self):
+        # Issue 7: a Newton solve that fails stops the run naming the step, the quantity and the
+        # residual, and leaves a series row, diagnostic.vtu and a checkpoint (no summary).
+        out = work_path("newton_fail")
+        proc = run(["-q", "run", scenario("otm_table1.toml"), "--out", out] + REDUCED
+                   + ["--set", "solver.max_newton_iterations=1"])
+        self.assertEqual(proc.returncode, 3, describe(proc))
+        for needle in ("step 1 ", "Newton did not converge", "max |ΔΘ|", "max |R|", "W at node", "diagnostic.vtu"):
+            self.assertIn(needle, proc.stderr)
+        files = os.listdir(out)
+        self.assertIn("diagnostic.vtu", files)
+        self.assertIn("checkpoint_000000000001.bin", files)
+        self.assertNotIn("summary.json", files)
+        import meshio
+        m = meshio.read(os.path.join(out, "diagnostic.vtu"))
+        self.assertIn("temperature", m.point_data)
+        with open(os.path.join(out, "series.csv")) as f:
+            self.assertEqual(len(f.read().strip().splitlines()), 3)  # header, t = 0, the failing step
 
 
 class OtmBadInput(unittest.TestCase):

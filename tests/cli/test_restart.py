@@ -157,5 +157,45 @@ class Restart(unittest.TestCase):
         self.assertIn("no checkpoint", proc.stderr)
 
 
+class OtmRestart(unittest.TestCase):
+    """OTM thermal (issue 5/7): rays in flight (reduced speed) across the checkpoint."""
+    SETS = ["--set", "body.spacing=5e-6", "--set", "time.dt=1e-5", "--set", "time.end=6e-4",
+            "--set", "beam.duration=6e-4", "--set", "rays.set_interval=1e-5", "--set", "rays.speed_reduction=3e6",
+            "--set", "output.interval=2e-4", "--set", "output.plot=false"]
+
+    def test_otm_thermal_split_run_is_bit_identical(self):
+        table1 = os.path.join(cliutil.SOURCE, "scenarios", "otm_table1.toml")
+        full, split = work_path("otm_full"), work_path("otm_split")
+        proc = run(["-q", "run", table1, "--out", full, "--threads", "1"] + self.SETS, timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        proc = run(["-q", "run", table1, "--out", split, "--stop-at-step", "25", "--threads", "2"] + self.SETS,
+                   timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertIn("resume with: slmsim resume", proc.stderr)
+        self.assertFalse(os.path.exists(os.path.join(split, "summary.json")))
+        proc = run(["resume", split, "--threads", "1"], timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertRegex(proc.stderr, r"[1-9][0-9]* rays in flight")
+        vtus = sorted(f for f in os.listdir(full) if f.endswith(".vtu"))
+        self.assertEqual(len(vtus), 4)
+        for name in ["series.csv", "points.pvd"] + vtus:
+            self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
+
+    def test_otm_thermal_sigterm_checkpoints(self):
+        table1 = os.path.join(cliutil.SOURCE, "scenarios", "otm_table1.toml")
+        out = work_path("otm_sigterm")
+        p = subprocess.Popen([cliutil.SLMSIM, "-q", "run", table1, "--out", out] + self.SETS
+                             + ["--set", "time.end=1.0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 60
+        while time.time() < deadline and not os.path.exists(os.path.join(out, "points_000000.vtu")):
+            time.sleep(0.1)
+        time.sleep(0.5)
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+        self.assertEqual(p.returncode, 128 + signal.SIGTERM, err)
+        self.assertIn("resume with: slmsim resume", err)
+        self.assertTrue(any(f.startswith("checkpoint_") for f in os.listdir(out)))
+
+
 if __name__ == "__main__":
     cliutil.main()

@@ -5,7 +5,12 @@
 // spheres (eq. 55–57) or the volumetric Beer–Lambert source on the points (eq. 5–10),
 // 3. the loop: laser power per point -> implicit thermal step (Newton, CG),
 // 4. outputs: VTU of the material points, CSV energy ledger, summary.json (Table 1 quantities).
+// Checkpoints (issue 7): nodal/point temperatures, the solver ledger, rays in flight, the
+// runner's counters and the output series; the discretisation is rebuilt from the scenario.
+// A failed Newton solve stops the run (status 3) after writing a series row, diagnostic.vtu and
+// a checkpoint of the failing state.
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
@@ -13,8 +18,9 @@
 #include <numbers>
 #include <optional>
 
-#include "slmsim/core/interrupt.hpp"
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/progress.hpp"
+#include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/laser/ray_tracer.hpp"
 #include "slmsim/laser/volumetric_source.hpp"
@@ -101,8 +107,66 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     fields.push_back({"phase", 1, true, phase});
     frames.write_frame(t, d.points.positions, fields);
   };
-  write_frame(0.0);
-  row(0.0, 0, 0);
+  // Checkpoint state.
+  long long first_step = 0;
+  int newton_row = 0, cg_row = 0;
+  const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
+  const auto checkpoint_payload = [&](long long step) {
+    BinaryWriter w;
+    w.put_string("otm_thermal");
+    w.put(scenario_hash);
+    w.put<std::int64_t>(step);
+    w.put<std::uint64_t>(np);
+    solver.serialize(w);
+    if (tracer) tracer->serialize(w);
+    w.put(emitted);
+    w.put(volumetric_lost);
+    w.put(uncorrected_power_max);
+    w.put(correction_max);
+    w.put(max_temperature_ever);
+    w.put(newton_total);
+    w.put(cg_total);
+    w.put(newton_max);
+    w.put(newton_row);
+    w.put(cg_row);
+    w.put_vector(absorbed_per_point);
+    frames.serialize(w);
+    series.serialize(w);
+    return w.bytes();
+  };
+  if (opt.resume) {
+    const auto payload = load_newest_checkpoint(opt.out_dir);
+    BinaryReader r(payload.data(), payload.size(), "checkpoint");
+    if (r.get_string() != "otm_thermal") throw Error("checkpoint: not an otm_thermal run");
+    if (r.get<std::uint64_t>() != scenario_hash)
+      throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
+                              opt.out_dir.string()));
+    first_step = r.get<std::int64_t>();
+    if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the number of material points differs");
+    solver.restore(r);
+    if (tracer) tracer->restore(r);
+    emitted = r.get<double>();
+    volumetric_lost = r.get<double>();
+    uncorrected_power_max = r.get<double>();
+    correction_max = r.get<double>();
+    max_temperature_ever = r.get<double>();
+    newton_total = r.get<int>();
+    cg_total = r.get<int>();
+    newton_max = r.get<int>();
+    newton_row = r.get<int>();
+    cg_row = r.get<int>();
+    absorbed_per_point = r.get_vector<double>();
+    if (absorbed_per_point.size() != np) throw Error("checkpoint: truncated or corrupt data");
+    frames.restore(r);
+    series.restore(r);
+    spdlog::info("resumed at step {} (t = {:g} s), {} rays in flight", first_step,
+                 static_cast<double>(first_step) * o.dt, tracer ? tracer->live_rays() : 0);
+  } else {
+    write_frame(0.0);
+    row(0.0, 0, 0);
+  }
+  CheckpointClock checkpoints(sc.checkpoint, opt.stop_at_step);
+  solver.set_throw_on_failure(false);
 
   // 4. Loop.
   const long long steps = std::llround(o.end_time / o.dt);
@@ -111,8 +175,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / o.dt)) : 0;
   Progress progress("otm_thermal", o.end_time, opt.progress && sc.output.progress);
   double seconds_laser = 0, seconds_thermal = 0;
-  int newton_row = 0, cg_row = 0;
-  for (long long s = 0; s < steps; ++s) {
+  for (long long s = first_step; s < steps; ++s) {
     const double t = static_cast<double>(s) * o.dt;
     auto t0 = clock();
     if (tracer) {
@@ -139,6 +202,26 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     t0 = clock();
     const auto rep = solver.step(o.dt, power);
     seconds_thermal += since(t0);
+    if (!rep.converged) {
+      // Physics guard: keep the evidence (series row, diagnostic.vtu, checkpoint), then stop.
+      row(static_cast<double>(s + 1) * o.dt, newton_row + rep.newton_iterations,
+          cg_row + rep.linear_iterations);
+      series.flush();
+      std::vector<io::Field> fields;
+      fields.push_back({"temperature", 1, false, d.points.temperature});
+      fields.push_back({"absorbed_energy", 1, false, absorbed_per_point});
+      io::write_file_atomic(opt.out_dir / "diagnostic.vtu", io::vtu_points(d.points.positions, fields));
+      const auto file = io::write_checkpoint(opt.out_dir, s + 1, checkpoint_payload(s + 1));
+      throw Error(fmt::format("otm_thermal: step {} (t = {:g} s … {:g} s): Newton did not converge in {} "
+                              "iterations: temperature correction max |ΔΘ| = {:g} K (tolerance {:g} K), "
+                              "energy residual max |R| = {:g} W at node {} (Θ = {:g} K); the failing state "
+                              "is in {} and {}",
+                              s + 1, t, t + o.dt, rep.newton_iterations, rep.max_temperature_change,
+                              o.solver.temperature_tolerance, rep.residual, rep.worst_node,
+                              d.nodes.temperature[rep.worst_node], (opt.out_dir / "diagnostic.vtu").string(),
+                              file.string()),
+                  ErrorKind::physics);
+    }
     newton_total += rep.newton_iterations;
     newton_max = std::max(newton_max, rep.newton_iterations);
     cg_total += rep.linear_iterations;
@@ -154,8 +237,15 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
-    if (interrupt_signal() != 0)
-      throw Error("interrupted (otm_thermal runs have no checkpoints yet; rerun)", ErrorKind::physics);
+    if (const auto dec = checkpoints.check(s + 1); dec.write) {
+      series.flush();
+      const auto file = io::write_checkpoint(opt.out_dir, s + 1, checkpoint_payload(s + 1));
+      checkpoints.written();
+      if (dec.stop) {
+        progress.finish(t1, s + 1);
+        throw Interrupted{dec.signal_number, file.string()};
+      }
+    }
     progress.update(t1, s + 1, fmt::format("T_max {:.0f} K", max_temperature_ever));
   }
   progress.finish(o.end_time, steps);
