@@ -17,6 +17,54 @@ namespace {
 constexpr std::size_t kParallelThreshold = 256;
 // Number of fixed pair chunks (each with its own force accumulators).
 constexpr std::size_t kPairChunks = 16;
+// Contacts per packed batch: 27 fields x 128 x 8 B = 27 KB, so a batch stays in L1.
+constexpr std::size_t kBatch = 128;
+
+// Screens pairs [k, end) and packs the touching ones (ContactPack layout, stride kBatch) until
+// kBatch are packed or the range ends; advances k past the screened pairs. Raw pointers keep
+// every address in a register. Branch-free compaction: every pair is written at slot `count`,
+// which only advances for touching pairs (about 40 % of the listed pairs do not touch, in no
+// predictable pattern).
+std::size_t pack_touching_pairs(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
+                                const ContactModel::PairConstants* __restrict constants,
+                                const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
+                                std::size_t& k, std::size_t end, double* __restrict pack,
+                                std::int32_t* __restrict list) {
+  using P = ContactPack;
+  std::size_t count = 0, q = k;
+  for (; q < end && count < kBatch; ++q) {
+    const ContactModel::PairConstants& pc = constants[q];
+    const std::size_t i = static_cast<std::size_t>(first[q]), j = static_cast<std::size_t>(second[q]);
+    const Vec3 d = x[i] - x[j];
+    const bool touching = norm2(d) < pc.radius_sum * pc.radius_sum;
+    const Vec3 dv = v[i] - v[j];
+    const Vec3& wi = w[i];
+    const Vec3& wj = w[j];
+    double* s = pack + count;
+    s[P::dx * kBatch] = d.x;
+    s[P::dy * kBatch] = d.y;
+    s[P::dz * kBatch] = d.z;
+    s[P::vx * kBatch] = dv.x;
+    s[P::vy * kBatch] = dv.y;
+    s[P::vz * kBatch] = dv.z;
+    s[P::wix * kBatch] = wi.x;
+    s[P::wiy * kBatch] = wi.y;
+    s[P::wiz * kBatch] = wi.z;
+    s[P::wjx * kBatch] = wj.x;
+    s[P::wjy * kBatch] = wj.y;
+    s[P::wjz * kBatch] = wj.z;
+    s[P::radius_sum * kBatch] = pc.radius_sum;
+    s[P::reff * kBatch] = pc.reff;
+    s[P::eeff * kBatch] = pc.eeff;
+    s[P::meff * kBatch] = pc.meff;
+    s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
+    s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
+    list[count] = static_cast<std::int32_t>(q);
+    count += touching ? 1 : 0;
+  }
+  k = q;
+  return count;
+}
 }  // namespace
 
 std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
@@ -106,10 +154,19 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
       inverse_inertia3_[3 * i + static_cast<std::size_t>(d)] = p.inverse_inertia[i];
     }
   const std::size_t pairs = list_.pair_count();
-  if (contact_buffer_.size() < pairs) contact_buffer_.resize(pairs);
-  pack_.resize(static_cast<std::size_t>(ContactPack::field_count) * pairs);
   coefficients_ = contact_.coefficients();
   pair_constants_.resize(pairs);
+  // Wall candidates: a particle moves less than skin/2 before the next rebuild, so a wall whose
+  // plane is at least r + skin away from the reference position cannot be touched until then.
+  wall_offset_.assign(p.free_count + 1, 0);
+  wall_candidates_.clear();
+  for (std::size_t i = 0; i < p.free_count; ++i) {
+    const Vec3& x = reference ? (*reference)[i] : p.position[i];
+    for (std::size_t w = 0; w < walls_.size(); ++w)
+      if (dot(x - walls_[w].point, walls_[w].normal) < p.radius[i] + skin_)
+        wall_candidates_.push_back(static_cast<std::int32_t>(w));
+    wall_offset_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
+  }
   const auto& first = list_.first();
   const auto& second = list_.second();
   for (std::size_t k = 0; k < pairs; ++k) {
@@ -150,7 +207,6 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
 // Called by every thread of an enclosing parallel region (orphaned worksharing), or serially.
 void System::force_loops(ForceStatistics& stats) {
   Particles& p = particles_;
-  const std::size_t pairs = list_.pair_count();
   const auto& first = list_.first();
   const auto& second = list_.second();
   const std::size_t n = p.size();
@@ -158,75 +214,57 @@ void System::force_loops(ForceStatistics& stats) {
   const ContactModel& model = contact_;
   std::size_t contacts = 0, wall_contacts = 0;
   double max_ratio = 0.0;
-  // 1. Pair forces. The pairs are cut into fixed chunks; each chunk lists its touching pairs,
-  //    evaluates them as one vectorised batch and adds the forces, in pair order, into its
-  //    own accumulators (a window of particle indices). No chunk shares memory with another.
+  // 1. Pair forces. The pairs are cut into fixed chunks; each chunk screens its pairs, packs the
+  //    touching ones into a small batch (kBatch contacts, 27 fields: about 27 KB, so it stays in
+  //    L1), evaluates the batch with the vectorised kernel and adds the forces, in pair order,
+  //    into its own accumulators (a window of particle indices). No chunk shares memory with another.
   using P = ContactPack;
+  alignas(64) double pack[static_cast<std::size_t>(P::field_count) * kBatch];
+  std::int32_t list[kBatch];
   const std::size_t chunks = chunk_lo_.size();
-  const std::size_t stride = pairs;
 #pragma omp for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
     const std::size_t begin = chunk_begin_[c], end = chunk_begin_[c + 1];
     const std::size_t lo = static_cast<std::size_t>(chunk_lo_[c]);
     double* acc = accumulators_.data() + 6 * chunk_offset_[c];
     std::fill(acc, acc + 6 * (chunk_offset_[c + 1] - chunk_offset_[c]), 0.0);
-    std::int32_t* list = contact_buffer_.data() + begin;
-    double* pack = pack_.data() + begin;
-    const auto field = [&](int f) { return pack + static_cast<std::size_t>(f) * stride; };
-    double* fields[P::input_count];
-    for (int f = 0; f < P::input_count; ++f) fields[f] = field(f);
-    std::size_t count = 0;
-    for (std::size_t k = begin; k < end; ++k) {
-      const ContactModel::PairConstants& pc = pair_constants_[k];
-      const std::size_t i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
-      const Vec3 d = p.position[i] - p.position[j];
-      if (norm2(d) >= pc.radius_sum * pc.radius_sum) continue;
-      const Vec3 dv = p.velocity[i] - p.velocity[j];
-      const Vec3& wi = p.angular_velocity[i];
-      const Vec3& wj = p.angular_velocity[j];
-      double* const* F = fields;
-      F[P::dx][count] = d.x;
-      F[P::dy][count] = d.y;
-      F[P::dz][count] = d.z;
-      F[P::vx][count] = dv.x;
-      F[P::vy][count] = dv.y;
-      F[P::vz][count] = dv.z;
-      F[P::wix][count] = wi.x;
-      F[P::wiy][count] = wi.y;
-      F[P::wiz][count] = wi.z;
-      F[P::wjx][count] = wj.x;
-      F[P::wjy][count] = wj.y;
-      F[P::wjz][count] = wj.z;
-      F[P::radius_sum][count] = pc.radius_sum;
-      F[P::reff][count] = pc.reff;
-      F[P::eeff][count] = pc.eeff;
-      F[P::meff][count] = pc.meff;
-      F[P::radius_sq_diff][count] = pc.radius_sq_diff;
-      F[P::inv_min_radius][count] = pc.inv_min_radius;
-      list[count++] = static_cast<std::int32_t>(k);
-    }
-    if (count > 0) max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, stride, count, coefficients_));
-    const double* FX = field(P::fx);
-    const double* FY = field(P::fy);
-    const double* FZ = field(P::fz);
-    const double* TI[3] = {field(P::tix), field(P::tiy), field(P::tiz)};
-    const double* TJ[3] = {field(P::tjx), field(P::tjy), field(P::tjz)};
-    for (std::size_t m = 0; m < count; ++m) {
-      const std::size_t k = static_cast<std::size_t>(list[m]);
-      double* ai = acc + 6 * (static_cast<std::size_t>(first[k]) - lo);
-      double* aj = acc + 6 * (static_cast<std::size_t>(second[k]) - lo);
-      ai[0] += FX[m];
-      ai[1] += FY[m];
-      ai[2] += FZ[m];
-      aj[0] -= FX[m];
-      aj[1] -= FY[m];
-      aj[2] -= FZ[m];
-      for (int d = 0; d < 3; ++d) {
-        ai[3 + d] += TI[d][m];
-        aj[3 + d] += TJ[d][m];
+    const auto field = [&](int f) { return pack + static_cast<std::size_t>(f) * kBatch; };
+    const auto flush = [&](std::size_t count) {
+      max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, count, coefficients_));
+      const double* FX = field(P::fx);
+      const double* FY = field(P::fy);
+      const double* FZ = field(P::fz);
+      const double* TIX = field(P::tix);
+      const double* TIY = field(P::tiy);
+      const double* TIZ = field(P::tiz);
+      const double* TJX = field(P::tjx);
+      const double* TJY = field(P::tjy);
+      const double* TJZ = field(P::tjz);
+      for (std::size_t m = 0; m < count; ++m) {
+        const std::size_t k = static_cast<std::size_t>(list[m]);
+        double* ai = acc + 6 * (static_cast<std::size_t>(first[k]) - lo);
+        double* aj = acc + 6 * (static_cast<std::size_t>(second[k]) - lo);
+        ai[0] += FX[m];
+        ai[1] += FY[m];
+        ai[2] += FZ[m];
+        aj[0] -= FX[m];
+        aj[1] -= FY[m];
+        aj[2] -= FZ[m];
+        ai[3] += TIX[m];
+        ai[4] += TIY[m];
+        ai[5] += TIZ[m];
+        aj[3] += TJX[m];
+        aj[4] += TJY[m];
+        aj[5] += TJZ[m];
       }
+      contacts += count;
+    };
+    for (std::size_t k = begin; k < end;) {
+      const std::size_t count =
+          pack_touching_pairs(first.data(), second.data(), pair_constants_.data(), p.position.data(),
+                              p.velocity.data(), p.angular_velocity.data(), k, end, pack, list);
+      if (count > 0) flush(count);
     }
-    contacts += count;
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and the walls.
 #pragma omp for schedule(static)
@@ -245,7 +283,8 @@ void System::force_loops(ForceStatistics& stats) {
       force += Vec3{a[0], a[1], a[2]};
       torque += Vec3{a[3], a[4], a[5]};
     }
-    for (const PlaneWall& w : walls_) {
+    for (std::int32_t e = wall_offset_[i]; e < wall_offset_[i + 1]; ++e) {
+      const PlaneWall& w = walls_[static_cast<std::size_t>(wall_candidates_[static_cast<std::size_t>(e)])];
       PairForce f;
       if (model.sphere_plane(p.position[i], p.radius[i], p.velocity[i], p.angular_velocity[i],
                              p.inverse_mass[i], p.compliance[i], wall_compliance_, w.point, w.normal, f)) {

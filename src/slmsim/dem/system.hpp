@@ -81,10 +81,6 @@ class System {
  private:
   void prepare_neighbours(const std::vector<Vec3>* reference = nullptr);
   void force_loops(ForceStatistics& stats);
-  struct PairSlot {
-    Vec3 force, torque_i, torque_j;  // 9 contiguous doubles (the batch kernel writes them as such)
-  };
-  static_assert(sizeof(Vec3) == 3 * sizeof(double));
   Particles particles_;
   ContactModel contact_;
   std::vector<PlaneWall> walls_;
@@ -99,10 +95,9 @@ class System {
   std::vector<std::int32_t> chunk_lo_, particle_chunks_;
   std::vector<double> accumulators_;
   std::vector<ContactModel::PairConstants> pair_constants_;
-  std::vector<std::int32_t> contact_buffer_;
-  std::vector<double> pack_;
-  std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector  // packed
-                                                          // contact data for the vectorised kernel
+  std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector
+  // Per free particle, the walls it may touch before the next rebuild (CSR, wall order).
+  std::vector<std::int32_t> wall_offset_, wall_candidates_;
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;
