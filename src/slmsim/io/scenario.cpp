@@ -267,7 +267,129 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
   }
 }
 
+Scenario read(const toml::table& table, const std::string& file);
+
+std::string where(const std::string& file, const toml::node* n) {
+  if (n && n->source().begin.line > 0)
+    return fmt::format("{}:{}:{}", file, n->source().begin.line, n->source().begin.column);
+  return file;
+}
+
+/// The value of a node as a TOML literal ("1e-06", "\"rays\"", "[1.0, 2.0]").
+std::string toml_literal(const toml::node& n) {
+  toml::table t;
+  t.insert("v", n);
+  std::ostringstream ss;
+  ss << toml::toml_formatter(t, toml::format_flags::none);
+  std::string s = ss.str();
+  const auto eq = s.find('=');
+  s = eq == std::string::npos ? s : s.substr(eq + 1);
+  while (!s.empty() && (s.front() == ' ')) s.erase(s.begin());
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+// Largest number of runs of one sweep.
+constexpr std::size_t kMaxSweepRuns = 1000;
+
+/// [sweep] key = "a.b", values = [...], columns = ["result.x", ...] (optional).
+void read_sweep(const toml::node& node, const std::string& file, Scenario& sc) {
+  const toml::table* st = node.as_table();
+  if (!st)
+    throw Error(
+        fmt::format("{}: key 'sweep': expected a table ([sweep] with key and values)", where(file, &node)));
+  SweepSettings& sw = sc.sweep;
+  for (const auto& [k, v] : *st) {
+    const std::string name(k.str());
+    if (name != "key" && name != "values" && name != "columns")
+      throw Error(fmt::format("{}: unknown key 'sweep.{}'; accepted here: key, values, columns",
+                              where(file, &v), name));
+  }
+  const toml::node* kn = st->get("key");
+  const auto fail_key = [&](const std::string& message) {
+    throw Error(fmt::format("{}: key 'sweep.key': {}", where(file, kn ? kn : &node), message));
+  };
+  if (kn) {
+    const auto k = kn->value_exact<std::string>();
+    if (!k) fail_key("expected a string (a dotted scenario key such as \"beam.power\")");
+    sw.key = *k;
+  }
+  if (sw.key.empty())
+    fail_key("a sweep needs key = \"table.key\", a key of this scenario (e.g. \"beam.power\")");
+  if (sw.key == "kind" || sw.key == "sweep" || sw.key.rfind("sweep.", 0) == 0)
+    fail_key(fmt::format("'{}' cannot be swept", sw.key));
+  const toml::node* vn = st->get("values");
+  const toml::array* values = vn ? vn->as_array() : nullptr;
+  if (!values)
+    throw Error(
+        fmt::format("{}: key 'sweep.values': {}", where(file, vn ? vn : &node),
+                    vn ? "expected an array of values" : "a sweep needs values = [...] (one run per value)"));
+  if (values->empty())
+    throw Error(fmt::format("{}: key 'sweep.values': the list is empty; accepted: 1 to {} values",
+                            where(file, vn), kMaxSweepRuns));
+  if (values->size() > kMaxSweepRuns)
+    throw Error(fmt::format("{}: key 'sweep.values': {} values; accepted: 1 to {}", where(file, vn),
+                            values->size(), kMaxSweepRuns));
+  if (const toml::node* cn = st->get("columns")) {
+    const toml::array* cols = cn->as_array();
+    if (!cols)
+      throw Error(fmt::format("{}: key 'sweep.columns': expected an array of summary keys", where(file, cn)));
+    for (const auto& c : *cols) {
+      const auto v = c.value_exact<std::string>();
+      if (!v || v->empty())
+        throw Error(
+            fmt::format("{}: key 'sweep.columns': expected summary keys as strings (e.g. "
+                        "\"result.max_temperature\")",
+                        where(file, &c)));
+      sw.columns.push_back(*v);
+    }
+  }
+  // One scenario per value: the base's resolved TOML with the key overridden, validated now.
+  for (std::size_t i = 0; i < values->size(); ++i) {
+    const toml::node& v = *values->get(i);
+    const std::string literal = toml_literal(v);
+    sw.values.push_back(literal);
+    toml::table t = parse_toml_text(sc.resolved_toml, file);
+    try {
+      apply_override(t, sw.key + "=" + literal);
+    } catch (const Error& e) {
+      fail_key(fmt::format("'{}' is not a key of this scenario ({})", sw.key, e.what()));
+    }
+    try {
+      sw.runs.push_back(read(t, file).resolved_toml);
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      bool unknown = false;  // the key itself or one of its tables is unknown
+      for (std::size_t dot = 0; dot != std::string::npos;) {
+        dot = sw.key.find('.', dot + 1);
+        const std::string prefix = sw.key.substr(0, dot);
+        if (msg.find("unknown key '" + prefix + "'") != std::string::npos) unknown = true;
+      }
+      if (unknown) fail_key(fmt::format("'{}' is not a key of this {} scenario ({})", sw.key, sc.kind, msg));
+      throw Error(fmt::format("{}: key 'sweep.values': value {} ({} = {}) is refused: {}", where(file, &v), i,
+                              sw.key, literal, msg));
+    }
+  }
+  // The sweep folder's scenario.resolved.toml runs the whole sweep again.
+  toml::table resolved_sweep;
+  resolved_sweep.insert("key", sw.key);
+  resolved_sweep.insert("values", *values);
+  if (!sw.columns.empty()) resolved_sweep.insert("columns", *st->get("columns"));
+  toml::table top;
+  top.insert("sweep", resolved_sweep);
+  std::ostringstream ss;
+  ss << toml::toml_formatter(top) << "\n";
+  sc.resolved_toml += ss.str();
+}
+
 Scenario read(const toml::table& table, const std::string& file) {
+  if (const toml::node* sweep = table.get("sweep")) {
+    toml::table base = table;
+    base.erase("sweep");
+    Scenario sc = read(base, file);
+    read_sweep(*sweep, file, sc);
+    return sc;
+  }
   Scenario sc;
   sc.file = file;
   toml::table resolved;

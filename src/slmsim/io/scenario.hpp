@@ -64,6 +64,16 @@ struct PowderBedSettings {
   double initial_temperature = 300.0;
 };
 
+/// [sweep]: run the scenario once per value of one key (docs/scenarios.md). Each run's resolved
+/// TOML is validated at load time, so a bad value fails before anything runs.
+struct SweepSettings {
+  std::string key;                   // dotted scenario key, e.g. "beam.power"
+  std::vector<std::string> values;   // the values as TOML literals
+  std::vector<std::string> runs;     // resolved TOML text of each run
+  std::vector<std::string> columns;  // summary keys collected (empty: the defaults of the runner)
+  bool active() const { return !key.empty(); }
+};
+
 struct Scenario {
   std::string file;  // where it came from ("<built-in default>" for the default)
   std::string kind;  // powder_bed
@@ -75,6 +85,7 @@ struct Scenario {
   AbsorptivitySettings absorptivity;  // kind = "absorptivity"
   LaserDemSettings laser_dem;         // kind = "laser_dem"
   OtmThermalSettings otm_thermal;     // kind = "otm_thermal"
+  SweepSettings sweep;                // the base scenario above runs once per sweep value
   std::string resolved_toml;
 };
 

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <numbers>
 #include <optional>
 
@@ -36,6 +37,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   const auto clock = [] { return std::chrono::steady_clock::now(); };
   const auto since = [&](auto t0) { return std::chrono::duration<double>(clock() - t0).count(); };
   const auto wall_start = clock();
+  const std::clock_t cpu_start = std::clock();
 
   // 1. Discretisation and shape functions.
   otm::Discretisation d = otm::generate(o.body, o.generator);
@@ -77,6 +79,9 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       {"time", "emitted", "absorbed", "stored_change", "dirichlet", "imbalance", "max_temperature",
        "mean_temperature", "min_temperature", "newton_iterations", "cg_iterations"});
   double max_temperature_ever = 0.0;
+  // Consolidation (thesis §4.3): the last time a material point was at or above the solidus.
+  const double solidus = o.material.melting_temperature - 0.5 * o.material.melting_interval;
+  double last_above_solidus = -1.0;
   int newton_total = 0, cg_total = 0, newton_max = 0;
   const auto stats = [&] {
     double tmax = -1e300, tmin = 1e300, tm = 0.0;
@@ -124,6 +129,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     w.put(uncorrected_power_max);
     w.put(correction_max);
     w.put(max_temperature_ever);
+    w.put(last_above_solidus);
     w.put(newton_total);
     w.put(cg_total);
     w.put(newton_max);
@@ -150,6 +156,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     uncorrected_power_max = r.get<double>();
     correction_max = r.get<double>();
     max_temperature_ever = r.get<double>();
+    last_above_solidus = r.get<double>();
     newton_total = r.get<int>();
     cg_total = r.get<int>();
     newton_max = r.get<int>();
@@ -227,8 +234,12 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     cg_total += rep.linear_iterations;
     newton_row += rep.newton_iterations;
     cg_row += rep.linear_iterations;
-    max_temperature_ever = std::max(max_temperature_ever, stats()[0]);
     const double t1 = static_cast<double>(s + 1) * o.dt;
+    {
+      const double tmax_now = stats()[0];
+      max_temperature_ever = std::max(max_temperature_ever, tmax_now);
+      if (tmax_now >= solidus) last_above_solidus = t1;
+    }
     if ((s + 1) % steps_per_row == 0) {
       row(t1, newton_row, cg_row);
       newton_row = cg_row = 0;
@@ -291,6 +302,17 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("result.end_temperature_max", st[0]);
   s.set("result.end_temperature_relative_error", (st[1] - analytical) / analytical);
   s.set("result.max_temperature", max_temperature_ever);
+  // Consolidation time: until the last material point is below the solidus (Θ_m − ΔΘ/2) for good;
+  // 0 if nothing melted; −1 if a point is still at or above it at the end.
+  const bool consolidated = st[0] < solidus;
+  s.set("result.melted", last_above_solidus >= 0.0);
+  s.set("result.consolidated", consolidated);
+  s.set("result.consolidation_time", !consolidated ? -1.0 : std::max(last_above_solidus, 0.0));
+  if (tracer) {
+    s.set("result.rays_per_second", static_cast<double>(o.rays.rays_per_set) / o.rays.set_interval);
+    s.set("result.set_interval_over_dt", o.rays.set_interval / o.dt);
+    s.set("result.rays_emitted", static_cast<std::int64_t>(tracer->ledger().rays_emitted));
+  }
   s.set("result.steps", static_cast<std::int64_t>(steps));
   s.set("result.newton_iterations", newton_total);
   s.set("result.max_newton_iterations", newton_max);
@@ -299,6 +321,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("timing.thermal_seconds", seconds_thermal);
   s.set("timing.per_step_thermal", seconds_thermal / static_cast<double>(std::max(steps, 1LL)));
   s.set("timing.total_seconds", since(wall_start));
+  s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
   s.set("output.frames", frames.frames());
   if (sc.output.vtu) s.set("output.pvd", "points.pvd");
   s.set("output.series", "series.csv");

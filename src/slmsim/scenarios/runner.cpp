@@ -7,6 +7,9 @@
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -33,11 +36,191 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
     std::error_code ec;
     std::filesystem::remove(options.out_dir / "summary.json", ec);
   }
+  if (scenario.sweep.active()) return run_sweep(scenario, options);
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
   if (scenario.kind == "absorptivity") return run_absorptivity(scenario, options);
   if (scenario.kind == "laser_dem") return run_laser_dem(scenario, options);
   if (scenario.kind == "otm_thermal") return run_otm_thermal(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
+}
+
+namespace {
+
+// Minimal JSON reader for summary.json (objects, numbers, strings, booleans, arrays skipped).
+class JsonFlattener {
+ public:
+  explicit JsonFlattener(const std::string& text) : s_(text) {}
+  std::vector<std::pair<std::string, double>> run() {
+    skip();
+    if (peek() == '{') object("");
+    return out_;
+  }
+
+ private:
+  char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
+  void skip() {
+    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
+  }
+  std::string string() {
+    std::string r;
+    ++i_;  // opening quote
+    while (i_ < s_.size() && s_[i_] != '"') {
+      if (s_[i_] == '\\' && i_ + 1 < s_.size()) ++i_;
+      r += s_[i_++];
+    }
+    ++i_;
+    return r;
+  }
+  void value(const std::string& path, int depth) {
+    skip();
+    const char c = peek();
+    if (c == '{') {
+      object(path, depth + 1);
+    } else if (c == '[') {
+      int level = 0;
+      do {
+        if (peek() == '"') {
+          string();
+          continue;
+        }
+        if (peek() == '[') ++level;
+        if (peek() == ']') --level;
+        ++i_;
+      } while (level > 0 && i_ < s_.size());
+    } else if (c == '"') {
+      string();
+    } else {
+      const std::size_t start = i_;
+      while (i_ < s_.size() && s_[i_] != ',' && s_[i_] != '}' && s_[i_] != ']' &&
+             !std::isspace(static_cast<unsigned char>(s_[i_])))
+        ++i_;
+      const std::string tok = s_.substr(start, i_ - start);
+      char* end = nullptr;
+      const double v = std::strtod(tok.c_str(), &end);
+      if (!tok.empty() && end == tok.c_str() + tok.size()) out_.emplace_back(path, v);
+    }
+  }
+  void object(const std::string& prefix, int depth = 0) {
+    if (depth > 32) throw Error("summary.json: nested too deeply");
+    ++i_;  // {
+    while (true) {
+      skip();
+      if (peek() == '}' || i_ >= s_.size()) {
+        ++i_;
+        return;
+      }
+      if (peek() == ',') {
+        ++i_;
+        continue;
+      }
+      if (peek() != '"') throw Error("summary.json: malformed");
+      const std::string key = string();
+      skip();
+      if (peek() == ':') ++i_;
+      value(prefix.empty() ? key : prefix + "." + key, depth);
+    }
+  }
+  const std::string& s_;
+  std::size_t i_ = 0;
+  std::vector<std::pair<std::string, double>> out_;
+};
+
+std::string read_text(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string csv_cell(const std::string& text) {
+  if (text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string r(1, '"');
+  for (char c : text) {
+    r += c;
+    if (c == '"') r += c;
+  }
+  r += '"';
+  return r;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> summary_numbers(const std::string& json) {
+  return JsonFlattener(json).run();
+}
+
+io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
+  const auto& sw = scenario.sweep;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::vector<std::pair<std::string, double>>> results;
+  for (std::size_t i = 0; i < sw.runs.size(); ++i) {
+    RunOptions o = options;
+    o.out_dir = options.out_dir / fmt::format("run_{:03d}", i);
+    const auto summary_file = o.out_dir / "summary.json";
+    io::Scenario sub = io::load_scenario_text(sw.runs[i], scenario.file);
+    spdlog::info("sweep {}/{}: {} = {} -> {}", i + 1, sw.runs.size(), sw.key, sw.values[i],
+                 o.out_dir.string());
+    if (options.resume && std::filesystem::exists(summary_file)) {
+      spdlog::info("sweep: run {} finished earlier; its summary is reused", i);
+    } else {
+      o.resume = options.resume && !io::list_checkpoints(o.out_dir).empty();
+      run(sub, o);
+    }
+    results.push_back(summary_numbers(read_text(summary_file)));
+  }
+  // Columns: as listed, else every number under result.* plus energy.absorbed and the wall time.
+  std::vector<std::string> columns = sw.columns;
+  if (columns.empty()) {
+    for (const auto& r : results)
+      for (const auto& [k, v] : r) {
+        const bool wanted = k.rfind("result.", 0) == 0 || k == "energy.absorbed" ||
+                            k == "energy.balance_error_relative" || k == "timing.total_seconds";
+        if (wanted && std::find(columns.begin(), columns.end(), k) == columns.end()) columns.push_back(k);
+      }
+  }
+  std::string csv = "run,";
+  csv += csv_cell(sw.key);
+  for (const auto& c : columns) {
+    csv += ',';
+    csv += csv_cell(c);
+  }
+  csv += "\n";
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    std::string v = sw.values[i];
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
+      v = v.substr(1, v.size() - 2);
+    {
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (!v.empty() && end == v.c_str() + v.size()) v = fmt::format("{:.12g}", x);  // 0.3, not 0.2999…
+    }
+    csv += fmt::format("{},{}", i, csv_cell(v));
+    for (const auto& c : columns) {
+      csv += ",";
+      const auto it =
+          std::find_if(results[i].begin(), results[i].end(), [&](const auto& kv) { return kv.first == c; });
+      if (it != results[i].end())
+        csv += fmt::format("{:.10g}", it->second);
+      else if (i == 0)
+        spdlog::warn("sweep: run {} has no summary value '{}'", i, c);
+    }
+    csv += "\n";
+  }
+  io::write_file_atomic(options.out_dir / "sweep.csv", csv);
+  io::Summary s;
+  describe_run(s, scenario, options);
+  s.set("sweep.key", sw.key);
+  s.set("sweep.runs", sw.runs.size());
+  s.set("sweep.columns", static_cast<std::int64_t>(columns.size()));
+  s.set("output.csv", "sweep.csv");
+  if (scenario.output.plot &&
+      run_plot_tool("plot_sweep.py", options.out_dir / "sweep.csv", options.out_dir / "sweep.png",
+                    "sweep of " + sw.key + (scenario.title.empty() ? "" : ": " + scenario.title)))
+    s.set("output.plot", "sweep.png");
+  s.set("timing.total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  s.write(options.out_dir / "summary.json");
+  spdlog::info("sweep of {}: {} runs, {}/sweep.csv", sw.key, sw.runs.size(), options.out_dir.string());
+  return s;
 }
 
 std::string load_newest_checkpoint(const std::filesystem::path& dir) {

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/summary.hpp"
@@ -27,6 +29,14 @@ struct Interrupted {
 
 /// Runs the scenario, writes all outputs into options.out_dir, returns the summary.
 io::Summary run(const io::Scenario& scenario, const RunOptions& options);
+
+/// A scenario with a [sweep]: one run per value in OUT/run_NNN (each a complete run folder), then
+/// OUT/sweep.csv (value and the collected summary numbers per run), OUT/sweep.png
+/// (tools/plot_sweep.py) and OUT/summary.json. On resume, finished runs are read back, an
+/// interrupted one resumes from its checkpoint.
+io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options);
+/// Flattens a summary.json text into dotted keys and their numeric values (non-numbers skipped).
+std::vector<std::pair<std::string, double>> summary_numbers(const std::string& json);
 
 // Per-kind runners.
 io::Summary run_powder_bed(const io::Scenario& scenario, const RunOptions& options);

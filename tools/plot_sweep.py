@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Plot a slmsim parameter sweep (sweep.csv) into a PNG.
+
+usage: plot_sweep.py SWEEP.csv OUT.png [--title TITLE] [--columns a,b,c] [--x COLUMN]
+
+sweep.csv has the columns run, <swept key>, <summary keys...> (one row per run). Every summary
+column that varies across the runs gets its own panel over the swept value (or over --x); the x
+axis is logarithmic when the values are positive and span more than a factor of 30, and the run
+index (with the values as tick labels) when the swept values are not numbers.
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def number(text):
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("csv")
+    ap.add_argument("png")
+    ap.add_argument("--title", default="")
+    ap.add_argument("--columns", default="", help="comma-separated subset of columns to plot")
+    ap.add_argument("--x", default="", help="column for the x axis (default: the swept key)")
+    a = ap.parse_args()
+    with open(a.csv, newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        print(f"{a.csv}: no data rows", file=sys.stderr)
+        return 2
+    header, data = rows[0], rows[1:]
+    cols = {h: [r[i] if i < len(r) else "" for r in data] for i, h in enumerate(header)}
+    xname = a.x or header[1]
+    xs = [number(v) for v in cols[xname]]
+    labels = None
+    if any(v is None for v in xs):
+        labels, xs = cols[xname], list(range(len(data)))
+    names = []
+    for h in header[2:]:
+        if h == xname or (a.columns and h not in a.columns.split(",")):
+            continue
+        ys = [number(v) for v in cols[h]]
+        if all(v is None for v in ys):
+            continue
+        finite = [v for v in ys if v is not None]
+        if not a.columns and len(data) > 1 and max(finite) == min(finite):
+            continue  # constant across the runs: nothing to see
+        names.append((h, ys))
+    if not names:
+        names = [(header[2], [number(v) for v in cols[header[2]]])] if len(header) > 2 else []
+    n = max(len(names), 1)
+    ncols = 2 if n > 3 else 1
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(6.5 * ncols, 2.4 * nrows), sharex=True, squeeze=False)
+    logx = labels is None and all(v > 0 for v in xs) and max(xs) / min(xs) > 30
+    for k, (name, ys) in enumerate(names):
+        ax = axes[k // ncols][k % ncols]
+        pts = [(x, y) for x, y in zip(xs, ys) if y is not None]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", lw=1.2, ms=4)
+        pos = [p[1] for p in pts if p[1] > 0]
+        if pos and len(pos) == len(pts) and max(pos) / min(pos) > 1e3:
+            ax.set_yscale("log")
+        if logx:
+            ax.set_xscale("log")
+        ax.set_ylabel(name.replace("_", " "), fontsize=8)
+        ax.grid(alpha=0.3)
+    for k in range(len(names), nrows * ncols):
+        axes[k // ncols][k % ncols].axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel(xname)
+        if labels is not None:
+            ax.set_xticks(xs)
+            ax.set_xticklabels(labels, rotation=30, fontsize=7)
+    fig.suptitle(a.title or os.path.basename(a.csv), fontsize=10)
+    fig.tight_layout()
+    tmp = a.png + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, a.png)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
