@@ -10,10 +10,10 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <limits>
 #include <vector>
 
@@ -27,8 +27,12 @@ using namespace slmsim::laser;
 
 namespace {
 
+// CPU time of the calling thread: on a shared machine it leaves out the time the thread waits
+// for a core (wall time there measures the other jobs as much as this one).
 double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 template <class F>
@@ -51,7 +55,7 @@ int main(int argc, char** argv) {
   if (counts.empty()) counts = {1000, 100000, 1000000};
   omp_set_num_threads(1);
   constexpr std::size_t nrays = 1 << 16;
-  constexpr int reps = 5;
+  constexpr int reps = 7;
   RTCDevice device = rtcNewDevice("threads=1");
   if (!device) {
     std::fprintf(stderr, "embree: cannot create a device\n");
@@ -164,7 +168,9 @@ int main(int argc, char** argv) {
     rtcReleaseScene(scene);
   }
   rtcReleaseDevice(device);
-  std::printf("ratio = slmsim / Embree (> 1: slmsim faster); one thread; median of %d runs of %zu rays\n",
-              reps, nrays);
+  std::printf(
+      "ratio = slmsim / Embree (> 1: slmsim faster); one thread; thread CPU time, median of %d runs of %zu "
+      "rays\n",
+      reps, nrays);
   return 0;
 }

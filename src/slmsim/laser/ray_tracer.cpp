@@ -32,12 +32,11 @@ bool box_holds(const Box& outer, const Box& inner) {
 }  // namespace
 
 // Neumaier's compensated summation step.
+// Both branches are computed and one is selected (no data-dependent branch in the hot loops).
 void RayTracer::CompensatedSum::add(double x) {
   const double t = sum + x;
-  if (std::fabs(sum) >= std::fabs(x))
-    comp += (sum - t) + x;
-  else
-    comp += (x - t) + sum;
+  const double a = (sum - t) + x, b = (x - t) + sum;
+  comp += std::fabs(sum) >= std::fabs(x) ? a : b;
   sum = t;
 }
 
@@ -60,6 +59,7 @@ RayTracer::RayTracer(RayTracerSettings s) : settings_(std::move(s)) {
 }
 
 void RayTracer::set_absorbers(const AbsorberView& absorbers) {
+  materialize();  // a pending set was emitted into the old domain
   grid_.build(absorbers, settings_.cell_size);
   if (!domain_given_) {
     double rmax = 0.0;
@@ -90,6 +90,7 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
   const double one_minus_e2 = -std::expm1(-2.0);
   const bool record = record_set_ >= 0 && static_cast<std::uint64_t>(record_set_) == set_index;
   if (record) paths_.clear();
+  materialize();  // a set emitted before and not yet traced becomes rays (the scratch is reused)
 
   // Coherent order: a 2D bin (about one grid cell) of the start point, rows in serpentine
   // order. Neighbouring rays then walk the same cells (cache and branch friendly); the order
@@ -104,61 +105,62 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
   const double inv_h = 1.0 / h;
   const int nb1i = static_cast<int>(nb1);  // nb1² ≤ 4n + 16 < 2^34, so nb1 < 2^17
 
-  // 1. Start points in the beam plane (u, v), weights and bin keys; ray i from its own random
-  //    stream (parallel; each value depends only on (seed, set, i)).
+  // 1. Start points in the beam plane (u, v), bin keys and the Gaussian weights
+  //    w_i = e^{−2ρ²/R²} (eq. 9 shape) with their block sums; ray i from its own random stream
+  //    (parallel over fixed blocks of sum_block rays; each value depends only on (seed, set, i)).
   emit_u_.resize(n);
   emit_v_.resize(n);
   emit_w_.resize(n);
   emit_key_.resize(n);
-  const long nl = static_cast<long>(n);
   const std::uint64_t seed = settings_.seed;
   const bool par = n > 4096;
-#pragma omp parallel for schedule(static) if (par)
-  for (long il = 0; il < nl; ++il) {
-    const std::size_t i = static_cast<std::size_t>(il);
-    RandomStream rs(seed, RngPurpose::ray_position, (set_index << 32) + i);
-    double u, v;
-    if (sampled) {
-      // Inverse CDF of the truncated Gaussian e^{-2ρ²/R²}, ρ ≤ R.
-      const double rho = std::sqrt(-0.5 * R2 * std::log1p(-rs.uniform() * one_minus_e2));
-      const double phi = 2.0 * constants::pi * rs.uniform();
-      u = rho * std::cos(phi);
-      v = rho * std::sin(phi);
-    } else {
-      do {  // uniform in the disc by rejection from the square (π/4 acceptance)
-        u = R * (2.0 * rs.uniform() - 1.0);
-        v = R * (2.0 * rs.uniform() - 1.0);
-      } while (u * u + v * v > R2);
-    }
-    emit_u_[i] = u;
-    emit_v_[i] = v;
-    // (signed conversions: double → unsigned 64-bit is a slow branchy sequence without AVX-512)
-    const int bx = std::min(nb1i - 1, static_cast<int>(std::max(0.0, (u + R) * inv_h)));
-    const int by = std::min(nb1i - 1, static_cast<int>(std::max(0.0, (v + R) * inv_h)));
-    emit_key_[i] = static_cast<std::uint32_t>(by * nb1i + ((by & 1) ? nb1i - 1 - bx : bx));
-  }
-  // 2. Energies: E_i = E_k w_i / Σw for i < n − 1; the last ray takes the remainder
-  //    E_k − Σ_{i<n−1} E_i (compensated), so the exact sum of the set is E_k to one rounding.
-  //    Σw and Σ E_i are blocked sums (fixed blocks of sum_block, combined in order): the same
-  //    numbers for any thread count.
   const std::size_t nsb = (n + sum_block - 1) / sum_block;
   emit_partial_.assign(nsb, CompensatedSum{});
   const long nsbl = static_cast<long>(nsb);
-  if (weighted) {  // w_i = e^{−2ρ²/R²} (eq. 9 shape) and the block sums of w
-    const double* __restrict U = emit_u_.data();
-    const double* __restrict V = emit_v_.data();
+  {
+    double* __restrict U = emit_u_.data();
+    double* __restrict V = emit_v_.data();
     double* __restrict W = emit_w_.data();
+    std::uint32_t* __restrict K = emit_key_.data();
     const double k2 = -2.0 / R2;
 #pragma omp parallel for schedule(static) if (par)
     for (long bl = 0; bl < nsbl; ++bl) {
       const std::size_t b = static_cast<std::size_t>(bl);
       const std::size_t i0 = b * sum_block, i1 = std::min(n, i0 + sum_block);
-      for (std::size_t i = i0; i < i1; ++i) W[i] = std::exp(k2 * (U[i] * U[i] + V[i] * V[i]));
-      double part = 0.0;
-      for (std::size_t i = i0; i < i1; ++i) part += W[i];
-      emit_partial_[b].sum = part;
+      for (std::size_t i = i0; i < i1; ++i) {
+        RandomStream rs(seed, RngPurpose::ray_position, (set_index << 32) + i);
+        double u, v;
+        if (sampled) {
+          // Inverse CDF of the truncated Gaussian e^{-2ρ²/R²}, ρ ≤ R.
+          const double rho = std::sqrt(-0.5 * R2 * std::log1p(-rs.uniform() * one_minus_e2));
+          const double phi = 2.0 * constants::pi * rs.uniform();
+          u = rho * std::cos(phi);
+          v = rho * std::sin(phi);
+        } else {
+          do {  // uniform in the disc by rejection from the square (π/4 acceptance)
+            u = R * (2.0 * rs.uniform() - 1.0);
+            v = R * (2.0 * rs.uniform() - 1.0);
+          } while (u * u + v * v > R2);
+        }
+        U[i] = u;
+        V[i] = v;
+        // (signed conversions: double → unsigned 64-bit is a slow branchy sequence without AVX-512)
+        const int bx = std::min(nb1i - 1, static_cast<int>(std::max(0.0, (u + R) * inv_h)));
+        const int by = std::min(nb1i - 1, static_cast<int>(std::max(0.0, (v + R) * inv_h)));
+        K[i] = static_cast<std::uint32_t>(by * nb1i + ((by & 1) ? nb1i - 1 - bx : bx));
+      }
+      if (weighted) {
+        for (std::size_t i = i0; i < i1; ++i) W[i] = std::exp(k2 * (U[i] * U[i] + V[i] * V[i]));
+        double part = 0.0;
+        for (std::size_t i = i0; i < i1; ++i) part += W[i];
+        emit_partial_[b].sum = part;
+      }
     }
   }
+  // 2. Energies: E_i = E_k w_i / Σw for i < n − 1; the last ray takes the remainder
+  //    E_k − Σ_{i<n−1} E_i (compensated), so the exact sum of the set is E_k to one rounding.
+  //    Σw and Σ E_i are blocked sums (fixed blocks of sum_block, combined in order): the same
+  //    numbers for any thread count.
   double wsum = 0.0;
   if (weighted) {
     for (std::size_t b = 0; b < nsb; ++b) wsum += emit_partial_[b].sum;
@@ -184,50 +186,79 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
   emit_bin_.assign(nb1 * nb1 + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++emit_bin_[emit_key_[i] + 1];
   for (std::size_t b = 0; b + 1 < emit_bin_.size(); ++b) emit_bin_[b + 1] += emit_bin_[b];
-  const std::size_t first = rays_.size();
-  rays_.resize(first + n);
-  emit_slot_.resize(n);  // emit_slot_[slot] = index of the ray stored at that slot
-  for (std::size_t i = 0; i < n; ++i) emit_slot_[emit_bin_[emit_key_[i]]++] = static_cast<std::uint32_t>(i);
-  // 4. Rays (written in slot order), moved back along the axis to where the beam enters the
-  //    domain. A ray that never enters keeps its start point; propagate() books it as escaped.
-  const Box domain = domain_;
-  const Vec3 focal = state.focal_point;
-  const double min_fraction = settings_.min_energy_fraction;
-  Ray* out = rays_.data() + first;
-#pragma omp parallel for schedule(static) if (par)
-  for (long jl = 0; jl < nl; ++jl) {
-    const std::size_t j = static_cast<std::size_t>(jl);
-    const std::size_t i = emit_slot_[j];
-    Ray& ray = out[j];
-    ray.position = focal + e1 * emit_u_[i] + e2 * emit_v_[i];
-    ray.direction = d;
-    ray.energy = emit_w_[i];
-    ray.min_energy = min_fraction * ray.energy;
-    ray.last_hit = -1;
-    ray.path = -1;
-    double s0, s1;
-    if (clip_to_box(domain, ray.position, d, s0, s1) && s1 >= 0.0) ray.position = ray.position + d * s0;
+  //    The start points and energies are scattered into stored order, so the trace loop reads
+  //    them as one sequential stream.
+  emit_sorted_.resize(n);
+  {
+    const std::uint32_t* __restrict K = emit_key_.data();
+    std::size_t* __restrict bin = emit_bin_.data();
+    StartPoint* __restrict out = emit_sorted_.data();
+    for (std::size_t i = 0; i < n; ++i) out[bin[K[i]]++] = {emit_u_[i], emit_v_[i], emit_w_[i]};
   }
+  // 4. The rays themselves are written by the trace loop (or materialize()): the set stays in
+  //    this compact form (u, v, E and the slot order), which saves writing and reading back a
+  //    full ray record per ray in instantaneous mode.
+  pending_.count = n;
+  pending_.focal = state.focal_point;
+  pending_.e1 = e1;
+  pending_.e2 = e2;
+  pending_.d = d;
+  pending_.inv_d = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
+  pending_.min_fraction = settings_.min_energy_fraction;
   // Emitted energy: the compensated Σ_{i<n−1} E_i plus the last ray, i.e. exactly the rays created.
   emitted_.add(partial);
   emitted_.add(emit_w_[n - 1]);
   in_flight_.add(partial);  // the new rays are in flight: exactly the energies just created
   in_flight_.add(emit_w_[n - 1]);
   if (record) {
-    for (std::size_t k = 0; k < n; ++k) {
-      out[k].path = static_cast<std::int64_t>(paths_.size());
-      paths_.push_back({out[k].position});
+    const std::size_t first = rays_.size();
+    materialize();
+    for (std::size_t k = first; k < rays_.size(); ++k) {
+      rays_[k].path = static_cast<std::int64_t>(paths_.size());
+      paths_.push_back({rays_[k].position});
     }
   }
   ledger_.rays_emitted += n;
   publish_ledger();
 }
 
+Ray RayTracer::pending_ray(std::size_t j) const {
+  const PendingSet& ps = pending_;
+  const StartPoint& sp = emit_sorted_[j];
+  Ray ray;
+  ray.position = ps.focal + ps.e1 * sp.u + ps.e2 * sp.v;
+  ray.direction = ps.d;
+  ray.energy = sp.energy;
+  ray.min_energy = ps.min_fraction * ray.energy;
+  ray.last_hit = -1;
+  ray.path = -1;
+  // Moved back along the axis to where the beam enters the domain. A ray that never enters
+  // keeps its start point; propagate() books it as escaped.
+  double s0, s1;
+  if (clip_to_box_inv(domain_, ray.position, ps.inv_d, s0, s1) && s1 >= 0.0)
+    ray.position = ray.position + ps.d * s0;
+  return ray;
+}
+
+void RayTracer::materialize() const {
+  const std::size_t n = pending_.count;
+  if (n == 0) return;
+  const std::size_t first = rays_.size();
+  rays_.resize(first + n);
+  Ray* out = rays_.data() + first;
+  const long nl = static_cast<long>(n);
+#pragma omp parallel for schedule(static) if (n > 4096)
+  for (long jl = 0; jl < nl; ++jl) out[jl] = pending_ray(static_cast<std::size_t>(jl));
+  pending_.count = 0;
+}
+
 template <class Reflectance>
 void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin,
                                std::span<double> energy_out) {
-  const std::size_t nr = rays_.size();
+  const std::size_t stored = rays_.size();  // rays_[0, stored), then the pending set
+  const std::size_t nr = stored + pending_.count;
   if (begin >= nr) return;
+  rays_.resize(nr);  // room for the live rays of the pending set (not initialised)
   const std::size_t count = nr - begin;
   const std::size_t nb = (count + block_size - 1) / block_size;
   if (blocks_.size() < nb) blocks_.resize(nb);
@@ -238,8 +269,19 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const SphereGrid& grid = grid_;
   Ray* rays = rays_.data();
   std::vector<std::vector<Vec3>>& paths = paths_;
+  const PendingSet ps = pending_;
+  const StartPoint* start_points = emit_sorted_.data();
+  // First hit only and no paths recorded: hits are queued per block and processed after the
+  // block's queries (same order, same numbers).
+  const bool split = first_only && paths_.empty();
+  struct DeferredHit {
+    Vec3 p, d;
+    double e, t;
+    std::int64_t slot;
+  };
 
-  // 1. Trace (parallel over fixed blocks of rays).
+  // 1. Trace (parallel over fixed blocks of rays). The tracer works with grid slots (the
+  //    grid's cell-ordered numbering) and converts to absorber indices at the block edges.
 #pragma omp parallel for schedule(dynamic, 1) if (nb > 1)
   for (std::size_t b = 0; b < nb; ++b) {
     Block& blk = blocks_[b];
@@ -248,16 +290,36 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
     blk.absorbed = blk.escaped = blk.cut_off = CompensatedSum{};
     blk.rays_escaped = blk.rays_cut_off = 0;
     std::size_t alive_count = 0;
+    DeferredHit deferred[block_size];
+    std::size_t ndeferred = 0;
     for (std::size_t r = r0; r < r1; ++r) {
-      Ray& ray = rays[r];
       bool alive = true;
       double remaining = distance;
       std::size_t nhits = 0;
-      Vec3 p = ray.position, d = ray.direction;
-      double e = ray.energy;
-      std::int64_t last = ray.last_hit;
-      const double e_min = ray.min_energy;
-      const std::int64_t path = ray.path;
+      Vec3 p, d, inv_d;
+      double e, e_min;
+      std::int64_t last, path;
+      if (r < stored) {
+        const Ray& ray = rays[r];
+        p = ray.position;
+        d = ray.direction;
+        inv_d = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
+        e = ray.energy;
+        e_min = ray.min_energy;
+        last = ray.last_hit >= 0 ? grid.slot_of(static_cast<std::size_t>(ray.last_hit)) : -1;
+        path = ray.path;
+      } else {  // a new ray of the pending set, built here (the beam's 1/d is shared)
+        const StartPoint& sp = start_points[r - stored];
+        p = ps.focal + ps.e1 * sp.u + ps.e2 * sp.v;
+        d = ps.d;
+        inv_d = ps.inv_d;
+        e = sp.energy;
+        e_min = ps.min_fraction * e;
+        last = -1;
+        path = -1;
+        double s0, s1;
+        if (clip_to_box_inv(domain, p, inv_d, s0, s1) && s1 >= 0.0) p = p + d * s0;
+      }
       if (!is_finite(p)) {
         blk.escaped.add(e);
         ++blk.rays_escaped;
@@ -265,7 +327,6 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
       }
       for (;;) {
         double te0 = 0.0, te1 = inf;
-        const Vec3 inv_d{1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
         double t_max = remaining;
         if (!fast_domain) {
           if (!clip_to_box_inv(domain, p, inv_d, te0, te1) || te1 < 0.0) {
@@ -275,9 +336,8 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           t_max = std::min(remaining, te1);
         }
         double t;
-        Vec3 centre;
-        const std::int64_t id = grid.first_hit(p, d, inv_d, t_max, last, t, centre);
-        if (id < 0) {
+        const std::int64_t slot = grid.first_hit_slot(p, d, inv_d, t_max, last, t, nhits > 0);
+        if (slot < 0) {
           // No absorber within reach: leave the domain or travel the rest of the step.
           if (fast_domain && !(clip_to_box_inv(domain, p, inv_d, te0, te1) && te1 >= 0.0)) {
             alive = false;
@@ -289,6 +349,13 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           }
           break;
         }
+        if (split) {  // first hit only: the hit's physics is done below, for the whole block
+          deferred[ndeferred++] = {p, d, e, t, slot};
+          e = -1.0;
+          alive = false;
+          break;
+        }
+        const Vec3 centre = grid.slot_centre(static_cast<std::size_t>(slot));
         p = p + d * t;
         remaining -= t;
         const Vec3 pc = p - centre;
@@ -298,11 +365,11 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         const double R = reflectance(cos_i);
         const double e_reflected = R * e;
         const double e_absorbed = e - e_reflected;  // eq. 37
-        blk.hits.push_back({static_cast<std::uint32_t>(id), e_absorbed});
+        blk.hits.push_back(
+            {static_cast<std::uint32_t>(grid.id_of(static_cast<std::size_t>(slot))), e_absorbed});
         blk.absorbed.add(e_absorbed);
         e = e_reflected;
-        d = reflect(d, n);  // eq. 44–47 (|n| = 1 to rounding, so |d| stays 1 to rounding)
-        last = id;
+        last = slot;
         if (path >= 0) paths[static_cast<std::size_t>(path)].push_back(p);
         ++nhits;
         if (first_only || e < e_min || nhits >= max_hits || e == 0.0) {
@@ -314,6 +381,8 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           alive = false;
           break;
         }
+        d = reflect(d, n);  // eq. 44–47 (|n| = 1 to rounding, so |d| stays 1 to rounding)
+        inv_d = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
       }
       if (!alive && e >= 0.0) {  // escaped (energy e leaves the domain)
         if (e > 0.0) {
@@ -331,12 +400,35 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         dst.direction = d;
         dst.energy = e;
         dst.min_energy = e_min;
-        dst.last_hit = last;
+        dst.last_hit = last >= 0 ? grid.id_of(static_cast<std::size_t>(last)) : -1;
         dst.path = path;
+      }
+    }
+    // First-hit-only mode: the hits of the block, in ray order (so the sums and the hit list
+    // are the same as when each hit is processed at once). Done as a separate loop, the
+    // square roots and divisions of different rays overlap instead of forming one long chain
+    // per ray behind the next ray's grid query.
+    for (std::size_t k = 0; k < ndeferred; ++k) {
+      const DeferredHit& h = deferred[k];
+      const Vec3 centre = grid.slot_centre(static_cast<std::size_t>(h.slot));
+      const Vec3 p = h.p + h.d * h.t;
+      const Vec3 pc = p - centre;
+      const Vec3 n = pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45
+      const double cos_i = -dot(h.d, n);                 // eq. 48
+      const double R = reflectance(cos_i);
+      const double e_reflected = R * h.e;
+      const double e_absorbed = h.e - e_reflected;  // eq. 37
+      blk.hits.push_back(
+          {static_cast<std::uint32_t>(grid.id_of(static_cast<std::size_t>(h.slot))), e_absorbed});
+      blk.absorbed.add(e_absorbed);
+      if (e_reflected > 0.0) {  // the reflected part is dropped (booked as cut off)
+        blk.cut_off.add(e_reflected);
+        ++blk.rays_cut_off;
       }
     }
     blk.alive = alive_count;
   }
+  pending_.count = 0;  // every pending ray was traced (and, if alive, is now in rays_)
 
   // 2. Deposits in ray order; each thread owns a range of absorbers and adds only into it,
   //    so every absorber sees its hits in the same order for any thread count.
@@ -417,6 +509,7 @@ void RayTracer::recount_in_flight() {
 }
 
 void RayTracer::serialize(BinaryWriter& w) const {
+  materialize();
   static_assert(std::is_trivially_copyable_v<Ray>);
   w.put<std::uint64_t>(rays_.size());
   for (const Ray& r : rays_) w.put(r);
@@ -436,6 +529,7 @@ void RayTracer::restore(BinaryReader& r) {
   const auto n = r.get<std::uint64_t>();
   if (n > (std::uint64_t{1} << 40)) throw Error("checkpoint: implausible number of rays in flight");
   rays_.clear();
+  pending_.count = 0;
   for (std::uint64_t k = 0; k < n; ++k) rays_.push_back(r.get<Ray>());
   for (CompensatedSum* c : {&emitted_, &absorbed_, &escaped_, &cut_off_, &in_flight_}) {
     c->sum = r.get<double>();
@@ -472,17 +566,17 @@ void RayTracer::advance(const Beam& beam, double t, double dt, std::span<double>
   const double t_end = t + dt;
   const bool instantaneous = settings_.speed_reduction == 0.0;
   const double speed = instantaneous ? inf : constants::speed_of_light / settings_.speed_reduction;  // eq. 11
-  if (!instantaneous && !rays_.empty()) propagate_from(speed * dt, 0, energy_out);
+  if (!instantaneous && live_rays() > 0) propagate_from(speed * dt, 0, energy_out);
   for (;;) {
     const double tk = static_cast<double>(next_set_) * dtr;
     if (!(tk < t_end)) break;
-    const std::size_t begin = rays_.size();
+    const std::size_t begin = live_rays();
     const double e = beam.energy(tk, tk + dtr);
     if (e > 0.0) emit_set(beam.state(tk), e, next_set_);
     ++next_set_;
-    if (!instantaneous && rays_.size() > begin) propagate_from(speed * (t_end - tk), begin, energy_out);
+    if (!instantaneous && live_rays() > begin) propagate_from(speed * (t_end - tk), begin, energy_out);
   }
-  if (instantaneous && !rays_.empty()) propagate_from(inf, 0, energy_out);
+  if (instantaneous && live_rays() > 0) propagate_from(inf, 0, energy_out);
   publish_ledger();
 }
 

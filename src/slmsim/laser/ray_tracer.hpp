@@ -131,8 +131,14 @@ class RayTracer {
   void serialize(BinaryWriter& w) const;
   void restore(BinaryReader& r);
   const EnergyLedger& ledger() const { return ledger_; }
-  std::size_t live_rays() const { return rays_.size(); }
-  std::span<const Ray> rays() const { return {rays_.data(), rays_.size()}; }
+  std::size_t live_rays() const { return rays_.size() + pending_.count; }
+  /// The live rays. A set just emitted is kept in compact form (start points in the beam plane
+  /// and energies) and turned into rays inside the trace loop; this call writes it out first
+  /// (not thread-safe against other calls on the same tracer).
+  std::span<const Ray> rays() const {
+    materialize();
+    return {rays_.data(), rays_.size()};
+  }
   const Box& domain() const { return domain_; }
   const SphereGrid& grid() const { return grid_; }
 
@@ -166,6 +172,17 @@ class RayTracer {
   void propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin,
                       std::span<double> energy_out);
   void propagate_from(double distance, std::size_t begin, std::span<double> energy_out);
+  /// The set emitted last, not yet written as rays: ray j (in stored order) of the set starts at
+  /// focal + e1·u + e2·v (u, v, energy from emit_sorted_[j]), moved back to where it enters the
+  /// domain. Logically it follows rays_; propagate() traces it directly.
+  struct PendingSet {
+    std::size_t count = 0;
+    Vec3 focal, e1, e2, d, inv_d;
+    double min_fraction = 0.0;
+  };
+  Ray pending_ray(std::size_t j) const;
+  /// Appends the pending set to rays_ (for rays(), checkpoints and a second emit_set).
+  void materialize() const;
   /// Recounts the in-flight energy over the live rays (blocked, deterministic).
   void recount_in_flight();
   void publish_ledger();
@@ -175,7 +192,8 @@ class RayTracer {
   Box domain_;
   bool domain_given_ = false;
   bool domain_holds_grid_ = false;  // domain ⊇ grid bounds: hits need no domain test
-  std::vector<Ray, UninitializedAllocator<Ray>> rays_;
+  mutable std::vector<Ray, UninitializedAllocator<Ray>> rays_;
+  mutable PendingSet pending_;
   std::vector<Block> blocks_;
   EnergyLedger ledger_;
   std::vector<CompensatedSum> ledger_partial_;
@@ -185,7 +203,11 @@ class RayTracer {
   std::vector<std::vector<Vec3>> paths_;
   std::uint64_t next_set_ = 0;
   std::vector<double> emit_u_, emit_v_, emit_w_;  // emission scratch
-  std::vector<std::uint32_t> emit_key_, emit_slot_;
+  std::vector<std::uint32_t> emit_key_;
+  struct StartPoint {
+    double u, v, energy;
+  };
+  std::vector<StartPoint> emit_sorted_;  // the emitted set in stored (coherent) order
   std::vector<std::size_t> emit_bin_;
   std::vector<CompensatedSum> emit_partial_;
   bool started_ = false;

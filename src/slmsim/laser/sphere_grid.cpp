@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "slmsim/core/error.hpp"
 
@@ -16,14 +19,12 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   absorbers.validate();
   const std::size_t n = absorbers.size();
   require(n < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many absorbers");
-  centres_.assign(absorbers.centres.begin(), absorbers.centres.end());
-  radii_.assign(absorbers.radii.begin(), absorbers.radii.end());
   cell_start_.clear();
-  item_x_.clear();
-  item_y_.clear();
-  item_z_.clear();
-  item_r2_.clear();
-  item_id_.clear();
+  item_.clear();
+  rec_.clear();
+  slot_id_.clear();
+  id_slot_.clear();
+  radii_.assign(absorbers.radii.begin(), absorbers.radii.end());
   bounds_ = Box{};
   nx_ = ny_ = nz_ = 0;
   if (n == 0) return;
@@ -50,102 +51,175 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   nz_ = std::max(1, static_cast<int>(std::ceil(size.z * inv_cell_)));
   const std::size_t ncell =
       static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_) * static_cast<std::size_t>(nz_);
-  auto cell_range = [&](std::size_t i, int lo[3], int hi[3]) {
-    for (int a = 0; a < 3; ++a) {
-      const int na = a == 0 ? nx_ : (a == 1 ? ny_ : nz_);
-      lo[a] = std::clamp(static_cast<int>(std::floor((centres_[i][a] - radii_[i] - origin_[a]) * inv_cell_)),
-                         0, na - 1);
-      hi[a] = std::clamp(static_cast<int>(std::floor((centres_[i][a] + radii_[i] - origin_[a]) * inv_cell_)),
-                         0, na - 1);
-    }
+  require(ncell < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many cells");
+  const std::size_t sx = static_cast<std::size_t>(nx_), sxy = sx * static_cast<std::size_t>(ny_);
+  // Truncation instead of floor (a library call without SSE4.1): the argument is ≥ 0 up to
+  // rounding, and a slightly negative one truncates to 0 where floor gives −1 → clamped to 0.
+  auto cell_of = [&](double v, double o, int na) {
+    return std::clamp(static_cast<int>((v - o) * inv_cell_), 0, na - 1);
   };
-  // Counting sort into cells (two passes), spheres in index order within a cell.
+  const Vec3* centres = absorbers.centres.data();
+  const double* radii = radii_.data();
+
+  // 1. Counting sort of the spheres by the cell of their centre (index order within a cell):
+  //    slot s holds sphere slot_id_[s]. Neighbouring cells' spheres then lie close in memory.
+  std::vector<std::uint32_t> key(n);
   std::vector<std::uint32_t> count(ncell + 1, 0);
-  int lo[3], hi[3];
   for (std::size_t i = 0; i < n; ++i) {
-    cell_range(i, lo, hi);
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x)
-          ++count[static_cast<std::size_t>(x) +
-                  static_cast<std::size_t>(nx_) *
-                      (static_cast<std::size_t>(y) +
-                       static_cast<std::size_t>(ny_) * static_cast<std::size_t>(z)) +
-                  1];
+    const Vec3& c = centres[i];
+    const std::size_t k = static_cast<std::size_t>(cell_of(c.x, origin_.x, nx_)) +
+                          sx * static_cast<std::size_t>(cell_of(c.y, origin_.y, ny_)) +
+                          sxy * static_cast<std::size_t>(cell_of(c.z, origin_.z, nz_));
+    key[i] = static_cast<std::uint32_t>(k);
+    ++count[k + 1];
   }
   for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
-  const std::size_t items = count[ncell];
-  require(items < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many cell entries");
-  cell_start_ = count;
-  item_x_.resize(items);
-  item_y_.resize(items);
-  item_z_.resize(items);
-  item_r2_.resize(items);
-  item_id_.resize(items);
+  slot_id_.resize(n);
+  id_slot_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    cell_range(i, lo, hi);
+    const std::uint32_t s = count[key[i]]++;
+    slot_id_[s] = static_cast<std::uint32_t>(i);
+    id_slot_[i] = s;
+  }
+  rec_.resize(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::size_t i = slot_id_[s];
+    rec_[s] = {centres[i].x, centres[i].y, centres[i].z, radii[i] * radii[i]};
+  }
+
+  // 2. Cell lists (CSR, two passes over the slots in order): every cell its bounding box
+  //    overlaps lists the slot, in ascending slot order. Walking the slots in cell order keeps
+  //    both passes' writes local.
+  auto cell_range = [&](std::size_t s, int lo[3], int hi[3]) {
+    const Record& q = rec_[s];
+    const double r = radii[slot_id_[s]];
+    lo[0] = cell_of(q.x - r, origin_.x, nx_);
+    hi[0] = cell_of(q.x + r, origin_.x, nx_);
+    lo[1] = cell_of(q.y - r, origin_.y, ny_);
+    hi[1] = cell_of(q.y + r, origin_.y, ny_);
+    lo[2] = cell_of(q.z - r, origin_.z, nz_);
+    hi[2] = cell_of(q.z + r, origin_.z, nz_);
+  };
+  std::fill(count.begin(), count.end(), 0u);
+  int lo[3], hi[3];
+  std::size_t items = 0;
+  for (std::size_t s = 0; s < n; ++s) {
+    cell_range(s, lo, hi);
     for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) {
-          const std::size_t c =
-              static_cast<std::size_t>(x) +
-              static_cast<std::size_t>(nx_) *
-                  (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * static_cast<std::size_t>(z));
-          const std::uint32_t k = count[c]++;
-          item_x_[k] = centres_[i].x;
-          item_y_[k] = centres_[i].y;
-          item_z_[k] = centres_[i].z;
-          item_r2_[k] = radii_[i] * radii_[i];
-          item_id_[k] = static_cast<std::uint32_t>(i);
-        }
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        const std::size_t row = sx * static_cast<std::size_t>(y) + sxy * static_cast<std::size_t>(z) + 1;
+        for (int x = lo[0]; x <= hi[0]; ++x) ++count[row + static_cast<std::size_t>(x)];
+        items += static_cast<std::size_t>(hi[0] - lo[0] + 1);
+      }
+  }
+  require(items < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many cell entries");
+  for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
+  cell_start_ = count;
+  item_.resize(items);
+  std::uint32_t* item = item_.data();
+  for (std::size_t s = 0; s < n; ++s) {
+    cell_range(s, lo, hi);
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        const std::size_t row = sx * static_cast<std::size_t>(y) + sxy * static_cast<std::size_t>(z);
+        for (int x = lo[0]; x <= hi[0]; ++x)
+          item[count[row + static_cast<std::size_t>(x)]++] = static_cast<std::uint32_t>(s);
+      }
   }
 }
 
-std::int64_t SphereGrid::first_hit(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
-                                   std::int64_t skip, double& t_hit, Vec3& centre) const {
+std::int64_t SphereGrid::first_hit_slot(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
+                                        std::int64_t skip, double& t_hit, bool on_sphere) const {
   if (cell_start_.empty()) return -1;
-  double t0, t1;
-  if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
-  t0 = std::max(t0, 0.0);
-  t1 = std::min(t1, t_max);
-  if (t0 > t1) return -1;
-  // Entry cell.
-  const Vec3 q = p + d * t0;
-  int ix = std::clamp(static_cast<int>((q.x - origin_.x) * inv_cell_), 0, nx_ - 1);
-  int iy = std::clamp(static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1);
-  int iz = std::clamp(static_cast<int>((q.z - origin_.z) * inv_cell_), 0, nz_ - 1);
+  double t0 = 0.0, t1 = t_max;
+  int ix, iy, iz;
+  if (on_sphere || bounds_.contains(p)) {  // e.g. a ray reflected at a sphere: no clipping needed
+    ix = std::clamp(static_cast<int>((p.x - origin_.x) * inv_cell_), 0, nx_ - 1);
+    iy = std::clamp(static_cast<int>((p.y - origin_.y) * inv_cell_), 0, ny_ - 1);
+    iz = std::clamp(static_cast<int>((p.z - origin_.z) * inv_cell_), 0, nz_ - 1);
+  } else {
+    if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
+    t0 = std::max(t0, 0.0);
+    t1 = std::min(t1, t_max);
+    if (t0 > t1) return -1;
+    // Entry cell.
+    const Vec3 q = p + d * t0;
+    ix = std::clamp(static_cast<int>((q.x - origin_.x) * inv_cell_), 0, nx_ - 1);
+    iy = std::clamp(static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1);
+    iz = std::clamp(static_cast<int>((q.z - origin_.z) * inv_cell_), 0, nz_ - 1);
+  }
   const int sx = d.x > 0.0 ? 1 : -1, sy = d.y > 0.0 ? 1 : -1, sz = d.z > 0.0 ? 1 : -1;
-  const double dtx = d.x != 0.0 ? cell_ * std::fabs(inv_d.x) : inf;
-  const double dty = d.y != 0.0 ? cell_ * std::fabs(inv_d.y) : inf;
-  const double dtz = d.z != 0.0 ? cell_ * std::fabs(inv_d.z) : inf;
+  const double dtx = cell_ * std::fabs(inv_d.x);  // +inf for an axis the ray is parallel to
+  const double dty = cell_ * std::fabs(inv_d.y);
+  const double dtz = cell_ * std::fabs(inv_d.z);
   double tnx = d.x != 0.0 ? (origin_.x + (ix + (sx > 0 ? 1 : 0)) * cell_ - p.x) * inv_d.x : inf;
   double tny = d.y != 0.0 ? (origin_.y + (iy + (sy > 0 ? 1 : 0)) * cell_ - p.y) * inv_d.y : inf;
   double tnz = d.z != 0.0 ? (origin_.z + (iz + (sz > 0 ? 1 : 0)) * cell_ - p.z) * inv_d.z : inf;
-  const std::size_t sxs = static_cast<std::size_t>(nx_);
-  const std::size_t sxy = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
-  const double* __restrict X = item_x_.data();
-  const double* __restrict Y = item_y_.data();
-  const double* __restrict Z = item_z_.data();
-  const double* __restrict R2 = item_r2_.data();
-  const std::uint32_t* __restrict ID = item_id_.data();
+  const std::ptrdiff_t step_x = sx, step_y = sy > 0 ? nx_ : -nx_,
+                       step_z = sz > 0 ? static_cast<std::ptrdiff_t>(nx_) * ny_
+                                       : -static_cast<std::ptrdiff_t>(nx_) * ny_;
+  std::ptrdiff_t cell = ix + static_cast<std::ptrdiff_t>(nx_) * (iy + static_cast<std::ptrdiff_t>(ny_) * iz);
+  const std::uint32_t* __restrict start = cell_start_.data();
+  const std::uint32_t* __restrict item = item_.data();
+  const Record* __restrict rec = rec_.data();
   double best = inf;
-  std::int64_t best_id = -1;
-  std::uint32_t best_k = 0;
+  std::int64_t best_slot = -1;
+#if defined(__SSE2__)
+  const __m128d vpx = _mm_set1_pd(p.x), vpy = _mm_set1_pd(p.y), vpz = _mm_set1_pd(p.z);
+  const __m128d vdx = _mm_set1_pd(d.x), vdy = _mm_set1_pd(d.y), vdz = _mm_set1_pd(d.z);
+#endif
   for (;;) {
-    const std::size_t cell = static_cast<std::size_t>(ix) + sxs * static_cast<std::size_t>(iy) +
-                             sxy * static_cast<std::size_t>(iz);
-    const std::uint32_t b = cell_start_[cell], e = cell_start_[cell + 1];
-    for (std::uint32_t k = b; k < e; ++k) {
-      const double ox = X[k] - p.x, oy = Y[k] - p.y, oz = Z[k] - p.z;
+    const std::uint32_t b = start[cell], e = start[cell + 1];
+    std::uint32_t k = b;
+#if defined(__SSE2__)
+    // Two candidates per iteration (SSE2, part of the x86-64 baseline): the same operations in
+    // the same order as the scalar loop below, lane by lane, so the results are identical; only
+    // candidates that pass the entry test leave the vector registers.
+    for (; k + 1 < e; k += 2) {
+      const std::uint32_t s0 = item[k], s1 = item[k + 1];
+      const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
+      const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
+      const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
+      const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
+      const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
+      const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
+      const __m128d bb =
+          _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
+      const __m128d c2 =
+          _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
+      const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
+      const __m128d zero = _mm_setzero_pd();
+      const int mask = _mm_movemask_pd(
+          _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(c2, zero), _mm_cmpge_pd(disc, zero)), _mm_cmpgt_pd(bb, zero)));
+      if (mask != 0) [[unlikely]] {
+        alignas(16) double vb[2], vc[2], vd[2];
+        _mm_store_pd(vb, bb);
+        _mm_store_pd(vc, c2);
+        _mm_store_pd(vd, disc);
+        for (int l = 0; l < 2; ++l) {
+          if (!(mask & (1 << l))) continue;
+          const double t = vc[l] / (vb[l] + std::sqrt(vd[l]));  // smaller root, no cancellation
+          const std::uint32_t sl = l == 0 ? s0 : s1;
+          if (t < best && static_cast<std::int64_t>(sl) != skip) {
+            best = t;
+            best_slot = sl;
+          }
+        }
+      }
+    }
+#endif
+    for (; k < e; ++k) {
+      const std::uint32_t s = item[k];
+      const Record& q = rec[s];
+      const double ox = q.x - p.x, oy = q.y - p.y, oz = q.z - p.z;
       const double bb = ox * d.x + oy * d.y + oz * d.z;
-      const double c2 = ox * ox + oy * oy + oz * oz - R2[k];
+      const double c2 = ox * ox + oy * oy + oz * oz - q.r2;
       const double disc = bb * bb - c2;
       if (c2 > 0.0 && disc >= 0.0 && bb > 0.0) {
         const double t = c2 / (bb + std::sqrt(disc));  // smaller root, no cancellation
-        if (t < best && static_cast<std::int64_t>(ID[k]) != skip) {
+        if (t < best && static_cast<std::int64_t>(s) != skip) {
           best = t;
-          best_id = ID[k];
-          best_k = k;
+          best_slot = s;
         }
       }
     }
@@ -153,22 +227,24 @@ std::int64_t SphereGrid::first_hit(const Vec3& p, const Vec3& d, const Vec3& inv
     if (best <= t_exit || t_exit >= t1) break;
     if (tnx <= tny && tnx <= tnz) {
       ix += sx;
-      if (ix < 0 || ix >= nx_) break;
+      if (static_cast<unsigned>(ix) >= static_cast<unsigned>(nx_)) break;
       tnx += dtx;
+      cell += step_x;
     } else if (tny <= tnz) {
       iy += sy;
-      if (iy < 0 || iy >= ny_) break;
+      if (static_cast<unsigned>(iy) >= static_cast<unsigned>(ny_)) break;
       tny += dty;
+      cell += step_y;
     } else {
       iz += sz;
-      if (iz < 0 || iz >= nz_) break;
+      if (static_cast<unsigned>(iz) >= static_cast<unsigned>(nz_)) break;
       tnz += dtz;
+      cell += step_z;
     }
   }
-  if (best_id >= 0 && best <= t1 && best >= 0.0) {
+  if (best_slot >= 0 && best <= t1 && best >= 0.0) {
     t_hit = best;
-    centre = {X[best_k], Y[best_k], Z[best_k]};
-    return best_id;
+    return best_slot;
   }
   return -1;
 }

@@ -2,12 +2,13 @@
 // Uniform grid over spheres with 3D-DDA traversal (Amanatides & Woo 1987) and exact
 // ray–sphere intersection: the acceleration structure of the ray tracer.
 //
-// Each sphere is listed in every cell its bounding box overlaps; the sphere data of a cell
-// are stored contiguously (structure of arrays), so a cell's candidates are tested in one
-// tight loop. A query walks the cells along the ray segment in order and stops at the first
-// cell whose exit distance is beyond the nearest hit found so far, so the cost grows with
-// the number of cells crossed, not with the number of spheres. Exact intersection along the
-// whole segment means no tunnelling, whatever the step length.
+// The spheres are sorted by the cell of their centre (counting sort) and copied into one
+// array of 32-byte records (x, y, z, r²) in that order; each cell lists (CSR) the records of
+// every sphere whose bounding box overlaps it, so a cell's candidates lie close together in
+// memory and the structure is 32 + 4·(cells per sphere) bytes per sphere. A query walks the cells along the
+// ray segment in order and stops at the first cell whose exit distance is beyond the nearest hit found so
+// far, so the cost grows with the number of cells crossed, not with the number of spheres. Exact intersection
+// along the whole segment means no tunnelling, whatever the step length.
 #include <algorithm>
 #include <cstdint>
 #include <limits>
@@ -35,21 +36,28 @@ inline bool intersect_sphere(const Vec3& p, const Vec3& d, const Vec3& c, double
 /// Specular reflection of direction d at unit normal n (thesis eq. 44–47: mirror at the tangent plane).
 constexpr Vec3 reflect(const Vec3& d, const Vec3& n) { return d - n * (2.0 * dot(d, n)); }
 
+namespace detail {
+/// One slab of the box test; false when the line is parallel to the slab and outside it.
+inline bool clip_slab(double lo, double hi, double o, double inv, double& t0, double& t1) {
+  if (std::isinf(inv)) return !(o < lo || o > hi);  // parallel to the slab
+  double ta = (lo - o) * inv, tb = (hi - o) * inv;
+  if (ta > tb) std::swap(ta, tb);
+  t0 = std::max(t0, ta);
+  t1 = std::min(t1, tb);
+  return true;
+}
+}  // namespace detail
+
 /// Slab test with precomputed inverse direction inv_d = 1/d (components may be ±inf).
 inline bool clip_to_box_inv(const Box& box, const Vec3& p, const Vec3& inv_d, double& t_enter,
                             double& t_exit) {
   double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    const double o = p[a], inv = inv_d[a];
-    if (std::isinf(inv)) {  // parallel to the slab
-      if (o < box.lo[a] || o > box.hi[a]) return false;
-      continue;
-    }
-    double ta = (box.lo[a] - o) * inv, tb = (box.hi[a] - o) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
+  // Axis by axis with named members (Vec3::operator[] is a select chain the compiler does not
+  // always fold in this hot path).
+  if (!detail::clip_slab(box.lo.x, box.hi.x, p.x, inv_d.x, t0, t1) ||
+      !detail::clip_slab(box.lo.y, box.hi.y, p.y, inv_d.y, t0, t1) ||
+      !detail::clip_slab(box.lo.z, box.hi.z, p.z, inv_d.z, t0, t1))
+    return false;
   t_enter = t0;
   t_exit = t1;
   return t0 <= t1;
@@ -73,7 +81,7 @@ class SphereGrid {
     Vec3 centre;
     return first_hit(p, d, t_max, skip, t_hit, centre);
   }
-  /// Same, also returning the hit sphere's centre (read from the cell's packed copy, which is
+  /// Same, also returning the hit sphere's centre (read from the packed copy, which is
   /// already in cache: no second lookup into the absorber arrays).
   std::int64_t first_hit(const Vec3& p, const Vec3& d, double t_max, std::int64_t skip, double& t_hit,
                          Vec3& centre) const {
@@ -81,25 +89,48 @@ class SphereGrid {
   }
   /// Same with the inverse direction 1/d precomputed by the caller.
   std::int64_t first_hit(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max, std::int64_t skip,
-                         double& t_hit, Vec3& centre) const;
+                         double& t_hit, Vec3& centre) const {
+    const std::int64_t s =
+        first_hit_slot(p, d, inv_d, t_max, skip >= 0 ? slot_of(static_cast<std::size_t>(skip)) : -1, t_hit);
+    if (s < 0) return -1;
+    centre = slot_centre(static_cast<std::size_t>(s));
+    return id_of(static_cast<std::size_t>(s));
+  }
+
+  /// The query in terms of slots (the grid's own numbering of the spheres, in cell order):
+  /// returns the slot of the nearest sphere entered, or −1; `skip_slot` is a slot (or −1).
+  /// The tracer works with slots and converts with id_of / slot_of at the boundaries.
+  /// `on_sphere`: p lies on a sphere of the grid (a ray just reflected), so it is inside the
+  /// grid's bounds up to rounding and needs no clipping.
+  std::int64_t first_hit_slot(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
+                              std::int64_t skip_slot, double& t_hit, bool on_sphere = false) const;
+
+  /// Absorber index of a slot and slot of an absorber index.
+  std::int64_t id_of(std::size_t slot) const { return slot_id_[slot]; }
+  std::int64_t slot_of(std::size_t id) const { return id_slot_[id]; }
+  Vec3 slot_centre(std::size_t slot) const { return {rec_[slot].x, rec_[slot].y, rec_[slot].z}; }
 
   const Box& bounds() const { return bounds_; }
-  std::size_t sphere_count() const { return centres_.size(); }
+  std::size_t sphere_count() const { return rec_.size(); }
   double cell_size() const { return cell_; }
   std::size_t cell_count() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
-  std::size_t item_count() const { return item_id_.size(); }
-  const Vec3& centre(std::size_t i) const { return centres_[i]; }
+  std::size_t item_count() const { return item_.size(); }
+  Vec3 centre(std::size_t i) const { return slot_centre(static_cast<std::size_t>(id_slot_[i])); }
   double radius(std::size_t i) const { return radii_[i]; }
 
  private:
+  /// One sphere, 32 bytes (one half cache line): centre and squared radius.
+  struct alignas(32) Record {
+    double x, y, z, r2;
+  };
   Box bounds_;
   Vec3 origin_;
   double cell_ = 1.0, inv_cell_ = 1.0;
   int nx_ = 0, ny_ = 0, nz_ = 0;
-  std::vector<std::uint32_t> cell_start_;
-  std::vector<double> item_x_, item_y_, item_z_, item_r2_;
-  std::vector<std::uint32_t> item_id_;
-  std::vector<Vec3> centres_;
+  std::vector<std::uint32_t> cell_start_;  // CSR: entries of cell c are item_[cell_start_[c] .. [c+1])
+  std::vector<std::uint32_t> item_;        // slots of the spheres overlapping each cell, ascending
+  std::vector<Record> rec_;                // sphere records in slot order (sorted by centre cell)
+  std::vector<std::uint32_t> slot_id_, id_slot_;
   std::vector<double> radii_;
 };
 
