@@ -84,7 +84,7 @@ class Restart(unittest.TestCase):
         p = subprocess.Popen([cliutil.SLMSIM, "-q", "run", self.scenario, "--out", out] + SETS
                              + ["--set", "checkpoint.every_steps=10000"], env=env,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        deadline = time.time() + 60
+        deadline = time.time() + 300  # generous: a loaded machine may take minutes
         while time.time() < deadline:  # wait for the second checkpoint to be half written
             if any(f.endswith(".bin.tmp") for f in os.listdir(out)) if os.path.isdir(out) else False:
                 break

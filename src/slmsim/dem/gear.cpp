@@ -46,15 +46,21 @@ namespace slmsim::dem {
 __attribute__((target_clones("avx2", "default")))
 #endif
 void predict_flat(double* __restrict x, double* __restrict v, double* __restrict a, double* __restrict b,
-                  const double* __restrict c, std::size_t n, double dt) {
+                  const double* __restrict c, std::size_t n, double dt, bool wait) {
   const double h2 = dt * dt / 2.0, h3 = h2 * dt / 3.0, h4 = h3 * dt / 4.0;
-#pragma omp for simd schedule(static)
-  for (std::size_t d = 0; d < n; ++d) {
-    // Same expression trees as gear_predict (Vec3 operators evaluate left to right).
+  // Same expression trees as gear_predict (Vec3 operators evaluate left to right).
+  const auto body = [&](std::size_t d) {
     x[d] += dt * v[d] + h2 * a[d] + h3 * b[d] + h4 * c[d];
     v[d] += dt * a[d] + h2 * b[d] + h3 * c[d];
     a[d] += dt * b[d] + h2 * c[d];
     b[d] += dt * c[d];
+  };
+  if (wait) {
+#pragma omp for simd schedule(static)
+    for (std::size_t d = 0; d < n; ++d) body(d);
+  } else {
+#pragma omp for simd schedule(static) nowait
+    for (std::size_t d = 0; d < n; ++d) body(d);
   }
 }
 
@@ -63,18 +69,24 @@ __attribute__((target_clones("avx2", "default")))
 #endif
 void correct_flat(double* __restrict x, double* __restrict v, double* __restrict a, double* __restrict b,
                   double* __restrict c, const double* __restrict force, const double* __restrict inverse_mass3,
-                  std::size_t n, double dt, const GearCoefficients& k) {
+                  std::size_t n, double dt, const GearCoefficients& k, bool wait) {
   const double h2 = dt * dt / 2.0;
   const double k0 = k.c0 * h2, k1 = k.c1 * dt / 2.0, k2 = k.c2, k3 = 3.0 * k.c3 / dt,
                k4 = 12.0 * k.c4 / (dt * dt);
-#pragma omp for simd schedule(static)
-  for (std::size_t d = 0; d < n; ++d) {
+  const auto body = [&](std::size_t d) {
     const double da = force[d] * inverse_mass3[d] - a[d];
     x[d] += k0 * da;
     v[d] += k1 * da;
     a[d] += k2 * da;
     b[d] += k3 * da;
     c[d] += k4 * da;
+  };
+  if (wait) {
+#pragma omp for simd schedule(static)
+    for (std::size_t d = 0; d < n; ++d) body(d);
+  } else {
+#pragma omp for simd schedule(static) nowait
+    for (std::size_t d = 0; d < n; ++d) body(d);
   }
 }
 

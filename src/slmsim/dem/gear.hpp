@@ -50,10 +50,13 @@ namespace slmsim::dem {
 
 /// Flat, vectorisable forms over `n` doubles (3 per particle): the same arithmetic as
 /// gear_predict/gear_correct component by component. Used by System::step inside its
-/// parallel region (orphaned worksharing: call from every thread, or serially).
-void predict_flat(double* x, double* v, double* a, double* b, const double* c, std::size_t n, double dt);
+/// parallel region (orphaned worksharing: call from every thread, or serially). wait = false
+/// skips the barrier at the end of the loop (for a following loop over other arrays).
+void predict_flat(double* x, double* v, double* a, double* b, const double* c, std::size_t n, double dt,
+                  bool wait = true);
 /// a_new[d] = force[d] * inverse_mass3[d].
 void correct_flat(double* x, double* v, double* a, double* b, double* c, const double* force,
-                  const double* inverse_mass3, std::size_t n, double dt, const GearCoefficients& k);
+                  const double* inverse_mass3, std::size_t n, double dt, const GearCoefficients& k,
+                  bool wait = true);
 
 }  // namespace slmsim::dem

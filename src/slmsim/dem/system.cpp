@@ -304,7 +304,8 @@ void System::force_loops(ForceStatistics& stats) {
     stats.wall_contacts += wall_contacts;
     stats.max_overlap_ratio = std::max(stats.max_overlap_ratio, max_ratio);
   }
-#pragma omp barrier
+  // No barrier: `stats` is read only after the enclosing parallel region has ended, and the
+  // forces are complete after the implicit barrier of loop 2.
 }
 
 void System::evaluate_forces() {
@@ -332,8 +333,9 @@ void System::step() {
     // 1. Predictor (eq. 12–14).
     const std::size_t n3 = 3 * nfree;
     if (n3 > 0) {
+      // Translation and rotation are independent arrays: no barrier between them.
       predict_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x, n3,
-                   dt_);
+                   dt_, false);
       predict_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x,
                    &p.angular_jerk[0].x, &p.angular_snap[0].x, n3, dt_);
     }
@@ -357,7 +359,7 @@ void System::step() {
     // 4. Corrector (eq. 31–34).
     if (n3 > 0) {
       correct_flat(&p.position[0].x, &p.velocity[0].x, &p.acceleration[0].x, &p.jerk[0].x, &p.snap[0].x,
-                   &p.force[0].x, inverse_mass3_.data(), n3, dt_, gear_);
+                   &p.force[0].x, inverse_mass3_.data(), n3, dt_, gear_, false);
       correct_flat(&p.rotation[0].x, &p.angular_velocity[0].x, &p.angular_acceleration[0].x,
                    &p.angular_jerk[0].x, &p.angular_snap[0].x, &p.torque[0].x, inverse_inertia3_.data(), n3,
                    dt_, gear_);
