@@ -273,7 +273,7 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
   const std::size_t nn = d_.nodes.size();
   const double h = d_.spacing;
   Eigen::VectorXd x = predictor(dt), r, r_try, x_try;
-  Eigen::SparseMatrix<double> K, K_try;
+  Eigen::SparseMatrix<double> K;
   auto t0 = Clock::now();
   evaluate(dt, x, r, &K, power, true);
   rep.assembly_seconds += seconds_since(t0);
@@ -324,7 +324,7 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
       x_try = x + alpha * dx;
       bool ok = true;
       try {
-        evaluate(dt, x_try, r_try, &K_try, power, true);
+        evaluate(dt, x_try, r_try, nullptr, power, true);
       } catch (const Error&) {
         ok = false;  // an inverted point: shorten the step
       }
@@ -347,7 +347,6 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
                   ErrorKind::physics);
     x.swap(x_try);
     r.swap(r_try);
-    K.swap(K_try);
     rep.residual_history.push_back(m);
     rep.newton_iterations = it;
     double du = 0.0, dth = 0.0;
@@ -359,6 +358,11 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
     if ((du <= settings_.displacement_tolerance * h && dth <= settings_.temperature_tolerance) ||
         m <= settings_.residual_tolerance * m0)
       rep.converged = true;
+    if (!rep.converged && it < settings_.max_newton_iterations) {
+      t0 = Clock::now();
+      evaluate(dt, x, r, &K, power, true);  // the Jacobian at the accepted iterate
+      rep.assembly_seconds += seconds_since(t0);
+    }
   }
   if (!rep.converged)
     throw Error(
@@ -446,18 +450,41 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
   if (settings_.rebuild_shape_functions) {
-    const std::vector<double> old_mass = mass_;
     sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme);
     update_masses();
+    // Nodal velocities and temperatures are kept; the total momentum and the total enthalpy of the
+    // free nodes are restored by a uniform shift (bounded even where a node's mass drops sharply,
+    // unlike v = p_a/M_a'). Dirichlet nodes: the enthalpy change goes to the Dirichlet ledger.
+    Vec3 p_old{0, 0, 0}, p_new{0, 0, 0};
+    double m_u = 0.0, s_old = 0.0, s_new = 0.0, m_t = 0.0;
     for (std::size_t a = 0; a < nn; ++a) {
       const double M = mass_[a];
-      if (M <= 0.0) continue;
-      if (old_mass[a] > 0.0) {
-        velocity_[a] = momentum[a] / M;
-        if (thermal && !fixed_t_[a])
-          d_.nodes.temperature[a] = material_.temperature_from_enthalpy(energy[a] / M);
+      if (!fixed_u_[a]) {
+        p_old += momentum[a];
+        p_new += M * velocity_[a];
+        m_u += M;
       }
-      if (thermal && fixed_t_[a]) ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]) - energy[a];
+      if (thermal) {
+        if (fixed_t_[a]) {
+          ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]) - energy[a];
+        } else {
+          s_old += energy[a];
+          s_new += M * material_.enthalpy(d_.nodes.temperature[a]);
+          m_t += M;
+        }
+      }
+    }
+    if (m_u > 0.0) {
+      const Vec3 dv = (p_old - p_new) / m_u;
+      for (std::size_t a = 0; a < nn; ++a)
+        if (!fixed_u_[a] && mass_[a] > 0.0) velocity_[a] += dv;
+    }
+    if (thermal && m_t > 0.0) {
+      const double dh = (s_old - s_new) / m_t;
+      for (std::size_t a = 0; a < nn; ++a)
+        if (!fixed_t_[a] && mass_[a] > 0.0)
+          d_.nodes.temperature[a] =
+              material_.temperature_from_enthalpy(material_.enthalpy(d_.nodes.temperature[a]) + dh);
     }
     for (std::size_t p = 0; p < np; ++p) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
   }

@@ -14,8 +14,9 @@
 // Jacobi-scaled residual norm, Dirichlet dofs eliminated (identity rows).
 // After convergence: points move with the shape functions, F ← ΔF F, V ← det ΔF V, ρ = m/V, surface
 // areas and normals by Nanson, nodes move by u; the LME functions are rebuilt on the moved nodes.
-// Across the rebuild each node keeps its momentum M_a v_a and its enthalpy M_a H(Θ_a), so total
-// momentum and energy are conserved exactly by the remap (docs/otm_mechanics.md).
+// Across the rebuild the nodes keep their velocities and temperatures; a uniform shift of the
+// velocities and of the specific enthalpies restores the total momentum and the total enthalpy, so
+// both are conserved exactly by the remap (docs/otm_mechanics.md).
 // Units: SI.
 #include <Eigen/Sparse>
 #include <cstddef>
@@ -74,7 +75,8 @@ class ThermoMechanicalSolver {
 
   void fix_displacement(std::size_t a);
   void fix_temperature(std::size_t a, double theta);
-  /// Detects the surface points (surface.hpp) and gives them areas (calibrated to exact_area if > 0).
+  /// Nanson surface energy: detects the surface points (surface.hpp) and gives them areas
+  /// (calibrated to exact_area if > 0); the surface tension is then implicit (exact tangent).
   void detect_surface(const SurfaceSettings& s, double exact_area = 0.0);
   std::vector<Vec3>& velocities() { return velocity_; }
   const std::vector<Vec3>& velocities() const { return velocity_; }

@@ -1,0 +1,188 @@
+// Surface tension of liquid OTM bodies (otm/surface.hpp, otm/tm_solver.hpp; physics.md §4.4, §5.5),
+// Nanson surface-energy model: Laplace pressure of a drop, a liquid cube relaxing toward a sphere and
+// the early coalescence of two overlapping drops (volume conserved). Resolutions are coarse (h = a/3,
+// a/2.5) so that each test runs in a few seconds; docs/otm_mechanics.md lists what these coarse
+// bodies do at later times (a spurious slow loss of surface energy) and the oracles not yet met.
+//
+// Scaled units: lengths in a (drop radius), γ = 1, ρ = 1, so pressures are in γ/a and times in the
+// capillary time √(ρa³/γ). The dynamics of an isothermal Newtonian drop depend only on the Ohnesorge
+// number Oh = η/√(ργa) and on the compressibility number κ_l a/γ, so a test at Oh = 0.02 stands for
+// a liquid-iron particle of a ≈ 2 µm (physics.md §4.4: Oh = 0.010 at 25 µm, Oh ∝ a^{-1/2}); κ_l a/γ = 1000
+// keeps the Laplace compression at 0.2 % (liquid iron: κ a/γ ~ 1e6). The liquid is at 2000 K (φ = 1),
+// γ(Θ) constant here (its temperature dependence is in the Jacobian test).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/mechanics.hpp"
+#include "slmsim/otm/surface.hpp"
+#include "slmsim/otm/tm_solver.hpp"
+
+using namespace slmsim;
+using namespace slmsim::otm;
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+
+MechanicsParameters drop_parameters(double ohnesorge) {
+  MechanicsParameters p;
+  p.shear_modulus = 0.0;  // fully liquid anyway
+  p.bulk_modulus = 1000.0;
+  p.liquid_bulk_modulus = 1000.0;  // κ_l a/γ
+  p.viscosity = ohnesorge;         // η/√(ργa)
+  p.expansion = 0.0;
+  p.surface_tension = 1.0;
+  p.surface_tension_slope = 0.0;
+  return p;
+}
+
+struct Drop {
+  Discretisation d;
+  double exact_area = 0.0;
+};
+
+Drop make(const Body& body, double h) {
+  GeneratorSettings gs;
+  gs.spacing = h;
+  gs.density = 1.0;
+  gs.initial_temperature = 2000.0;  // K, above the liquidus
+  Drop dr{generate(body, gs), body_surface_area(body)};
+  return dr;
+}
+
+TmSettings drop_settings() {
+  TmSettings s;
+  s.thermal = false;
+  s.lme.gamma = 4.0;
+  s.stabilisation = 2.0;  // liquids: hourglass control with μ_eff = η/Δt (docs/otm_mechanics.md)
+  s.displacement_tolerance = 1e-8;
+  return s;
+}
+
+SurfaceSettings single_layer() {
+  SurfaceSettings s;
+  s.threshold = 0.3;  // the outermost layer of points only (|o| ≥ 0.5h there, ≤ 0.3h one layer in)
+  return s;
+}
+
+Vec3 centroid(const MaterialPoints& p) {
+  Vec3 c{0, 0, 0};
+  double m = 0.0;
+  for (std::size_t q = 0; q < p.size(); ++q) {
+    c += p.mass[q] * p.positions[q];
+    m += p.mass[q];
+  }
+  return c / m;
+}
+
+// Principal second moments of the mass distribution (ascending).
+Eigen::Vector3d moments(const MaterialPoints& p) {
+  const Vec3 c = centroid(p);
+  Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+  double m = 0.0;
+  for (std::size_t q = 0; q < p.size(); ++q) {
+    const Vec3 r = p.positions[q] - c;
+    const Eigen::Vector3d v(r.x, r.y, r.z);
+    I += p.mass[q] * v * v.transpose();
+    m += p.mass[q];
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I / m);
+  return es.eigenvalues();
+}
+
+// Ratio of the largest to the smallest distance of a surface point from the centroid.
+double radius_ratio(const ThermoMechanicalSolver& s, const MaterialPoints& p) {
+  const Vec3 c = centroid(p);
+  double lo = 1e300, hi = 0.0;
+  for (std::size_t q = 0; q < p.size(); ++q)
+    if (s.point_mechanics().surface[q]) {
+      lo = std::min(lo, norm(p.positions[q] - c));
+      hi = std::max(hi, norm(p.positions[q] - c));
+    }
+  return hi / lo;
+}
+
+}  // namespace
+
+TEST(OtmSurfaceTension, LaplacePressureOfADrop) {
+  // Drop of radius a = 1 (h = a/3, 160 points) relaxed quasi-statically at Oh = 1. By the virial of
+  // the discrete equilibrium, Σ V_p tr σ_p = −2γ Σ a_p, so the volume-mean pressure is 2γA/(3V):
+  // the test checks the whole chain (Nanson areas, calibration, surface stress, solver).
+  const auto mat = material::preset("iron");
+  Drop dr = make(sphere_body({0, 0, 0}, 1.0), 1.0 / 3.0);
+  ThermoMechanicalSolver solver(dr.d, mat, drop_parameters(1.0), drop_settings());
+  solver.detect_surface({}, dr.exact_area);
+  for (int k = 0; k < 6; ++k) solver.step(0.05);
+  const double R = std::cbrt(3.0 * dr.d.points.total_volume() / (4.0 * pi));
+  const double p = solver.mean_pressure();
+  const double err = p / (2.0 / R) - 1.0;
+  std::printf(
+      "[laplace] %zu points, mean pressure %.5f gamma/a (2 gamma/R = %.5f), error %.2f %%, kinetic energy "
+      "%.1e\n",
+      dr.d.points.size(), p, 2.0 / R, 100 * err, solver.kinetic_energy());
+  EXPECT_LT(std::abs(err), 0.05);
+  // Compression by the Laplace pressure: ΔV/V = −p/κ_l (0.2 %).
+  EXPECT_NEAR(dr.d.points.total_volume() / (4.0 * pi / 3.0) - 1.0, -p / 1000.0, 5e-4);
+}
+
+TEST(OtmSurfaceTension, LiquidCubeRelaxesTowardASphere) {
+  // Cube of edge 2a (h = 0.4a, 125 points) at Oh = 1: corners retract, faces bulge. Measured: the
+  // second moment of the mass (per axis) and the max/min surface radius approach the sphere's.
+  const auto mat = material::preset("iron");
+  Drop dr = make(box_body({0, 0, 0}, {2, 2, 2}), 0.4);
+  ThermoMechanicalSolver solver(dr.d, mat, drop_parameters(1.0), drop_settings());
+  solver.detect_surface(single_layer(), dr.exact_area);
+  const double v0 = dr.d.points.total_volume();
+  const double sphere = std::pow(3.0 * v0 / (4.0 * pi), 2.0 / 3.0) / 5.0;  // R²/5
+  const double m0 = moments(dr.d.points)(2), r0 = radius_ratio(solver, dr.d.points);
+  double e_prev = solver.surface_energy();
+  bool decreasing = true;
+  for (int k = 0; k < 3; ++k) {
+    solver.step(0.15);
+    decreasing = decreasing && solver.surface_energy() < e_prev;
+    e_prev = solver.surface_energy();
+  }
+  const Eigen::Vector3d m = moments(dr.d.points);
+  const double r1 = radius_ratio(solver, dr.d.points);
+  std::printf(
+      "[cube] second moment %.4f -> %.4f %.4f %.4f (sphere %.4f), max/min surface radius %.3f -> %.3f, "
+      "volume change %.2e\n",
+      m0, m(0), m(1), m(2), sphere, r0, r1, dr.d.points.total_volume() / v0 - 1.0);
+  EXPECT_TRUE(decreasing);
+  EXPECT_LT(m(2) - sphere, 0.25 * (m0 - sphere));  // 3/4 of the excess moment gone at t = 0.45
+  EXPECT_GT(m(0) - sphere, -0.1 * (m0 - sphere));  // and not overshot
+  EXPECT_LT(m(2) - m(0), 1e-9);                    // cubic symmetry kept
+  EXPECT_LT(r1, r0 - 0.1);
+  EXPECT_NEAR(dr.d.points.total_volume() / v0, 1.0, 0.01);
+}
+
+TEST(OtmSurfaceTension, TwoDropsStartToCoalesceWithVolumeConserved) {
+  // Two drops a = 1 with centres 1.6a apart (a lens overlap, h = 0.4a, 248 points) at Oh = 1. Early
+  // stage only: the axial second moment falls toward the merged sphere's, the transverse rise, and
+  // the volume is conserved within 1 %. (The final radius 2^{1/3} a is not reached in CI time.)
+  const auto mat = material::preset("iron");
+  Body two;
+  two.spheres = {{{-0.8, 0, 0}, 1.0}, {{0.8, 0, 0}, 1.0}};
+  Drop dr = make(two, 0.4);
+  ThermoMechanicalSolver solver(dr.d, mat, drop_parameters(1.0), drop_settings());
+  solver.detect_surface(single_layer(), dr.exact_area);
+  const double v0 = dr.d.points.total_volume();
+  EXPECT_NEAR(v0, two.volume(), 1e-12 * v0);
+  const Eigen::Vector3d m0 = moments(dr.d.points);
+  for (int k = 0; k < 4; ++k) solver.step(0.15);
+  const Eigen::Vector3d m = moments(dr.d.points);
+  const double merged = std::pow(2.0, 2.0 / 3.0) / 5.0 * std::pow(v0 / (8.0 * pi / 3.0), 2.0 / 3.0);  // R²/5
+  std::printf(
+      "[coalescence] moments (%.4f %.4f %.4f) -> (%.4f %.4f %.4f), merged sphere %.4f, volume change %.2e\n",
+      m0(0), m0(1), m0(2), m(0), m(1), m(2), merged, dr.d.points.total_volume() / v0 - 1.0);
+  EXPECT_LT(m(2), m0(2) - 0.1);  // the pair shortens along its axis
+  EXPECT_GT(m(2), merged);       // but is not yet one sphere
+  EXPECT_GT(m(0), m0(0));        // and widens
+  EXPECT_NEAR(dr.d.points.total_volume() / v0, 1.0, 0.01);
+}
