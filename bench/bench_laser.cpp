@@ -1,7 +1,7 @@
 // Ray-tracing throughput (rays per second) on random beds of non-overlapping spheres with
 // radii 60–70 µm (packing 0.3), for: the raw grid query (first hit, no physics), first hits
 // with reflectance/deposition/ledger, full multi-bounce traces (Zohdi n̂ = 2, cut-off 1e-6),
-// and reduced-speed stepping (eq. 11, ~20 steps to cross the bed).
+// and reduced-speed stepping (eq. 11, ~20 steps to cross the bed); and the grid build.
 //
 //   ./build/release/bench/slmsim_bench_laser --benchmark_counters_tabular=true
 //   ./build/release/bench/slmsim_bench_laser --benchmark_filter='/1000000/'   # 10^6 spheres
@@ -100,6 +100,19 @@ void BM_GridFirstHitRaw(benchmark::State& state) {
   report(state, rays_per_iteration);
 }
 
+// Building the grid (what set_absorbers costs whenever the absorbers moved).
+void BM_GridBuild(benchmark::State& state) {
+  const Bed& b = bed(static_cast<std::size_t>(state.range(0)));
+  SphereGrid grid;
+  for (auto _ : state) {
+    grid.build(b.spheres.view());
+    benchmark::DoNotOptimize(grid.item_count());
+  }
+  state.counters["spheres/s"] = benchmark::Counter(
+      static_cast<double>(b.spheres.centres.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+}
+
 void run_tracer(benchmark::State& state, RayTracerSettings s, int steps_to_cross) {
   set_threads(state);
   const Bed& b = bed(static_cast<std::size_t>(state.range(0)));
@@ -121,6 +134,11 @@ void run_tracer(benchmark::State& state, RayTracerSettings s, int steps_to_cross
   }
   const EnergyLedger& L = tracer.ledger();
   state.counters["hits/ray"] = static_cast<double>(L.hits) / static_cast<double>(L.rays_emitted);
+  // Grid queries: one per hit plus the final one that finds nothing (instantaneous mode).
+  state.counters["queries/s"] =
+      benchmark::Counter(static_cast<double>(rays_per_iteration) * static_cast<double>(state.iterations()) *
+                             (1.0 + static_cast<double>(L.hits) / static_cast<double>(L.rays_emitted)),
+                         benchmark::Counter::kIsRate);
   state.counters["absorbed"] = L.absorbed / L.emitted;
   state.counters["imbalance"] = std::fabs(L.relative_imbalance());
   report(state, rays_per_iteration);
@@ -154,6 +172,12 @@ void args(benchmark::internal::Benchmark* b) {
 
 }  // namespace
 
+BENCHMARK(BM_GridBuild)
+    ->Args({1000})
+    ->Args({100000})
+    ->Args({1000000})
+    ->ArgNames({"spheres"})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GridFirstHitRaw)->Apply(args);
 BENCHMARK(BM_FirstHit)->Apply(args);
 BENCHMARK(BM_MultiBounce)->Apply(args);

@@ -9,6 +9,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
@@ -29,6 +32,81 @@ bool box_holds(const Box& outer, const Box& inner) {
          outer.hi.z >= inner.hi.z;
 }
 
+/// A first hit waiting for its physics: ray start p, direction d, energy e, distance t, grid slot.
+struct DeferredHit {
+  Vec3 p, d;
+  double e, t;
+  std::int64_t slot;
+};
+
+/// Cosine of incidence at a deferred hit (eq. 45 normal, eq. 48), as the trace loop computes it.
+inline double deferred_cos(const SphereGrid& grid, const DeferredHit& h) {
+  const Vec3 centre = grid.slot_centre(static_cast<std::size_t>(h.slot));
+  const Vec3 p = h.p + h.d * h.t;
+  const Vec3 pc = p - centre;
+  const Vec3 n = pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45 (normalised: |p − c| = r only to rounding)
+  return -dot(h.d, n);                               // eq. 48
+}
+
+/// Reflectance R of each deferred hit (any model, one at a time).
+template <class Reflectance>
+void deferred_reflectance(const Reflectance& reflectance, const SphereGrid& grid, const DeferredHit* hits,
+                          std::size_t n, double* out) {
+  for (std::size_t k = 0; k < n; ++k) out[k] = reflectance(deferred_cos(grid, hits[k]));
+}
+
+#if defined(__SSE2__)
+/// Zohdi's model two hits at a time (SSE2): the operations of deferred_cos and
+/// zohdi_reflectance in the same order, lane by lane, so R is the same number; std::clamp and
+/// std::max become maxpd/minpd with the operand order that keeps their NaN and −0 results.
+template <>
+void deferred_reflectance(const ZohdiReflectance& z, const SphereGrid& grid, const DeferredHit* hits,
+                          std::size_t n, double* out) {
+  const __m128d zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0), two = _mm_set1_pd(2.0);
+  const __m128d sign = _mm_set1_pd(-0.0);
+  const __m128d n2 = _mm_set1_pd(z.n_ratio * z.n_ratio), mu = _mm_set1_pd(z.mu_ratio);
+  const __m128d n2mu = _mm_set1_pd(z.n_ratio * z.n_ratio / z.mu_ratio);
+  auto pair = [](double a, double b) { return _mm_set_pd(b, a); };
+  std::size_t k = 0;
+  for (; k + 1 < n; k += 2) {
+    const DeferredHit& h0 = hits[k];
+    const DeferredHit& h1 = hits[k + 1];
+    const Vec3 c0 = grid.slot_centre(static_cast<std::size_t>(h0.slot));
+    const Vec3 c1 = grid.slot_centre(static_cast<std::size_t>(h1.slot));
+    const __m128d t = pair(h0.t, h1.t);
+    const __m128d dx = pair(h0.d.x, h1.d.x), dy = pair(h0.d.y, h1.d.y), dz = pair(h0.d.z, h1.d.z);
+    const __m128d px = _mm_add_pd(pair(h0.p.x, h1.p.x), _mm_mul_pd(dx, t));
+    const __m128d py = _mm_add_pd(pair(h0.p.y, h1.p.y), _mm_mul_pd(dy, t));
+    const __m128d pz = _mm_add_pd(pair(h0.p.z, h1.p.z), _mm_mul_pd(dz, t));
+    const __m128d qx = _mm_sub_pd(px, pair(c0.x, c1.x));
+    const __m128d qy = _mm_sub_pd(py, pair(c0.y, c1.y));
+    const __m128d qz = _mm_sub_pd(pz, pair(c0.z, c1.z));
+    const __m128d len2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(qx, qx), _mm_mul_pd(qy, qy)), _mm_mul_pd(qz, qz));
+    const __m128d inv = _mm_div_pd(one, _mm_sqrt_pd(len2));
+    const __m128d nx = _mm_mul_pd(qx, inv), ny = _mm_mul_pd(qy, inv), nz = _mm_mul_pd(qz, inv);
+    const __m128d dn = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, nx), _mm_mul_pd(dy, ny)), _mm_mul_pd(dz, nz));
+    const __m128d cos_i = _mm_xor_pd(dn, sign);  // −dot(d, n)
+    // zohdi_reflectance(cos_i, n̂, μ̂)
+    const __m128d c = _mm_min_pd(one, _mm_max_pd(zero, _mm_andnot_pd(sign, cos_i)));  // clamp(|cos|, 0, 1)
+    const __m128d s2 = _mm_max_pd(_mm_sub_pd(one, _mm_mul_pd(c, c)), zero);           // max(0, 1 − c²)
+    const __m128d q2 = _mm_sub_pd(n2, s2);
+    const __m128d tir = _mm_cmple_pd(q2, zero);
+    const __m128d q = _mm_sqrt_pd(q2);
+    const __m128d qm = _mm_div_pd(q, mu);
+    const __m128d A = _mm_sub_pd(c, qm), B = _mm_add_pd(c, qm);
+    const __m128d a = _mm_mul_pd(n2mu, c);
+    const __m128d C = _mm_sub_pd(a, q), D = _mm_add_pd(a, q);
+    const __m128d AD = _mm_mul_pd(A, D), CB = _mm_mul_pd(C, B), BD = _mm_mul_pd(B, D);
+    const __m128d r =
+        _mm_div_pd(_mm_add_pd(_mm_mul_pd(AD, AD), _mm_mul_pd(CB, CB)), _mm_mul_pd(_mm_mul_pd(two, BD), BD));
+    const __m128d rc = _mm_min_pd(one, _mm_max_pd(zero, r));
+    const __m128d R = _mm_or_pd(_mm_and_pd(tir, one), _mm_andnot_pd(tir, rc));
+    _mm_storel_pd(out + k, R);
+    _mm_storeh_pd(out + k + 1, R);
+  }
+  for (; k < n; ++k) out[k] = z(deferred_cos(grid, hits[k]));
+}
+#endif
 }  // namespace
 
 // Neumaier's compensated summation step.
@@ -274,11 +352,6 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   // First hit only and no paths recorded: hits are queued per block and processed after the
   // block's queries (same order, same numbers).
   const bool split = first_only && paths_.empty();
-  struct DeferredHit {
-    Vec3 p, d;
-    double e, t;
-    std::int64_t slot;
-  };
 
   // 1. Trace (parallel over fixed blocks of rays). The tracer works with grid slots (the
   //    grid's cell-ordered numbering) and converts to absorber indices at the block edges.
@@ -408,15 +481,11 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
     // are the same as when each hit is processed at once). Done as a separate loop, the
     // square roots and divisions of different rays overlap instead of forming one long chain
     // per ray behind the next ray's grid query.
+    double reflectance_of[block_size];
+    deferred_reflectance(reflectance, grid, deferred, ndeferred, reflectance_of);
     for (std::size_t k = 0; k < ndeferred; ++k) {
       const DeferredHit& h = deferred[k];
-      const Vec3 centre = grid.slot_centre(static_cast<std::size_t>(h.slot));
-      const Vec3 p = h.p + h.d * h.t;
-      const Vec3 pc = p - centre;
-      const Vec3 n = pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45
-      const double cos_i = -dot(h.d, n);                 // eq. 48
-      const double R = reflectance(cos_i);
-      const double e_reflected = R * h.e;
+      const double e_reflected = reflectance_of[k] * h.e;
       const double e_absorbed = h.e - e_reflected;  // eq. 37
       blk.hits.push_back(
           {static_cast<std::uint32_t>(grid.id_of(static_cast<std::size_t>(h.slot))), e_absorbed});
