@@ -54,9 +54,9 @@ void ThermoMechanicalSolver::fix_temperature(std::size_t a, double theta) {
   d_.nodes.temperature[a] = theta;
 }
 
-void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exact_area) {
-  const SurfacePoints sp =
-      otm::detect_surface(d_.points.positions, d_.points.volume, d_.spacing, s, exact_area);
+void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exact_area, double point_spacing) {
+  const double hp = point_spacing > 0.0 ? point_spacing : d_.spacing;
+  const SurfacePoints sp = otm::detect_surface(d_.points.positions, d_.points.volume, hp, s, exact_area);
   pm_.surface = sp.surface;
   pm_.normal = sp.normal;
   pm_.area = sp.area;

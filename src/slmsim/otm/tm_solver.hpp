@@ -77,7 +77,8 @@ class ThermoMechanicalSolver {
   void fix_temperature(std::size_t a, double theta);
   /// Nanson surface energy: detects the surface points (surface.hpp) and gives them areas
   /// (calibrated to exact_area if > 0); the surface tension is then implicit (exact tangent).
-  void detect_surface(const SurfaceSettings& s, double exact_area = 0.0);
+  /// point_spacing: the material points' lattice spacing h/q (0: the nodal spacing h, q = 1).
+  void detect_surface(const SurfaceSettings& s, double exact_area = 0.0, double point_spacing = 0.0);
   std::vector<Vec3>& velocities() { return velocity_; }
   const std::vector<Vec3>& velocities() const { return velocity_; }
 

@@ -1,0 +1,74 @@
+// Time per thermo-mechanical OTM step (otm::ThermoMechanicalSolver::step: monolithic Newton with the
+// AD Jacobian, SparseLU or BiCGSTAB+ILUT, LME rebuild) for an iron block of n³ cells (5 µm, one point
+// per cell, γ_LME = 4) on a cold clamped bottom, the top layer heated with 0.1 W in total, Δt = 0.1 µs.
+// Counters: points, nodes, dofs, Newton iterations per step, and the split of a step into assembly
+// (point kernels + sparse assembly), linear solves and the update (points, rebuild).
+//
+//   ./build/release/bench/slmsim_bench_otm_tm --benchmark_counters_tabular=true
+// Args: {cells per edge, linear solver (0 SparseLU, 1 BiCGSTAB+ILUT)}.
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/mechanics.hpp"
+#include "slmsim/otm/tm_solver.hpp"
+
+using namespace slmsim;
+using namespace slmsim::otm;
+
+namespace {
+
+void BM_OtmThermoMechanicalStep(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const double h = 5e-6;
+  const auto iron = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = h;
+  gs.density = iron.density(300.0);
+  auto d = generate(box_body({0, 0, 0}, {n * h, n * h, n * h}), gs);
+  TmSettings s;
+  s.lme.gamma = 4.0;
+  s.linear_solver = state.range(1) == 0 ? TmLinearSolver::sparse_lu : TmLinearSolver::bicgstab_ilut;
+  ThermoMechanicalSolver solver(d, iron, mechanics_parameters(iron), s);
+  for (std::size_t a = 0; a < d.nodes.size(); ++a)
+    if (d.nodes.positions[a].z < 1e-12) {
+      solver.fix_temperature(a, 300.0);
+      solver.fix_displacement(a);
+    }
+  solver.detect_surface({}, 6.0 * n * n * h * h);
+  std::vector<double> power(d.points.size(), 0.0);
+  std::size_t top = 0;
+  for (std::size_t p = 0; p < d.points.size(); ++p) top += d.points.positions[p].z > (n - 1) * h;
+  for (std::size_t p = 0; p < d.points.size(); ++p)
+    if (d.points.positions[p].z > (n - 1) * h) power[p] = 0.1 / static_cast<double>(top);
+  solver.step(1e-7, power);
+  double newton = 0, steps = 0, assembly = 0, solve = 0, update = 0;
+  for (auto _ : state) {
+    const auto rep = solver.step(1e-7, power);
+    newton += rep.newton_iterations;
+    assembly += rep.assembly_seconds;
+    solve += rep.solve_seconds;
+    update += rep.update_seconds;
+    ++steps;
+  }
+  state.counters["points"] = static_cast<double>(d.points.size());
+  state.counters["nodes"] = static_cast<double>(d.nodes.size());
+  state.counters["dofs"] = static_cast<double>(solver.dof_count());
+  state.counters["newton"] = newton / steps;
+  state.counters["assembly_s"] = assembly / steps;
+  state.counters["solve_s"] = solve / steps;
+  state.counters["update_s"] = update / steps;
+}
+
+}  // namespace
+
+BENCHMARK(BM_OtmThermoMechanicalStep)
+    ->Args({4, 0})
+    ->Args({6, 0})
+    ->Args({6, 1})
+    ->Args({8, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_MAIN();
