@@ -6,6 +6,8 @@
   (1 - R) P t = 4.5e-4 J; the uncorrected source absorbs less; the mean, lowest and highest end
   temperatures equal H^-1(H(300 K) + E/m) to 1e-6 relative; the energy ledger closes to 1e-12;
   the VTU opens with meshio.
+- otm_ray_study.toml and otm_enlarge_study.toml (sweeps), two values each: absorbed energy, melting
+  and consolidation, equilibrium at the analytical temperature.
 - a Newton failure (max_newton_iterations = 1): exit 3, step/quantity/residual named, diagnostic.vtu,
   checkpoint, no summary.
 - bad input: a sphere with a negative radius, an unsupported body overlap, a consistent capacity
@@ -75,6 +77,42 @@ class OtmTable1(unittest.TestCase):
                                                    "volumetric.volume_correction=false"])
         self.assertLess(s["energy"]["absorbed"], 4.5e-4)
         self.assertGreater(s["energy"]["absorbed"], 0.0)
+
+
+class OtmStudies(unittest.TestCase):
+    """The study scenarios (sweeps), reduced to two values each."""
+
+    def sweep_rows(self, name, extra):
+        import csv
+        out = work_path(name)
+        proc = run(["-q", "run", scenario(name + ".toml"), "--out", out, "--set", "output.plot=false"] + extra,
+                   timeout=600)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        with open(os.path.join(out, "sweep.csv"), newline="") as f:
+            return list(csv.DictReader(f))
+
+    def test_ray_study(self):
+        # Thesis §4.3: 6 W x 20 us, (1 - R) = 0.75 absorbed at the first detection: 9e-5 J in every run.
+        rows = self.sweep_rows("otm_ray_study", ["--set", "sweep.values=[1e-7, 1e-6]", "--set", "time.end=2.6e-5"])
+        self.assertEqual(len(rows), 2)
+        for r in rows:
+            self.assertAlmostEqual(float(r["energy.absorbed"]), 0.75 * 6.0 * 20e-6, delta=1e-15)
+            self.assertLess(abs(float(r["energy.balance_error_relative"])), 1e-10)
+            self.assertGreater(float(r["result.max_temperature"]), 1811.0)  # the neck melts
+            self.assertGreater(float(r["result.consolidation_time"]), 20e-6)  # solid again after the pulse
+            self.assertEqual(float(r["result.rays_per_second"]), 5e8)
+        self.assertEqual([r["result.rays_per_set"] for r in rows], ["50", "500"])
+
+    def test_enlarge_study(self):
+        rows = self.sweep_rows("otm_enlarge_study", ["--set", "sweep.values=[1.0, 1.2]", "--set", "time.end=1e-4"])
+        self.assertEqual(len(rows), 2)
+        for r in rows:
+            self.assertAlmostEqual(float(r["energy.absorbed"]), 0.75 * 6.0 * 20e-6, delta=1e-15)
+            ana = float(r["result.analytical_end_temperature"])
+            self.assertLess(abs(float(r["result.end_temperature"]) - ana), 1e-6 * ana)
+            self.assertGreater(float(r["result.equilibrium_time"]), 0.0)
+        # A wider support couples more nodes.
+        self.assertLess(float(rows[0]["discretisation.mean_neighbours"]), float(rows[1]["discretisation.mean_neighbours"]))
 
 
 class OtmNewtonGuard(unittest.TestCase):

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
@@ -85,6 +87,9 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
     o.dt = t.positive("dt", 1e-6, "s");
     o.end_time = t.positive("end", 1e-3, "s");
     if (o.end_time < o.dt) t.fail("end", "must be at least one time step");
+    o.equilibrium_tolerance =
+        t.positive("equilibrium_tolerance", 1.0,
+                   "K (result.equilibrium_time: max − min of Θ_p below this after the beam)");
     t.finish();
   }
   {
@@ -108,6 +113,18 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
     auto r = root.table("rays");
     o.rays = read_rays(r, pulse, sc.seed);
     o.rays.absorb_first_hit_only = r.boolean("absorb_first_hit_only", true);  // thesis eq. 56
+    // Ray rate (thesis §4.3 "rays per second"): > 0 replaces rays.per_set by rate × Δt_ray, so a
+    // sweep of rays.set_interval keeps the ray density per unit time.
+    o.rays_per_second = r.non_negative(
+        "per_second", 0.0, "rays per second (> 0 replaces rays.per_set by rate × Δt_ray; 0: off)");
+    if (o.rays_per_second > 0) {
+      const double n = std::round(o.rays_per_second * o.rays.set_interval);
+      if (!(n >= 1 && n <= 1e7))
+        r.fail("per_second",
+               fmt::format("{:g} rays/s × Δt_ray {:g} s = {:g} rays per set; accepted: 1 to 1e7 per set",
+                           o.rays_per_second, o.rays.set_interval, n));
+      o.rays.rays_per_set = static_cast<std::size_t>(n);
+    }
     o.detection_radius =
         r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
     r.finish();

@@ -35,7 +35,9 @@ struct OtmThermalSettings {
   double beam_energy = 0.0;     // J emitted over [0, end]
   std::string source = "rays";  // rays | volumetric
   laser::RayTracerSettings rays;
-  double detection_radius = 0.0;  // r_det (m), eq. 55
+  double detection_radius = 0.0;       // r_det (m), eq. 55
+  double rays_per_second = 0.0;        // > 0: rays per set = rate × Δt_ray
+  double equilibrium_tolerance = 1.0;  // K: spread of Θ_p that counts as equilibrium
   laser::BeerLambertParameters volumetric;
 };
 

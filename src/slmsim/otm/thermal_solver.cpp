@@ -65,6 +65,10 @@ ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape,
   for (std::size_t p = 0; p < d_.points.size(); ++p)
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
       lumped_mass_[sf_.nodes[e]] += sf_.values[e] * d_.points.mass[p];
+  entry_offset_.resize(sf_.nodes.size());
+  for (std::size_t p = 0; p < d_.points.size(); ++p)
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
+      entry_offset_[e] = d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
   moments_.assign(d_.points.size(), {0, 0, 0, 0, 0, 0});
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
     auto& m = moments_[p];
@@ -125,6 +129,9 @@ void ThermalSolver::build_operators() {
       free_.push_back(a);
     }
   const auto nf = static_cast<Eigen::Index>(free_.size());
+  entry_free_.resize(sf_.nodes.size());
+  for (std::size_t e = 0; e < sf_.nodes.size(); ++e)
+    entry_free_[e] = static_cast<std::int32_t>(free_index_[sf_.nodes[e]]);
   std::vector<Eigen::Triplet<double>> tn, tg;
   tn.reserve(sf_.nodes.size());
   tg.reserve(3 * sf_.nodes.size());
@@ -163,18 +170,16 @@ void ThermalSolver::conduction(const std::vector<double>& theta, const std::vect
     if (tau > 0.0) {
       // Stabilisation: ε_pa = Θ_a − Θ_p − ∇Θ_p·(x_a − x_p) (header comment).
       const double cp = tau * d_.points.volume[p] * k_p[p];
-      const Vec3 xp = d_.points.positions[p];
       double s = 0.0;
       Vec3 v{0, 0, 0};
       for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-        const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
+        const Vec3 dd = entry_offset_[e];
         const double we = sf_.values[e] * (theta[sf_.nodes[e]] - theta_p[p] - dot(grad, dd));
         s += we;
         v += we * dd;
       }
       for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-        const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
-        const double eps = theta[sf_.nodes[e]] - theta_p[p] - dot(grad, dd);
+        const double eps = theta[sf_.nodes[e]] - theta_p[p] - dot(grad, entry_offset_[e]);
         c[sf_.nodes[e]] += cp * (sf_.values[e] * (eps - s) - dot(sf_.gradients[e], v));
       }
     }
@@ -187,47 +192,14 @@ void ThermalSolver::set_stabilisation_coefficients(const std::vector<double>& k_
   for (std::size_t p = 0; p < d_.points.size(); ++p) stab_c_[p] = tau * d_.points.volume[p] * k_p[p];
 }
 
-void ThermalSolver::apply_stabilisation(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  for (std::size_t p = 0; p < d_.points.size(); ++p) {
-    const std::size_t e0 = sf_.offsets[p], e1 = sf_.offsets[p + 1];
-    const Vec3 xp = d_.points.positions[p];
-    double xv = 0.0;
-    Vec3 g{0, 0, 0};
-    for (std::size_t e = e0; e < e1; ++e) {
-      const auto f = free_index_[sf_.nodes[e]];
-      if (f < 0) continue;
-      const double xf = x[f];
-      xv += sf_.values[e] * xf;
-      g += xf * sf_.gradients[e];
-    }
-    double s = 0.0;
-    Vec3 v{0, 0, 0};
-    for (std::size_t e = e0; e < e1; ++e) {
-      const auto f = free_index_[sf_.nodes[e]];
-      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
-      const double we = sf_.values[e] * ((f < 0 ? 0.0 : x[f]) - xv - dot(g, dd));
-      s += we;
-      v += we * dd;
-    }
-    const double cp = stab_c_[p];
-    for (std::size_t e = e0; e < e1; ++e) {
-      const auto f = free_index_[sf_.nodes[e]];
-      if (f < 0) continue;
-      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - xp;
-      const double eps = x[f] - xv - dot(g, dd);
-      y[f] += cp * (sf_.values[e] * (eps - s) - dot(sf_.gradients[e], v));
-    }
-  }
-}
-
 void ThermalSolver::stabilisation_diagonal(Eigen::VectorXd& diag) const {
   // S_bb = c_p [N_b − N_b² − 2 N_b ∇N_b·d_b + ∇N_bᵀ J_p ∇N_b] (Σ_a N_a d_pa = 0).
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
     const auto& m = moments_[p];
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-      const auto f = free_index_[sf_.nodes[e]];
+      const std::int32_t f = entry_free_[e];
       if (f < 0) continue;
-      const Vec3 dd = d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
+      const Vec3 dd = entry_offset_[e];
       const Vec3 gr = sf_.gradients[e];
       const double n = sf_.values[e];
       const double jgg = m[0] * gr.x * gr.x + m[1] * gr.y * gr.y + m[2] * gr.z * gr.z +
@@ -371,17 +343,44 @@ void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const 
 }
 
 void ThermalSolver::apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  mf_tmp3_.noalias() = g_free_ * x;
-  mf_tmp3_.array() *= mf_wk_.array();
-  y.noalias() = g_free_t_ * mf_tmp3_;
-  if (mf_diag_cap_.size() > 0) {
-    y.array() += mf_diag_cap_.array() * x.array();
-  } else {
-    mf_tmp1_.noalias() = n_free_ * x;
-    mf_tmp1_.array() *= mf_wc_.array();
-    y.noalias() += n_free_t_ * mf_tmp1_;
+  // One fused gather–scatter per point (serial, fixed order): conduction θ V k ∇N_a·∇x_p, the
+  // consistent capacity N_a (m c/Δt) x_p and the stabilisation c_p [N_a ε_pa − ∇N_a·(m_p − J_p ∇x_p)]
+  // with m_p = Σ_b N_b x_b d_pb (Σ_b N_b ε_pb = 0 by linear reproduction; the tangent uses it).
+  y.setZero(x.size());
+  const bool stab = settings_.stabilisation > 0.0;
+  const bool consistent = mf_diag_cap_.size() == 0;
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    const std::size_t e0 = sf_.offsets[p], e1 = sf_.offsets[p + 1];
+    double xv = 0.0;
+    Vec3 g{0, 0, 0}, m{0, 0, 0};
+    for (std::size_t e = e0; e < e1; ++e) {
+      const std::int32_t f = entry_free_[e];
+      if (f < 0) continue;
+      const double xe = x[f];
+      const double nx = sf_.values[e] * xe;
+      xv += nx;
+      g += xe * sf_.gradients[e];
+      m += nx * entry_offset_[e];
+    }
+    const auto pi = static_cast<Eigen::Index>(p);
+    Vec3 flux = mf_wk_[3 * pi] * g;
+    const double cs = stab ? stab_c_[p] : 0.0;
+    if (stab) {
+      const auto& J = moments_[p];
+      const Vec3 jg{J[0] * g.x + J[3] * g.y + J[4] * g.z, J[3] * g.x + J[1] * g.y + J[5] * g.z,
+                    J[4] * g.x + J[5] * g.y + J[2] * g.z};
+      flux -= cs * (m - jg);
+    }
+    const double cap = consistent ? mf_wc_[pi] * xv : 0.0;
+    for (std::size_t e = e0; e < e1; ++e) {
+      const std::int32_t f = entry_free_[e];
+      if (f < 0) continue;
+      double v = dot(sf_.gradients[e], flux) + sf_.values[e] * cap;
+      if (stab) v += cs * sf_.values[e] * (x[f] - xv - dot(g, entry_offset_[e]));
+      y[f] += v;
+    }
   }
-  if (settings_.stabilisation > 0.0) apply_stabilisation(x, y);
+  if (!consistent) y.array() += mf_diag_cap_.array() * x.array();
 }
 
 void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {

@@ -53,6 +53,7 @@
 #include <Eigen/Sparse>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -165,12 +166,12 @@ class ThermalSolver {
   void prepare_matrix_free(const std::vector<double>& theta, const std::vector<double>& theta_p,
                            const std::vector<double>& k_p, double dt);
   void apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
-  /// y += S x (stabilisation with the frozen coefficients stab_c_) on free-node vectors.
-  void apply_stabilisation(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   /// Diagonal of S on the free nodes (added to d).
   void stabilisation_diagonal(Eigen::VectorXd& d) const;
   void set_stabilisation_coefficients(const std::vector<double>& k_p);
   std::vector<double> stab_c_;                  // c_p frozen for the tangent
+  std::vector<Vec3> entry_offset_;              // x_a − x_p per shape-function entry
+  std::vector<std::int32_t> entry_free_;        // free index of the entry's node (−1: Dirichlet)
   std::vector<std::array<double, 6>> moments_;  // J_p = Σ_a N_a d_pa d_paᵀ (xx yy zz xy xz yz)
   bool throw_on_failure_ = true;
   Eigen::VectorXd mf_wk_, mf_wc_, mf_diag_cap_, mf_precond_;

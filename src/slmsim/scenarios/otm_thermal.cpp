@@ -82,6 +82,9 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   // Consolidation (thesis §4.3): the last time a material point was at or above the solidus.
   const double solidus = o.material.melting_temperature - 0.5 * o.material.melting_interval;
   double last_above_solidus = -1.0;
+  // Equilibrium (Fig. 18): the first time after the beam's last energy at which max − min Θ_p ≤ tol.
+  double equilibrium_time = -1.0;
+  double beam_end = 0.0;  // time of the last step with beam energy
   int newton_total = 0, cg_total = 0, newton_max = 0;
   const auto stats = [&] {
     double tmax = -1e300, tmin = 1e300, tm = 0.0;
@@ -130,6 +133,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     w.put(correction_max);
     w.put(max_temperature_ever);
     w.put(last_above_solidus);
+    w.put(equilibrium_time);
+    w.put(beam_end);
     w.put(newton_total);
     w.put(cg_total);
     w.put(newton_max);
@@ -157,6 +162,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     correction_max = r.get<double>();
     max_temperature_ever = r.get<double>();
     last_above_solidus = r.get<double>();
+    equilibrium_time = r.get<double>();
+    beam_end = r.get<double>();
     newton_total = r.get<int>();
     cg_total = r.get<int>();
     newton_max = r.get<int>();
@@ -239,6 +246,13 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       const double tmax_now = stats()[0];
       max_temperature_ever = std::max(max_temperature_ever, tmax_now);
       if (tmax_now >= solidus) last_above_solidus = t1;
+      if (o.beam.energy(t, t + o.dt) > 0.0) {
+        beam_end = t1;
+        equilibrium_time = -1.0;
+      } else if (equilibrium_time < 0.0) {
+        const auto st_now = stats();
+        if (st_now[0] - st_now[2] <= o.equilibrium_tolerance) equilibrium_time = t1;
+      }
     }
     if ((s + 1) % steps_per_row == 0) {
       row(t1, newton_row, cg_row);
@@ -308,7 +322,12 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("result.melted", last_above_solidus >= 0.0);
   s.set("result.consolidated", consolidated);
   s.set("result.consolidation_time", !consolidated ? -1.0 : std::max(last_above_solidus, 0.0));
+  s.set("result.beam_end_time", beam_end);
+  // Time to equilibrium after the beam's end (Fig. 18); −1 if not reached.
+  s.set("result.equilibrium_time", equilibrium_time < 0.0 ? -1.0 : equilibrium_time - beam_end);
+  s.set("result.end_temperature_spread", st[0] - st[2]);
   if (tracer) {
+    s.set("result.rays_per_set", static_cast<std::int64_t>(o.rays.rays_per_set));
     s.set("result.rays_per_second", static_cast<double>(o.rays.rays_per_set) / o.rays.set_interval);
     s.set("result.set_interval_over_dt", o.rays.set_interval / o.dt);
     s.set("result.rays_emitted", static_cast<std::int64_t>(tracer->ledger().rays_emitted));

@@ -1,0 +1,64 @@
+// Time per OTM thermal step (otm::ThermalSolver::step: backward Euler, lumped capacity,
+// stabilisation, Newton with the matrix-free Jacobi-CG) against the number of material points,
+// 10³ … 10⁵: an iron block of n³ cells (one point per cell, spacing 5 µm), Θ_0 = 300 K, the top
+// layer of points heated with 1 W in total, Δt = 1 µs (the Table 1 step). The first (untimed)
+// steps bring the state to a heated one, so the timed steps do several Newton iterations.
+//
+//   ./build/release/bench/slmsim_bench_otm --benchmark_counters_tabular=true
+// Args: {cells per edge}. Counters: points, nodes, Newton and CG iterations per step.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/lme.hpp"
+#include "slmsim/otm/thermal_solver.hpp"
+
+using namespace slmsim;
+using namespace slmsim::otm;
+
+namespace {
+
+void BM_OtmThermalStep(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const double h = 5e-6;
+  const auto iron = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = h;
+  gs.density = iron.density(300.0);
+  auto d = generate(box_body({0, 0, 0}, {n * h, n * h, n * h}), gs);
+  LmeParameters lme;
+  const auto sf = build_shape_functions(d.points.positions, d.nodes.positions, h, lme);
+  ThermalSettings ts;
+  ts.temperature_tolerance = 1e-6;
+  ThermalSolver solver(d, sf, iron, ts);
+  std::vector<double> power(d.points.size(), 0.0);
+  std::size_t top = 0;
+  for (std::size_t p = 0; p < d.points.size(); ++p) top += d.points.positions[p].z > (n - 1) * h;
+  for (std::size_t p = 0; p < d.points.size(); ++p)
+    if (d.points.positions[p].z > (n - 1) * h) power[p] = 1.0 / static_cast<double>(top);
+  for (int s = 0; s < 2; ++s) solver.step(1e-6, power);
+  double newton = 0, cg = 0, steps = 0;
+  for (auto _ : state) {
+    const auto rep = solver.step(1e-6, power);
+    newton += rep.newton_iterations;
+    cg += rep.linear_iterations;
+    ++steps;
+  }
+  state.counters["points"] = static_cast<double>(d.points.size());
+  state.counters["nodes"] = static_cast<double>(d.nodes.size());
+  state.counters["newton/step"] = newton / steps;
+  state.counters["cg/step"] = cg / steps;
+  state.counters["s/point-step"] =
+      benchmark::Counter(static_cast<double>(d.points.size()) * steps,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+}  // namespace
+
+// 10³, ≈ 3.4·10³, 10⁴, ≈ 3.4·10⁴, ≈ 10⁵ material points.
+BENCHMARK(BM_OtmThermalStep)->Arg(10)->Arg(15)->Arg(22)->Arg(32)->Arg(46)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
