@@ -54,7 +54,8 @@ void ThermoMechanicalSolver::fix_temperature(std::size_t a, double theta) {
   d_.nodes.temperature[a] = theta;
 }
 
-void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exact_area, double point_spacing) {
+void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exact_area,
+                                            double point_spacing) {
   const double hp = point_spacing > 0.0 ? point_spacing : d_.spacing;
   const SurfacePoints sp = otm::detect_surface(d_.points.positions, d_.points.volume, hp, s, exact_area);
   pm_.surface = sp.surface;
@@ -269,7 +270,6 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
 TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> power) {
   require(dt > 0.0, "ThermoMechanicalSolver: the time step must be positive");
   TmStepReport rep;
-  const auto t_start = Clock::now();
   const std::size_t nn = d_.nodes.size();
   const double h = d_.spacing;
   Eigen::VectorXd x = predictor(dt), r, r_try, x_try;
@@ -374,7 +374,6 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
   t0 = Clock::now();
   rep.max_displacement = commit(dt, x, power);
   rep.update_seconds = seconds_since(t0);
-  (void)t_start;
   return rep;
 }
 
