@@ -5,7 +5,8 @@
 
 namespace slmsim::dem {
 
-double tsuji_alpha(double e) {
+double tsuji_alpha(double restitution) {
+  const double e = restitution;
   return 1.2728 - 4.2783 * e + 11.087 * e * e - 22.348 * e * e * e + 27.467 * std::pow(e, 4) -
          18.022 * std::pow(e, 5) + 4.8218 * std::pow(e, 6);
 }
@@ -34,11 +35,13 @@ ContactModel::ContactModel(const ContactParameters& p) : params_(p) {
   tangential_absolute_ = p.tangential_damping;
 }
 
-double hertz_contact_time(double meff, double reff, double eeff, double v) {
+double hertz_contact_time(double meff, double reff, double eeff, double impact_speed) {
+  const double v = impact_speed;
   return 2.868 * std::pow(meff * meff / (reff * eeff * eeff * v), 0.2);
 }
 
-double hertz_max_overlap(double meff, double reff, double eeff, double v) {
+double hertz_max_overlap(double meff, double reff, double eeff, double impact_speed) {
+  const double v = impact_speed;
   return std::pow(15.0 * meff * v * v / (16.0 * eeff * std::sqrt(reff)), 0.4);
 }
 
@@ -47,7 +50,8 @@ double thesis_damping_restitution(double zeta) {
   return std::exp(-constants::pi * z / std::sqrt(1.0 - z * z));
 }
 
-double rayleigh_time(double radius, double density, double youngs_modulus, double nu) {
+double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio) {
+  const double nu = poisson_ratio;
   const double shear = youngs_modulus / (2.0 * (1.0 + nu));
   return constants::pi * radius * std::sqrt(density / shear) / (0.1631 * nu + 0.8766);
 }

@@ -55,7 +55,8 @@ void predict_flat(double* __restrict x, double* __restrict v, double* __restrict
     a[d] += dt * b[d] + h2 * c[d];
     b[d] += dt * c[d];
   };
-  if (wait) {
+  // The branches differ only in their OpenMP clause (nowait), which clang-tidy does not see.
+  if (wait) {  // NOLINT(bugprone-branch-clone)
 #pragma omp for simd schedule(static)
     for (std::size_t d = 0; d < n; ++d) body(d);
   } else {
@@ -81,7 +82,8 @@ void correct_flat(double* __restrict x, double* __restrict v, double* __restrict
     b[d] += k3 * da;
     c[d] += k4 * da;
   };
-  if (wait) {
+  // The branches differ only in their OpenMP clause (nowait), which clang-tidy does not see.
+  if (wait) {  // NOLINT(bugprone-branch-clone)
 #pragma omp for simd schedule(static)
     for (std::size_t d = 0; d < n; ++d) body(d);
   } else {

@@ -9,11 +9,11 @@
 namespace slmsim::dem {
 
 /// Fraction of the box [lo, hi] covered by the spheres.
-double solid_fraction(const std::vector<Vec3>& centres, const std::vector<double>& radii, const Vec3& lo,
-                      const Vec3& hi, double spacing);
+double solid_fraction(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo,
+                      const Vec3& hi, double h);  // x: centres, r: radii, h: sample spacing (m)
 
 /// Mean surface height: average over an x-y column grid (cell ≈ one mean diameter) of the highest sphere top.
-double surface_height(const std::vector<Vec3>& centres, const std::vector<double>& radii, const Vec3& lo,
+double surface_height(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo,
                       const Vec3& hi);
 
 struct PackingReport {
@@ -22,7 +22,7 @@ struct PackingReport {
   double surface_height = 0.0;
 };
 
-PackingReport packing_report(const std::vector<Vec3>& centres, const std::vector<double>& radii,
-                             const Vec3& lo, const Vec3& hi);
+PackingReport packing_report(const std::vector<Vec3>& x, const std::vector<double>& r, const Vec3& lo,
+                             const Vec3& hi);
 
 }  // namespace slmsim::dem

@@ -128,17 +128,17 @@ std::vector<Vec3> wall_particle_positions(const Vec3& lo, const Vec3& hi, double
   // Floor at z = lo.z − r.
   for (long long iy = 0; iy < ny; ++iy)
     for (long long ix = 0; ix < nx; ++ix)
-      out.push_back({coord(lo.x, size.x, ix, nx), coord(lo.y, size.y, iy, ny), lo.z - r});
+      out.emplace_back(coord(lo.x, size.x, ix, nx), coord(lo.y, size.y, iy, ny), lo.z - r);
   // Side walls (x = lo−r, hi+r; y = lo−r, hi+r).
   for (long long iz = 0; iz < nz; ++iz) {
     const double z = coord(lo.z + r, size.z - r, iz, nz);
     for (long long iy = 0; iy < ny; ++iy) {
-      out.push_back({lo.x - r, coord(lo.y, size.y, iy, ny), z});
-      out.push_back({hi.x + r, coord(lo.y, size.y, iy, ny), z});
+      out.emplace_back(lo.x - r, coord(lo.y, size.y, iy, ny), z);
+      out.emplace_back(hi.x + r, coord(lo.y, size.y, iy, ny), z);
     }
     for (long long ix = 0; ix < nx; ++ix) {
-      out.push_back({coord(lo.x, size.x, ix, nx), lo.y - r, z});
-      out.push_back({coord(lo.x, size.x, ix, nx), hi.y + r, z});
+      out.emplace_back(coord(lo.x, size.x, ix, nx), lo.y - r, z);
+      out.emplace_back(coord(lo.x, size.x, ix, nx), hi.y + r, z);
     }
   }
   return out;

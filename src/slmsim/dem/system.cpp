@@ -24,7 +24,7 @@ constexpr std::size_t kBatch = 128;
 // kBatch are packed or the range ends; advances k past the screened pairs. Raw pointers keep
 // every address in a register. Branch-free compaction: every pair is written at slot `count`,
 // which only advances for touching pairs (about 40 % of the listed pairs do not touch, in no
-// predictable pattern).
+// predictable pattern); only the touching pairs' velocities and constants are then packed.
 std::size_t pack_touching_pairs(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
                                 const ContactModel::PairConstants* __restrict constants,
                                 const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
@@ -32,18 +32,27 @@ std::size_t pack_touching_pairs(const std::int32_t* __restrict first, const std:
                                 std::int32_t* __restrict list) {
   using P = ContactPack;
   std::size_t count = 0, q = k;
+  // Pass 1: screen (positions only), keep the separation of every touching pair.
   for (; q < end && count < kBatch; ++q) {
-    const ContactModel::PairConstants& pc = constants[q];
     const std::size_t i = static_cast<std::size_t>(first[q]), j = static_cast<std::size_t>(second[q]);
     const Vec3 d = x[i] - x[j];
-    const bool touching = norm2(d) < pc.radius_sum * pc.radius_sum;
-    const Vec3 dv = v[i] - v[j];
-    const Vec3& wi = w[i];
-    const Vec3& wj = w[j];
+    const double cut = constants[q].radius_sum;
     double* s = pack + count;
     s[P::dx * kBatch] = d.x;
     s[P::dy * kBatch] = d.y;
     s[P::dz * kBatch] = d.z;
+    list[count] = static_cast<std::int32_t>(q);
+    count += norm2(d) < cut * cut ? 1 : 0;
+  }
+  // Pass 2: pack the rest of the touching pairs' data.
+  for (std::size_t m = 0; m < count; ++m) {
+    const std::size_t pq = static_cast<std::size_t>(list[m]);
+    const ContactModel::PairConstants& pc = constants[pq];
+    const std::size_t i = static_cast<std::size_t>(first[pq]), j = static_cast<std::size_t>(second[pq]);
+    const Vec3 dv = v[i] - v[j];
+    const Vec3& wi = w[i];
+    const Vec3& wj = w[j];
+    double* s = pack + m;
     s[P::vx * kBatch] = dv.x;
     s[P::vy * kBatch] = dv.y;
     s[P::vz * kBatch] = dv.z;
@@ -59,8 +68,6 @@ std::size_t pack_touching_pairs(const std::int32_t* __restrict first, const std:
     s[P::meff * kBatch] = pc.meff;
     s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
     s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
-    list[count] = static_cast<std::int32_t>(q);
-    count += touching ? 1 : 0;
   }
   k = q;
   return count;
@@ -71,8 +78,9 @@ std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
   return {{lo, {0, 0, 1}}, {lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}}, {hi, {0, -1, 0}}};
 }
 
-System::System(Particles particles, ContactModel contact, std::vector<PlaneWall> walls,
-               double wall_compliance, Vec3 gravity, double dt, double skin, GearCoefficients gear)
+System::System(Particles particles, const ContactModel& contact, std::vector<PlaneWall> walls,
+               double wall_compliance, const Vec3& gravity, double dt, double skin,
+               const GearCoefficients& gear)
     : particles_(std::move(particles)),
       contact_(contact),
       walls_(std::move(walls)),

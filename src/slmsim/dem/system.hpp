@@ -40,8 +40,9 @@ struct Diagnostics {
 class System {
  public:
   System() = default;
-  System(Particles particles, ContactModel contact, std::vector<PlaneWall> walls, double wall_compliance,
-         Vec3 gravity, double dt, double skin, GearCoefficients gear = {});
+  System(Particles particles, const ContactModel& contact, std::vector<PlaneWall> walls,
+         double wall_compliance, const Vec3& gravity, double dt, double skin,
+         const GearCoefficients& gear = {});
 
   /// One Gear step of Δt.
   void step();

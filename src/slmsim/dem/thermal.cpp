@@ -61,7 +61,7 @@ void ThermalParameters::validate() const {
           "thermal: surface ambient_temperature must be a non-negative temperature in K");
 }
 
-ThermalModel::ThermalModel(ThermalParameters parameters, std::vector<material::Material> materials)
+ThermalModel::ThermalModel(const ThermalParameters& parameters, std::vector<material::Material> materials)
     : parameters_(parameters), materials_(std::move(materials)) {
   parameters_.validate();
   require(!materials_.empty(), "thermal: at least one material is needed");
@@ -604,7 +604,8 @@ std::vector<std::uint8_t> top_layer(const Particles& p) {
   const std::size_t n = p.size();
   std::vector<std::uint8_t> exposed(n, 1);
   if (n == 0) return exposed;
-  double xlo = std::numeric_limits<double>::max(), ylo = xlo, xhi = -xlo, yhi = -xlo, rmax = 0.0;
+  double xlo = std::numeric_limits<double>::max(), ylo = xlo;
+  double xhi = std::numeric_limits<double>::lowest(), yhi = xhi, rmax = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     xlo = std::min(xlo, p.position[i].x);
     xhi = std::max(xhi, p.position[i].x);
@@ -614,7 +615,7 @@ std::vector<std::uint8_t> top_layer(const Particles& p) {
   }
   double cell = std::max(rmax, 1e-300);
   auto dims = [&](double h, double lo, double hi) { return static_cast<long long>((hi - lo) / h) + 1; };
-  while (dims(cell, xlo, xhi) * dims(cell, ylo, yhi) > static_cast<long long>(4 * n + 16)) cell *= 1.5;
+  while (dims(cell, xlo, xhi) * dims(cell, ylo, yhi) > 4 * static_cast<long long>(n) + 16) cell *= 1.5;
   const long long nx = dims(cell, xlo, xhi), ny = dims(cell, ylo, yhi);
   std::vector<std::int32_t> start(static_cast<std::size_t>(nx * ny) + 1, 0), items(n), column(n);
   for (std::size_t i = 0; i < n; ++i) {

@@ -126,7 +126,7 @@ struct PhaseThresholds {
 class ThermalModel {
  public:
   /// `materials[k]` is the material of particles with Particles::material == k.
-  ThermalModel(ThermalParameters parameters, std::vector<material::Material> materials);
+  ThermalModel(const ThermalParameters& parameters, std::vector<material::Material> materials);
 
   /// Sets enthalpy and state of every particle from its temperature and starts the ledger
   /// (initial_stored = Σ m H). Call once before the first step (and after changing

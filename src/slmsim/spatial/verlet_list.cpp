@@ -40,7 +40,7 @@ void VerletList::build(const std::vector<Vec3>& x, const std::vector<double>& r,
                                     static_cast<long long>((hi.z - lo.z) / h) + 1};
   };
   auto dims = dims_for(cell);
-  while (dims[0] * dims[1] * dims[2] > static_cast<long long>(8 * n + 64)) {
+  while (dims[0] * dims[1] * dims[2] > 8 * static_cast<long long>(n) + 64) {
     cell *= 1.5;
     dims = dims_for(cell);
   }

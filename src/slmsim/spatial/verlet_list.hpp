@@ -15,11 +15,10 @@ class VerletList {
  public:
   /// skin: absolute skin distance (m). Pairs (i, j), i < j, with |x_i − x_j| < r_i + r_j + skin,
   /// excluding pairs where both are static (i, j ≥ free_count).
-  void build(const std::vector<Vec3>& positions, const std::vector<double>& radii, std::size_t free_count,
-             double skin);
+  void build(const std::vector<Vec3>& x, const std::vector<double>& r, std::size_t free_count, double skin);
   /// True if some particle moved more than skin/2 since the last build (or never built,
   /// or the particle count changed).
-  bool needs_rebuild(const std::vector<Vec3>& positions) const;
+  bool needs_rebuild(const std::vector<Vec3>& x) const;
 
   std::size_t pair_count() const { return first_.size(); }
   const std::vector<std::int32_t>& first() const { return first_; }
