@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   if (counts.empty()) counts = {1000, 100000, 1000000};
   omp_set_num_threads(1);
   constexpr std::size_t nrays = 1 << 16;
-  constexpr int reps = 7;
+  constexpr int reps = 9;
   RTCDevice device = rtcNewDevice("threads=1");
   if (!device) {
     std::fprintf(stderr, "embree: cannot create a device\n");
@@ -85,12 +85,12 @@ int main(int argc, char** argv) {
     SphereGrid grid;
     const double grid_build = median_seconds(3, [&] { grid.build(bed.view()); });
     std::vector<std::int64_t> grid_hit(nrays);
-    const double t_grid = median_seconds(reps, [&] {
+    auto run_grid = [&] {
       for (std::size_t i = 0; i < nrays; ++i) {
         double t;
         grid_hit[i] = grid.first_hit(origins[i], d, std::numeric_limits<double>::infinity(), -1, t);
       }
-    });
+    };
 
     // Embree: sphere points (x, y, z, r) in float, relative to the bed's lower corner.
     const Vec3 o0 = box.lo;
@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
       rtcCommitScene(scene);
     });
     std::vector<std::int64_t> embree_hit(nrays);
-    const double t_embree = median_seconds(reps, [&] {
+    auto run_embree = [&] {
       RTCIntersectContext ctx;
       rtcInitIntersectContext(&ctx);
       for (std::size_t i = 0; i < nrays; ++i) {
@@ -138,9 +138,7 @@ int main(int argc, char** argv) {
         embree_hit[i] =
             rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1 : static_cast<std::int64_t>(rh.hit.primID);
       }
-    });
-    std::size_t agree = 0;
-    for (std::size_t i = 0; i < nrays; ++i) agree += grid_hit[i] == embree_hit[i];
+    };
 
     // slmsim's whole first-hit model (RayTracer: emission, grid query, Zohdi, deposit, ledger).
     RayTracerSettings s;
@@ -155,10 +153,25 @@ int main(int argc, char** argv) {
     beam.radius = beam_radius;
     beam.power = 1.0;
     std::uint64_t set = 0;
-    const double t_model = median_seconds(reps, [&] {
+    auto run_model = [&] {
       tracer.emit_set(beam, 1e-6, set++);
       tracer.propagate(std::numeric_limits<double>::infinity(), energy);
-    });
+    };
+
+    // The three timed in turn within each repetition, so that all see the same load.
+    std::vector<double> tg, te, tm;
+    for (int r = 0; r < reps; ++r) {
+      tg.push_back(median_seconds(1, run_grid));
+      te.push_back(median_seconds(1, run_embree));
+      tm.push_back(median_seconds(1, run_model));
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    const double t_grid = median(tg), t_embree = median(te), t_model = median(tm);
+    std::size_t agree = 0;
+    for (std::size_t i = 0; i < nrays; ++i) agree += grid_hit[i] == embree_hit[i];
 
     const double r_grid = nrays / t_grid, r_embree = nrays / t_embree, r_model = nrays / t_model;
     std::printf("%-9zu %12.4g %12.4g %8.2f %12.4g %8.2f %9.3gs %9.3gs %8.4f%%\n", count, r_grid, r_embree,
@@ -169,8 +182,8 @@ int main(int argc, char** argv) {
   }
   rtcReleaseDevice(device);
   std::printf(
-      "ratio = slmsim / Embree (> 1: slmsim faster); one thread; thread CPU time, median of %d runs of %zu "
-      "rays\n",
+      "ratio = slmsim / Embree (> 1: slmsim faster); one thread; thread CPU time, median of %d interleaved "
+      "runs of %zu rays\n",
       reps, nrays);
   return 0;
 }
