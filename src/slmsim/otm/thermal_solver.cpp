@@ -299,7 +299,7 @@ void ThermalSolver::assemble_tangent(const std::vector<double>& theta, const std
     a += sm;
   }
   if (tangent_.nonZeros() != a.nonZeros()) pattern_analysed_ = false;
-  tangent_ = std::move(a);
+  tangent_.swap(a);
   tangent_.makeCompressed();
   assembly_seconds_ += seconds_since(t0);
 }

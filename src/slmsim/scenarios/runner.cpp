@@ -117,7 +117,10 @@ class JsonFlattener {
       const std::string key = string();
       skip();
       if (peek() == ':') ++i_;
-      value(prefix.empty() ? key : prefix + "." + key, depth);
+      std::string path = prefix;
+      if (!path.empty()) path += '.';
+      path += key;
+      value(path, depth);
     }
   }
   const std::string& s_;
