@@ -38,7 +38,7 @@ fs::path write_checkpoint(const fs::path& dir, std::int64_t step, const std::str
   BinaryWriter tail;
   tail.put<std::uint64_t>(fnv1a64(payload.data(), payload.size()));
   bytes += tail.bytes();
-  const fs::path file = dir / fmt::format("checkpoint_{:012d}.bin", step);
+  fs::path file = dir / fmt::format("checkpoint_{:012d}.bin", step);
   // Test hook: when an earlier checkpoint exists, pause in the middle of writing this one so a
   // test can kill the process there (the earlier one must then be used by resume).
   const char* delay = std::getenv("SLMSIM_TEST_CHECKPOINT_PAUSE");
