@@ -68,6 +68,15 @@ class OtmTable1(unittest.TestCase):
             self.assertIn(field, m.point_data)
         self.assertEqual(len(m.points), s["discretisation"]["material_points"])
 
+    def test_rays_with_spreading(self):
+        # Thesis §5 options: spread each detection over 5 steps and over the points within 6 um;
+        # the energy and the end temperature are unchanged (all spread energy is deposited).
+        _, s = self.run_source("rays_spread", ["--set", "source=rays", "--set", "rays.spread_steps=5",
+                                               "--set", "rays.spread_radius=6e-6"])
+        self.assertAlmostEqual(s["energy"]["absorbed"], 4.5e-4, delta=1e-12)
+        self.assertEqual(s["energy"]["spread_pending"], 0.0)
+        self.assertEqual(s["result"]["spread_steps"], 5)
+
     def test_volumetric_corrected(self):
         _, s = self.run_source("vol_corrected", ["--set", "source=volumetric"])
         self.assertAlmostEqual(s["energy"]["absorbed"], 4.5e-4, delta=1e-12)

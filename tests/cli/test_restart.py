@@ -158,10 +158,12 @@ class Restart(unittest.TestCase):
 
 
 class OtmRestart(unittest.TestCase):
-    """OTM thermal (issue 5/7): rays in flight (reduced speed) across the checkpoint."""
+    """OTM thermal (issue 5/7): rays in flight (reduced speed) and energy waiting in the temporal
+    spreading buffer across the checkpoint."""
     SETS = ["--set", "body.spacing=5e-6", "--set", "time.dt=1e-5", "--set", "time.end=6e-4",
             "--set", "beam.duration=6e-4", "--set", "rays.set_interval=1e-5", "--set", "rays.speed_reduction=3e6",
-            "--set", "output.interval=2e-4", "--set", "output.plot=false"]
+            "--set", "output.interval=2e-4", "--set", "output.plot=false",
+            "--set", "rays.spread_steps=3", "--set", "rays.spread_radius=6e-6"]  # §5 spreading buffer too
 
     def test_otm_thermal_split_run_is_bit_identical(self):
         table1 = os.path.join(cliutil.SOURCE, "scenarios", "otm_table1.toml")

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "slmsim/io/laser_dem_settings.hpp"
@@ -125,6 +126,13 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
                            o.rays_per_second, o.rays.set_interval, n));
       o.rays.rays_per_set = static_cast<std::size_t>(n);
     }
+    o.spread_steps = static_cast<int>(r.integer("spread_steps", 1, 0, 100000));
+    if (o.spread_steps == 0) {
+      const double n = std::round(o.rays.set_interval / o.dt);
+      o.spread_steps = static_cast<int>(std::clamp(n, 1.0, 100000.0));
+    }
+    o.spread_radius =
+        r.non_negative("spread_radius", 0.0, "m (spread a detection over the points within; 0: off)");
     o.detection_radius =
         r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
     r.finish();

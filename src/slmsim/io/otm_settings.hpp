@@ -35,8 +35,13 @@ struct OtmThermalSettings {
   double beam_energy = 0.0;     // J emitted over [0, end]
   std::string source = "rays";  // rays | volumetric
   laser::RayTracerSettings rays;
-  double detection_radius = 0.0;       // r_det (m), eq. 55
-  double rays_per_second = 0.0;        // > 0: rays per set = rate × Δt_ray
+  double detection_radius = 0.0;  // r_det (m), eq. 55
+  double rays_per_second = 0.0;   // > 0: rays per set = rate × Δt_ray
+  // Thesis §5 smoothing options (off by default): a detected ray's energy is spread evenly over
+  // spread_steps time steps (0 in the file: one ray-set interval), and over the material points within
+  // spread_radius of the detecting point (volume weighted; 0: off).
+  int spread_steps = 1;
+  double spread_radius = 0.0;
   double equilibrium_tolerance = 1.0;  // K: spread of Θ_p that counts as equilibrium
   laser::BeerLambertParameters volumetric;
 };

@@ -13,9 +13,11 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <map>
 #include <numbers>
 #include <optional>
 
@@ -70,6 +72,47 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     surface = laser::SurfaceHeight::from_absorbers({d.points.positions, equivalent, d.points.volume});
   }
   std::vector<double> energy(np), power(np), absorbed_per_point(np, 0.0);
+  // §5 smoothing of the ray source (off by default): spatial spread over the points within
+  // spread_radius (weights V_q / Σ V, CSR in ascending point order), then temporal spread over
+  // spread_steps steps (ring buffer of future step energies).
+  std::vector<std::size_t> spread_offsets;
+  std::vector<std::uint32_t> spread_points;
+  std::vector<double> spread_weights;
+  if (tracer && o.spread_radius > 0.0) {
+    const double r = o.spread_radius, r2 = r * r;
+    const auto cell = [&](const Vec3& x) {
+      return std::array<long long, 3>{static_cast<long long>(std::floor(x.x / r)),
+                                      static_cast<long long>(std::floor(x.y / r)),
+                                      static_cast<long long>(std::floor(x.z / r))};
+    };
+    std::map<std::array<long long, 3>, std::vector<std::uint32_t>> grid;
+    for (std::size_t q = 0; q < np; ++q)
+      grid[cell(d.points.positions[q])].push_back(static_cast<std::uint32_t>(q));
+    spread_offsets.push_back(0);
+    std::vector<std::uint32_t> near;
+    for (std::size_t p = 0; p < np; ++p) {
+      near.clear();
+      const auto c = cell(d.points.positions[p]);
+      for (long long i = -1; i <= 1; ++i)
+        for (long long j = -1; j <= 1; ++j)
+          for (long long k = -1; k <= 1; ++k) {
+            const auto it = grid.find({c[0] + i, c[1] + j, c[2] + k});
+            if (it == grid.end()) continue;
+            for (std::uint32_t q : it->second)
+              if (norm2(d.points.positions[q] - d.points.positions[p]) <= r2) near.push_back(q);
+          }
+      std::sort(near.begin(), near.end());
+      double v = 0.0;
+      for (std::uint32_t q : near) v += d.points.volume[q];
+      for (std::uint32_t q : near) {
+        spread_points.push_back(q);
+        spread_weights.push_back(d.points.volume[q] / v);
+      }
+      spread_offsets.push_back(spread_points.size());
+    }
+  }
+  const auto spread_steps = static_cast<std::size_t>(tracer ? o.spread_steps : 1);
+  std::vector<double> pending(spread_steps > 1 ? spread_steps * np : 0, 0.0), spread_tmp(np);
   double emitted = 0.0, volumetric_lost = 0.0, uncorrected_power_max = 0.0, correction_max = 1.0;
 
   // 3. Outputs.
@@ -141,6 +184,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     w.put(newton_row);
     w.put(cg_row);
     w.put_vector(absorbed_per_point);
+    w.put_vector(pending);
     frames.serialize(w);
     series.serialize(w);
     return w.bytes();
@@ -171,6 +215,9 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     cg_row = r.get<int>();
     absorbed_per_point = r.get_vector<double>();
     if (absorbed_per_point.size() != np) throw Error("checkpoint: truncated or corrupt data");
+    pending = r.get_vector<double>();
+    if (pending.size() != (spread_steps > 1 ? spread_steps * np : 0))
+      throw Error("checkpoint: truncated or corrupt data");
     frames.restore(r);
     series.restore(r);
     spdlog::info("resumed at step {} (t = {:g} s), {} rays in flight", first_step,
@@ -196,6 +243,26 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       // Eq. 56/57: H_p = Σ E_r (1 − R) over the rays detected by point p in this step; r_p V_p = H_p/Δt.
       tracer->advance(o.beam, t, o.dt, energy);
       emitted = tracer->ledger().emitted;
+      if (!spread_offsets.empty()) {
+        std::fill(spread_tmp.begin(), spread_tmp.end(), 0.0);
+        for (std::size_t p = 0; p < np; ++p)
+          if (energy[p] != 0.0)
+            for (std::size_t e = spread_offsets[p]; e < spread_offsets[p + 1]; ++e)
+              spread_tmp[spread_points[e]] += energy[p] * spread_weights[e];
+        energy.swap(spread_tmp);
+      }
+      if (spread_steps > 1) {
+        const auto slot = static_cast<std::size_t>(s) % spread_steps;
+        const double share = 1.0 / static_cast<double>(spread_steps);
+        for (std::size_t p = 0; p < np; ++p)
+          if (energy[p] != 0.0)
+            for (std::size_t k = 0; k < spread_steps; ++k)
+              pending[((slot + k) % spread_steps) * np + p] += share * energy[p];
+        for (std::size_t p = 0; p < np; ++p) {
+          energy[p] = pending[slot * np + p];
+          pending[slot * np + p] = 0.0;
+        }
+      }
       for (std::size_t p = 0; p < np; ++p) power[p] = energy[p] / o.dt;
     } else {
       const double step_energy = o.beam.energy(t, t + o.dt);
@@ -300,6 +367,15 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("energy.reflected_out",
         tracer ? tracer->ledger().escaped + tracer->ledger().cut_off : volumetric_lost);
   s.set("energy.in_flight", tracer ? tracer->ledger().in_flight : 0.0);
+  {
+    double waiting = 0.0;  // detected, not yet deposited (temporal spreading)
+    for (double e : pending) waiting += e;
+    s.set("energy.spread_pending", waiting);
+  }
+  if (tracer) {
+    s.set("result.spread_steps", static_cast<std::int64_t>(spread_steps));
+    s.set("result.spread_radius", o.spread_radius);
+  }
   s.set("energy.stored_change", L.stored);
   s.set("energy.dirichlet", L.dirichlet);
   s.set("energy.balance_error", L.imbalance());
