@@ -171,3 +171,26 @@ TEST(OtmMechanics, SurfaceAreaOfSphereUnions) {
   EXPECT_NEAR(body_surface_area(two), 8 * M_PI - M_PI, 1e-12);
   EXPECT_NEAR(body_surface_area(box_body({0, 0, 0}, {1, 2, 3})), 22.0, 1e-12);
 }
+
+TEST(OtmMechanics, SurfaceDetectionOnALatticeBlock) {
+  // 4×4×4 cells, one point per cell: 8 interior points, 56 surface points; a point on a face (not an
+  // edge) has 13 neighbours within 1.5h, 5 of them one layer in: offset 5h/13 along the outward normal.
+  GeneratorSettings gs;
+  gs.spacing = 1.0;
+  const auto d = generate(box_body({0, 0, 0}, {4, 4, 4}), gs);
+  const SurfacePoints sp = detect_surface(d.points.positions, d.points.volume, 1.0, {}, 96.0);
+  EXPECT_EQ(sp.count, 56u);
+  double area = 0.0;
+  for (std::size_t p = 0; p < d.points.size(); ++p) {
+    const Vec3& x = d.points.positions[p];
+    const bool inner = x.x > 1 && x.x < 3 && x.y > 1 && x.y < 3 && x.z > 1 && x.z < 3;
+    EXPECT_EQ(sp.surface[p], inner ? 0 : 1) << p;
+    area += sp.area[p];
+    // Face point of the bottom face away from the edges: normal −z.
+    if (x.z < 1 && x.x > 1 && x.x < 3 && x.y > 1 && x.y < 3) {
+      EXPECT_NEAR(sp.normal[p].z(), -1.0, 1e-12);
+    }
+  }
+  EXPECT_NEAR(area, 96.0, 1e-9);         // calibrated to the exact area 6·4²
+  EXPECT_NEAR(sp.raw_area, 56.0, 1e-9);  // V_p/h = 1 per surface point
+}
