@@ -278,7 +278,9 @@ struct EquilibrationResult {
   int max_newton = 0;
 };
 
-EquilibrationResult run_equilibration(double stabilisation, CapacityModel capacity, int points_per_edge) {
+EquilibrationResult run_equilibration(double stabilisation, CapacityModel capacity, int points_per_edge,
+                                      double dt = 5e-5,
+                                      LinearSolverKind linear = LinearSolverKind::matrix_free) {
   const auto iron = material::preset("iron");
   GeneratorSettings gs;
   gs.spacing = 5e-6;
@@ -291,6 +293,7 @@ EquilibrationResult run_equilibration(double stabilisation, CapacityModel capaci
   ThermalSettings ts;
   ts.stabilisation = stabilisation;
   ts.capacity = capacity;
+  ts.linear_solver = linear;
   ThermalSolver solver(d, sf, iron, ts);
   // 0.45 W for 1 ms on the points above z = 10 µm (volume weighted), then 0.5 ms without source.
   std::vector<double> power(d.points.size(), 0.0), none;
@@ -299,10 +302,13 @@ EquilibrationResult run_equilibration(double stabilisation, CapacityModel capaci
     if (d.points.positions[p].z > 10e-6) v_top += d.points.volume[p];
   for (std::size_t p = 0; p < d.points.size(); ++p)
     if (d.points.positions[p].z > 10e-6) power[p] = 0.45 * d.points.volume[p] / v_top;
-  const double dt = 5e-5;
+  // 1 ms heating, 0.5 ms without source.
+  const int heat = static_cast<int>(std::lround(1e-3 / dt)),
+            total = static_cast<int>(std::lround(1.5e-3 / dt));
   EquilibrationResult r;
-  for (int s = 0; s < 30; ++s) {
-    const auto rep = solver.step(dt, s < 20 ? std::span<const double>(power) : std::span<const double>(none));
+  for (int s = 0; s < total; ++s) {
+    const auto rep =
+        solver.step(dt, s < heat ? std::span<const double>(power) : std::span<const double>(none));
     r.max_newton = std::max(r.max_newton, rep.newton_iterations);
   }
   const double m = d.points.total_mass();
@@ -340,7 +346,7 @@ TEST(OtmThermalVerification, IsolatedParticleReachesAnalyticalEndTemperature) {
 
 TEST(OtmThermalVerification, UnstabilisedOnePointPerCellDoesNotEquilibrate) {
   // The reason for the stabilisation: without it the same run keeps a spread of kelvins.
-  const auto r = run_equilibration(0.0, CapacityModel::lumped, 1);
+  const auto r = run_equilibration(0.0, CapacityModel::lumped, 1, 1e-4);  // coarser steps: cheaper
   std::printf("isolated particle (unstabilised): analytical %.6f K, min %.6f K, max %.6f K\n", r.analytical,
               r.min, r.max);
   EXPECT_LT(std::fabs(r.imbalance), 1e-12 * r.absorbed);
