@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,6 +31,37 @@ bool box_holds(const Box& outer, const Box& inner) {
   return !outer.empty() && !inner.empty() && outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
          outer.lo.z <= inner.lo.z && outer.hi.x >= inner.hi.x && outer.hi.y >= inner.hi.y &&
          outer.hi.z >= inner.hi.z;
+}
+
+/// e^x for −2 ≤ x ≤ 0 (the Gaussian weights e^{−2ρ²/R²}, ρ ≤ R) in plain arithmetic, so that
+/// the weight loop vectorises (std::exp is a library call per ray). x = k ln2 + r with
+/// k = round(x/ln2) ∈ {−3, …, 0} and |r| ≤ ln2/2 (Cody–Waite: k·ln2_hi is exact), e^r by its
+/// Taylor polynomial of degree 13 (truncation < 5·10⁻¹⁸ relative), 2^k from the exponent bits.
+/// Differs from glibc's exp by at most 2 ulp (3.4·10⁻¹⁶ relative; 2·10⁷ points on [−2, 0]);
+/// the weights are normalised afterwards, so only their ratios matter.
+inline double gaussian_weight_exp(double x) {
+  constexpr double log2e = 1.4426950408889634, magic = 0x1.8p52;
+  constexpr double ln2_hi = 0x1.62e42fefa39efp-1, ln2_lo = 0x1.abc9e3b39803fp-56;
+  const double km = x * log2e + magic;  // round to nearest: k in the low mantissa bits
+  const double k = km - magic;
+  const double r = (x - k * ln2_hi) - k * ln2_lo;
+  double q = 1.0 / 6227020800.0;  // 1/13!
+  q = q * r + 1.0 / 479001600.0;
+  q = q * r + 1.0 / 39916800.0;
+  q = q * r + 1.0 / 3628800.0;
+  q = q * r + 1.0 / 362880.0;
+  q = q * r + 1.0 / 40320.0;
+  q = q * r + 1.0 / 5040.0;
+  q = q * r + 1.0 / 720.0;
+  q = q * r + 1.0 / 120.0;
+  q = q * r + 1.0 / 24.0;
+  q = q * r + 1.0 / 6.0;
+  q = q * r + 0.5;
+  q = q * r + 1.0;
+  q = q * r + 1.0;
+  // 2^k: the low 12 bits of km's mantissa are k (two's complement) → the exponent field.
+  const std::uint64_t scale = (std::bit_cast<std::uint64_t>(km) << 52) + (std::uint64_t{1023} << 52);
+  return q * std::bit_cast<double>(scale);
 }
 
 /// A first hit waiting for its physics: ray start p, direction d, energy e, distance t, grid slot.
@@ -190,7 +222,8 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
   emit_v_.resize(n);
   emit_w_.resize(n);
   emit_key_.resize(n);
-  const std::uint64_t seed = settings_.seed;
+  // The set's key (seed, purpose, set index): mixed once per set; ray i draws counter hashes of it.
+  const std::uint64_t set_key = stream_key(settings_.seed, RngPurpose::ray_position, set_index);
   const bool par = n > 4096;
   const std::size_t nsb = (n + sum_block - 1) / sum_block;
   emit_partial_.assign(nsb, CompensatedSum{});
@@ -206,19 +239,25 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
       const std::size_t b = static_cast<std::size_t>(bl);
       const std::size_t i0 = b * sum_block, i1 = std::min(n, i0 + sum_block);
       for (std::size_t i = i0; i < i1; ++i) {
-        RandomStream rs(seed, RngPurpose::ray_position, (set_index << 32) + i);
+        // One 64-bit counter hash per candidate point, split into two 32-bit uniforms; try c of
+        // ray i has counter i + c·2³² (i < 2³²), so every (i, c) has its own value.
         double u, v;
+        std::uint64_t h = counter_hash(set_key, i);
         if (sampled) {
           // Inverse CDF of the truncated Gaussian e^{-2ρ²/R²}, ρ ≤ R.
-          const double rho = std::sqrt(-0.5 * R2 * std::log1p(-rs.uniform() * one_minus_e2));
-          const double phi = 2.0 * constants::pi * rs.uniform();
+          const double rho = std::sqrt(-0.5 * R2 * std::log1p(-open_uniform_hi(h) * one_minus_e2));
+          const double phi = 2.0 * constants::pi * open_uniform_lo(h);
           u = rho * std::cos(phi);
           v = rho * std::sin(phi);
         } else {
-          do {  // uniform in the disc by rejection from the square (π/4 acceptance)
-            u = R * (2.0 * rs.uniform() - 1.0);
-            v = R * (2.0 * rs.uniform() - 1.0);
-          } while (u * u + v * v > R2);
+          // Uniform in the disc by rejection from the square (π/4 acceptance); the symmetric
+          // uniforms are (k + ½)·2⁻³¹, so the points have mean exactly 0 and lie strictly inside.
+          for (std::uint64_t c = std::uint64_t{1} << 32;; c += std::uint64_t{1} << 32) {
+            u = R * symmetric_uniform_hi(h);
+            v = R * symmetric_uniform_lo(h);
+            if (u * u + v * v <= R2) break;
+            h = counter_hash(set_key, i + c);
+          }
         }
         U[i] = u;
         V[i] = v;
@@ -228,7 +267,7 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
         K[i] = static_cast<std::uint32_t>(by * nb1i + ((by & 1) ? nb1i - 1 - bx : bx));
       }
       if (weighted) {
-        for (std::size_t i = i0; i < i1; ++i) W[i] = std::exp(k2 * (U[i] * U[i] + V[i] * V[i]));
+        for (std::size_t i = i0; i < i1; ++i) W[i] = gaussian_weight_exp(k2 * (U[i] * U[i] + V[i] * V[i]));
         double part = 0.0;
         for (std::size_t i = i0; i < i1; ++i) part += W[i];
         emit_partial_[b].sum = part;
@@ -246,32 +285,35 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
     wsum = static_cast<double>(n);
   }
   const double equal = set_energy / static_cast<double>(n);
-#pragma omp parallel for schedule(static) if (par)
-  for (long bl = 0; bl < nsbl; ++bl) {
-    const std::size_t b = static_cast<std::size_t>(bl);
-    CompensatedSum part;
-    for (std::size_t i = b * sum_block, e = std::min(n - 1, i + sum_block); i < e; ++i) {
-      const double ei = weighted ? set_energy * (emit_w_[i] / wsum) : equal;
-      emit_w_[i] = ei;
-      part.add(ei);
-    }
-    emit_partial_[b] = part;
-  }
-  CompensatedSum partial;
-  for (std::size_t b = 0; b < nsb; ++b) partial.add(emit_partial_[b]);
-  emit_w_[n - 1] = std::max(0.0, set_energy - partial.value());
-  // 3. Counting sort by bin key (serial, stable: index order within a bin).
+  const double scale = set_energy / wsum;  // E_i = w_i · (E_k / Σw): one multiplication per ray
+  // 3. Counting sort by bin key (serial, stable: index order within a bin). The energies are
+  //    made in the same pass as the start points are scattered into stored order (so the trace
+  //    loop reads them as one sequential stream); Σ_{i<n−1} E_i is summed over the same fixed
+  //    blocks of sum_block rays, combined in order, as a parallel pass would.
   emit_bin_.assign(nb1 * nb1 + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++emit_bin_[emit_key_[i] + 1];
   for (std::size_t b = 0; b + 1 < emit_bin_.size(); ++b) emit_bin_[b + 1] += emit_bin_[b];
-  //    The start points and energies are scattered into stored order, so the trace loop reads
-  //    them as one sequential stream.
   emit_sorted_.resize(n);
+  CompensatedSum partial;
+  double last_energy;
   {
     const std::uint32_t* __restrict K = emit_key_.data();
+    const double* __restrict U = emit_u_.data();
+    const double* __restrict V = emit_v_.data();
+    const double* __restrict W = emit_w_.data();
     std::size_t* __restrict bin = emit_bin_.data();
     StartPoint* __restrict out = emit_sorted_.data();
-    for (std::size_t i = 0; i < n; ++i) out[bin[K[i]]++] = {emit_u_[i], emit_v_[i], emit_w_[i]};
+    for (std::size_t i0 = 0; i0 < n - 1; i0 += sum_block) {
+      CompensatedSum part;
+      for (std::size_t i = i0, i1 = std::min(n - 1, i0 + sum_block); i < i1; ++i) {
+        const double ei = weighted ? W[i] * scale : equal;
+        part.add(ei);
+        out[bin[K[i]]++] = {U[i], V[i], ei};
+      }
+      partial.add(part);
+    }
+    last_energy = std::max(0.0, set_energy - partial.value());
+    out[bin[K[n - 1]]++] = {U[n - 1], V[n - 1], last_energy};
   }
   // 4. The rays themselves are written by the trace loop (or materialize()): the set stays in
   //    this compact form (u, v, E and the slot order), which saves writing and reading back a
@@ -285,9 +327,9 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
   pending_.min_fraction = settings_.min_energy_fraction;
   // Emitted energy: the compensated Σ_{i<n−1} E_i plus the last ray, i.e. exactly the rays created.
   emitted_.add(partial);
-  emitted_.add(emit_w_[n - 1]);
+  emitted_.add(last_energy);
   in_flight_.add(partial);  // the new rays are in flight: exactly the energies just created
-  in_flight_.add(emit_w_[n - 1]);
+  in_flight_.add(last_energy);
   if (record) {
     const std::size_t first = rays_.size();
     materialize();
@@ -352,6 +394,22 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   // First hit only and no paths recorded: hits are queued per block and processed after the
   // block's queries (same order, same numbers).
   const bool split = first_only && paths_.empty();
+  // Instantaneous mode with every absorber inside the domain: where on its line a new ray
+  // starts does not matter as long as it is not past the domain entry (no absorber lies before
+  // the entry, and the ray is traced to its end). So the pending set starts on one common plane
+  // before the domain, t_lo = min over the box corners of (x − focal)·d along the axis, instead of
+  // being clipped to the domain ray by ray (same hits, misses escape either way).
+  const bool common_start = fast_domain && distance == inf;
+  Vec3 start_focal = ps.focal;
+  if (common_start && ps.count > 0) {
+    double t_lo = inf;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 x{(c & 1) ? domain.hi.x : domain.lo.x, (c & 2) ? domain.hi.y : domain.lo.y,
+                   (c & 4) ? domain.hi.z : domain.lo.z};
+      t_lo = std::min(t_lo, dot(x - ps.focal, ps.d));
+    }
+    start_focal = ps.focal + ps.d * t_lo;
+  }
 
   // 1. Trace (parallel over fixed blocks of rays). The tracer works with grid slots (the
   //    grid's cell-ordered numbering) and converts to absorber indices at the block edges.
@@ -383,7 +441,7 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         path = ray.path;
       } else {  // a new ray of the pending set, built here (the beam's 1/d is shared)
         const StartPoint& sp = start_points[r - stored];
-        p = ps.focal + ps.e1 * sp.u + ps.e2 * sp.v;
+        p = start_focal + ps.e1 * sp.u + ps.e2 * sp.v;
         d = ps.d;
         inv_d = ps.inv_d;
         e = sp.energy;
@@ -391,7 +449,7 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         last = -1;
         path = -1;
         double s0, s1;
-        if (clip_to_box_inv(domain, p, inv_d, s0, s1) && s1 >= 0.0) p = p + d * s0;
+        if (!common_start && clip_to_box_inv(domain, p, inv_d, s0, s1) && s1 >= 0.0) p = p + d * s0;
       }
       if (!is_finite(p)) {
         blk.escaped.add(e);

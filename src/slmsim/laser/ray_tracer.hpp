@@ -3,9 +3,11 @@
 //
 // Every Δt_ray a ray set of n parallel rays is created at times t_k = k·Δt_ray. Start points
 // lie in the beam's circular cross-section (radius R, centred on the focal point at t_k),
-// moved back along the beam axis to where the beam enters the domain box. The random numbers
-// of ray i in set k come from RandomStream(seed, ray_position, k·2^32 + i), so a ray set does
-// not depend on thread count or on how the time steps are cut. The set carries the energy
+// moved back along the beam axis to where the beam enters the domain box. Set k is keyed once,
+// key = stream_key(seed, ray_position, k), and ray i takes its start point from the 64-bit
+// counter hashes counter_hash(key, i + c·2^32), c = 0, 1, … (rejection tries; two 32-bit
+// uniforms per hash), so a ray set does not depend on thread count or on how the time steps
+// are cut. The set carries the energy
 // E_k = ∫_{t_k}^{t_k+Δt_ray} P dt (= P·Δt_ray for constant power), split as
 //   * uniform_positions_weighted:  uniform points in the disc, E_i ∝ e^{-2ρ²/R²} (Gaussian; eq. 9)
 //   * sampled_positions_equal:     points drawn from the truncated Gaussian, E_i = E_k/n
