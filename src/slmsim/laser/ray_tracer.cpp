@@ -395,17 +395,20 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   // block's queries (same order, same numbers).
   const bool split = first_only && paths_.empty();
   // Instantaneous mode with every absorber inside the domain: where on its line a new ray
-  // starts does not matter as long as it is not past the domain entry (no absorber lies before
-  // the entry, and the ray is traced to its end). So the pending set starts on one common plane
-  // before the domain, t_lo = min over the box corners of (x − focal)·d along the axis, instead of
-  // being clipped to the domain ray by ray (same hits, misses escape either way).
+  // starts does not matter as long as it is not past the first absorber it could meet (no
+  // absorber lies outside the grid bounds, and the ray is traced to its end). So the pending set
+  // starts on one common plane, t_lo = min over the grid bounds' corners of (x − focal)·d along the
+  // axis (it touches the bounds: for a beam along an axis the rays start on the bounds' face and
+  // the query needs no clipping), instead of being clipped to the domain ray by ray. Same hits
+  // (up to a start inside a sphere touching the face by rounding, ~10⁻¹⁹ m: a fraction ~10⁻¹⁷ of
+  // the rays); a miss escapes either way.
   const bool common_start = fast_domain && distance == inf;
   Vec3 start_focal = ps.focal;
   if (common_start && ps.count > 0) {
     double t_lo = inf;
+    const Box& gb = grid.bounds();
     for (int c = 0; c < 8; ++c) {
-      const Vec3 x{(c & 1) ? domain.hi.x : domain.lo.x, (c & 2) ? domain.hi.y : domain.lo.y,
-                   (c & 4) ? domain.hi.z : domain.lo.z};
+      const Vec3 x{(c & 1) ? gb.hi.x : gb.lo.x, (c & 2) ? gb.hi.y : gb.lo.y, (c & 4) ? gb.hi.z : gb.lo.z};
       t_lo = std::min(t_lo, dot(x - ps.focal, ps.d));
     }
     start_focal = ps.focal + ps.d * t_lo;
