@@ -23,12 +23,18 @@ echo "== clang-tidy ($TIDY) on $(echo "$files" | wc -w) files"
 # The release flags come from GCC; clang-tidy ignores the GCC-only ones with this.
 echo "$files" | xargs -P "$JOBS" -n 1 "$TIDY" -p build/release --quiet --extra-arg=-Wno-unknown-warning-option \
   --extra-arg=-Wno-unused-command-line-argument 2>/dev/null >"$OUT/clang-tidy.txt" || true
-if grep -qE "(warning|error):" "$OUT/clang-tidy.txt"; then
-  grep -E "(warning|error):" "$OUT/clang-tidy.txt" | sort -u
-  echo "clang-tidy: $(grep -cE '(warning|error):' "$OUT/clang-tidy.txt") warnings (full output: $OUT/clang-tidy.txt)"
+# Findings located in Debian's library headers (/usr/include: Eigen's dense products, toml++) are
+# clang-analyzer false positives on paths through our code (e.g. "garbage value" inside Eigen's
+# GEMV kernel, "leak" of an Eigen temporary); they are counted and listed in the full output but
+# do not fail the lint. Everything located in src/ or app/ does.
+own=$(grep -E "(warning|error):" "$OUT/clang-tidy.txt" | grep -v '^/usr/include/' | sort -u || true)
+library=$(grep -E "(warning|error):" "$OUT/clang-tidy.txt" | grep -c '^/usr/include/' || true)
+if [ -n "$own" ]; then
+  echo "$own"
+  echo "clang-tidy: $(echo "$own" | wc -l) warnings (full output: $OUT/clang-tidy.txt)"
   status=1
 else
-  echo "clang-tidy: clean"
+  echo "clang-tidy: clean ($library findings inside library headers, see $OUT/clang-tidy.txt)"
 fi
 
 echo "== cppcheck $(cppcheck --version | cut -d' ' -f2)"

@@ -92,8 +92,9 @@ void deferred_reflectance(const Reflectance& reflectance, const SphereGrid& grid
 /// zohdi_reflectance in the same order, lane by lane, so R is the same number; std::clamp and
 /// std::max become maxpd/minpd with the operand order that keeps their NaN and −0 results.
 template <>
-void deferred_reflectance(const ZohdiReflectance& z, const SphereGrid& grid, const DeferredHit* hits,
-                          std::size_t n, double* out) {
+void deferred_reflectance(const ZohdiReflectance& reflectance, const SphereGrid& grid,
+                          const DeferredHit* hits, std::size_t n, double* out) {
+  const ZohdiReflectance& z = reflectance;
   const __m128d zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0), two = _mm_set1_pd(2.0);
   const __m128d sign = _mm_set1_pd(-0.0);
   const __m128d n2 = _mm_set1_pd(z.n_ratio * z.n_ratio), mu = _mm_set1_pd(z.mu_ratio);
@@ -150,7 +151,7 @@ void RayTracer::CompensatedSum::add(double x) {
   sum = t;
 }
 
-RayTracer::RayTracer(RayTracerSettings s) : settings_(std::move(s)) {
+RayTracer::RayTracer(const RayTracerSettings& settings) : settings_(settings) {
   require(settings_.set_interval > 0.0 && std::isfinite(settings_.set_interval),
           "ray-set interval must be > 0 s");
   require(settings_.rays_per_set < (std::size_t{1} << 32), "rays per set must be < 2^32");

@@ -108,7 +108,7 @@ struct UninitializedAllocator : std::allocator<T> {
 
 class RayTracer {
  public:
-  explicit RayTracer(RayTracerSettings settings);
+  explicit RayTracer(const RayTracerSettings& settings);
   const RayTracerSettings& settings() const { return settings_; }
 
   /// (Re)builds the acceleration structure from the absorbers. Call again whenever the

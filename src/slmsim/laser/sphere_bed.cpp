@@ -50,8 +50,9 @@ SphereBed random_sphere_bed(std::size_t count, double r_min, double r_max, const
     for (int z = std::max(0, iz - 1); ok && z <= std::min(nz - 1, iz + 1); ++z)
       for (int y = std::max(0, iy - 1); ok && y <= std::min(ny - 1, iy + 1); ++y)
         for (int x = std::max(0, ix - 1); ok && x <= std::min(nx - 1, ix + 1); ++x)
-          for (std::int64_t j = head[static_cast<std::size_t>((z * ny + y) * nx + x)]; j >= 0;
-               j = next[static_cast<std::size_t>(j)]) {
+          for (std::int64_t j = head[static_cast<std::size_t>(z * ny + y) * static_cast<std::size_t>(nx) +
+                                     static_cast<std::size_t>(x)];
+               j >= 0; j = next[static_cast<std::size_t>(j)]) {
             const double rr = r + bed.radii[static_cast<std::size_t>(j)];
             if (norm2(c - bed.centres[static_cast<std::size_t>(j)]) < rr * rr) {
               ok = false;
@@ -59,7 +60,8 @@ SphereBed random_sphere_bed(std::size_t count, double r_min, double r_max, const
             }
           }
     if (!ok) continue;
-    const std::size_t cell = static_cast<std::size_t>((iz * ny + iy) * nx + ix);
+    const std::size_t cell =
+        static_cast<std::size_t>(iz * ny + iy) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(ix);
     next.push_back(head[cell]);
     head[cell] = static_cast<std::int64_t>(bed.centres.size());
     bed.centres.push_back(c);

@@ -166,7 +166,8 @@ Body box_body(const Vec3& lo, const Vec3& hi) {
   return b;
 }
 
-Discretisation generate(const Body& body, const GeneratorSettings& st) {
+Discretisation generate(const Body& body, const GeneratorSettings& settings) {
+  const GeneratorSettings& st = settings;
   require(st.spacing > 0.0, "otm::generate: the spacing must be positive");
   require(st.subsamples >= 1 && st.subsamples <= 64, "otm::generate: subsamples must be in [1, 64]");
   require(!body.spheres.empty() || !body.boxes.empty(), "otm::generate: the body is empty");

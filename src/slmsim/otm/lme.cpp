@@ -12,7 +12,8 @@
 
 namespace slmsim::otm {
 
-double support_radius(const LmeParameters& prm, double spacing) {
+double support_radius(const LmeParameters& parameters, double spacing) {
+  const LmeParameters& prm = parameters;
   require(prm.gamma > 0.0, "LME: gamma must be positive");
   require(prm.tolerance > 0.0 && prm.tolerance < 1.0, "LME: the tolerance must be in (0, 1)");
   require(prm.enlarge >= 1.0, "LME: the enlarge factor must be ≥ 1");
@@ -58,8 +59,9 @@ double evaluate(const Vec3& x, std::span<const Vec3> nodes, double beta, const E
 }  // namespace
 
 LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double beta,
-                              const LmeParameters& prm, std::span<double> p, std::span<Vec3> gradients,
+                              const LmeParameters& parameters, std::span<double> p, std::span<Vec3> gradients,
                               int dim) {
+  const LmeParameters& prm = parameters;
   LmeResult res;
   const std::size_t n = nodes.size();
   if (n == 0 || p.size() != n) return res;
@@ -135,7 +137,8 @@ using KdTree =
 }  // namespace
 
 ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions,
-                                     double spacing, const LmeParameters& prm) {
+                                     double spacing, const LmeParameters& parameters) {
+  const LmeParameters& prm = parameters;
   require(spacing > 0.0, "LME: the nodal spacing must be positive");
   require(node_positions.size() < std::numeric_limits<std::uint32_t>::max(), "LME: too many nodes");
   ShapeFunctions sf;

@@ -104,7 +104,7 @@ void response(const MechanicsParameters& p, const LocalContext& c, const Eigen::
   M3<S> dF;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) dF(i, j) = z(3 * i + j);
-  const S theta = z(9);
+  const S& theta = z(9);
   V3<S> G(z(10), z(11), z(12));
   const M3<S> Fn = c.F_n.template cast<S>();
   const M3<S> F = dF * Fn;

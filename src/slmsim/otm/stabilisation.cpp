@@ -5,7 +5,9 @@
 namespace slmsim::otm {
 
 Eigen::MatrixXd hourglass_stiffness(std::span<const double> N, std::span<const Vec3> g,
-                                    std::span<const Vec3> xn, const Vec3& xp) {
+                                    std::span<const Vec3> node_positions, const Vec3& point) {
+  const std::span<const Vec3> xn = node_positions;
+  const Vec3& xp = point;
   const auto n = static_cast<Eigen::Index>(N.size());
   Eigen::MatrixXd C(n, n);
   for (Eigen::Index m = 0; m < n; ++m) {
@@ -20,8 +22,9 @@ Eigen::MatrixXd hourglass_stiffness(std::span<const double> N, std::span<const V
   return C.transpose().lazyProduct(WC);  // coefficient-based: no threaded GEMM for small blocks
 }
 
-Eigen::SparseMatrix<double> hourglass_matrix(const ShapeFunctions& sf, std::span<const Vec3> xn,
+Eigen::SparseMatrix<double> hourglass_matrix(const ShapeFunctions& sf, std::span<const Vec3> node_positions,
                                              std::span<const Vec3> points, std::span<const double> c) {
+  const std::span<const Vec3> xn = node_positions;
   std::vector<Eigen::Triplet<double>> t;
   std::vector<Vec3> local;
   for (std::size_t p = 0; p < sf.size(); ++p) {

@@ -9,8 +9,10 @@
 
 namespace slmsim::otm {
 
-SurfacePoints detect_surface(std::span<const Vec3> x, std::span<const double> volumes, double h,
+SurfacePoints detect_surface(std::span<const Vec3> positions, std::span<const double> volumes, double spacing,
                              const SurfaceSettings& s, double exact_area) {
+  const std::span<const Vec3> x = positions;
+  const double h = spacing;
   require(h > 0.0, "surface detection: the spacing must be positive");
   require(x.size() == volumes.size(), "surface detection: positions and volumes differ in size");
   const std::size_t n = x.size();

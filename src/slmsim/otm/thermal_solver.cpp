@@ -54,7 +54,7 @@ SurfaceQuadrature sphere_surface_quadrature(const Vec3& centre, double radius, s
 }
 
 ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape,
-                             const material::Material& material, ThermalSettings settings)
+                             const material::Material& material, const ThermalSettings& settings)
     : d_(d), sf_(shape), material_(material), settings_(settings) {
   require(sf_.size() == d_.points.size(),
           "ThermalSolver: shape functions and material points disagree in number");

@@ -116,7 +116,7 @@ class ThermalSolver {
  public:
   /// `d` and `shape` must outlive the solver (d.nodes.temperature is the state it updates).
   ThermalSolver(Discretisation& d, const ShapeFunctions& shape, const material::Material& material,
-                ThermalSettings settings);
+                const ThermalSettings& settings);
 
   /// Prescribes Θ at node a (kept for all later steps).
   void fix_node(std::size_t a, double temperature);

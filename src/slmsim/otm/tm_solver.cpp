@@ -186,7 +186,8 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
         Eigen::VectorXd ui(static_cast<Eigen::Index>(n));
         for (int i = 0; i < 3; ++i) {
           for (std::size_t m = 0; m < n; ++m)
-            ui(static_cast<Eigen::Index>(m)) = x(static_cast<Eigen::Index>(nd_ * sf_.nodes[o + m] + i));
+            ui(static_cast<Eigen::Index>(m)) =
+                x(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(sf_.nodes[o + m]) + i);
           const Eigen::VectorXd f = cs * (S * ui);
           for (std::size_t l = 0; l < n; ++l)
             rl(static_cast<Eigen::Index>(l) * nd_ + i) += f(static_cast<Eigen::Index>(l));
@@ -201,7 +202,8 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
         const double ct = settings_.thermal_stabilisation * material_.conductivity(thn) * V / (h * h);
         Eigen::VectorXd tv(static_cast<Eigen::Index>(n));
         for (std::size_t m = 0; m < n; ++m)
-          tv(static_cast<Eigen::Index>(m)) = x(static_cast<Eigen::Index>(nd_ * sf_.nodes[o + m] + 3));
+          tv(static_cast<Eigen::Index>(m)) =
+              x(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(sf_.nodes[o + m]) + 3);
         const Eigen::VectorXd f = ct * (S * tv);
         for (std::size_t l = 0; l < n; ++l)
           rl(static_cast<Eigen::Index>(l) * nd_ + 3) += f(static_cast<Eigen::Index>(l));
@@ -233,7 +235,8 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     }
     if (thermal && !power.empty())
       for (std::size_t m = 0; m < n; ++m)
-        r(static_cast<Eigen::Index>(nd_ * sf_.nodes[o + m] + 3)) -= sf_.values[o + m] * power[p];
+        r(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(sf_.nodes[o + m]) + 3) -=
+            sf_.values[o + m] * power[p];
   }
   // Nodal terms: inertia, gravity, heat capacity (lumped).
   const auto& capp = material_.apparent_heat_capacity();
