@@ -55,13 +55,10 @@ void predict_flat(double* __restrict x, double* __restrict v, double* __restrict
     a[d] += dt * b[d] + h2 * c[d];
     b[d] += dt * c[d];
   };
-  // The branches differ only in their OpenMP clause (nowait), which clang-tidy does not see.
-  if (wait) {  // NOLINT(bugprone-branch-clone)
-#pragma omp for simd schedule(static)
-    for (std::size_t d = 0; d < n; ++d) body(d);
-  } else {
 #pragma omp for simd schedule(static) nowait
-    for (std::size_t d = 0; d < n; ++d) body(d);
+  for (std::size_t d = 0; d < n; ++d) body(d);
+  if (wait) {
+#pragma omp barrier
   }
 }
 
@@ -82,13 +79,10 @@ void correct_flat(double* __restrict x, double* __restrict v, double* __restrict
     b[d] += k3 * da;
     c[d] += k4 * da;
   };
-  // The branches differ only in their OpenMP clause (nowait), which clang-tidy does not see.
-  if (wait) {  // NOLINT(bugprone-branch-clone)
-#pragma omp for simd schedule(static)
-    for (std::size_t d = 0; d < n; ++d) body(d);
-  } else {
 #pragma omp for simd schedule(static) nowait
-    for (std::size_t d = 0; d < n; ++d) body(d);
+  for (std::size_t d = 0; d < n; ++d) body(d);
+  if (wait) {
+#pragma omp barrier
   }
 }
 

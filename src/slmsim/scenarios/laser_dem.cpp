@@ -133,8 +133,7 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
   const auto checkpoint_payload = [&](long long step) {
     BinaryWriter w;
-    w.put_string("laser_dem");
-    w.put(scenario_hash);
+    put_checkpoint_header(w, "laser_dem", scenario_hash);
     w.put<std::int64_t>(step);
     if (mechanics)
       system->serialize(w);
@@ -154,10 +153,7 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   if (opt.resume) {
     const auto payload = load_newest_checkpoint(opt.out_dir);
     BinaryReader r(payload.data(), payload.size(), "checkpoint");
-    if (r.get_string() != "laser_dem") throw Error("checkpoint: not a laser_dem run");
-    if (r.get<std::uint64_t>() != scenario_hash)
-      throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
-                              opt.out_dir.string()));
+    check_checkpoint_header(r, "laser_dem", scenario_hash, opt.out_dir);
     first_step = r.get<std::int64_t>();
     if (mechanics)
       system->restore(r);
@@ -249,15 +245,8 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
-    if (const auto d = checkpoints.check(s + 1); d.write) {
-      series.flush();
-      const auto file = io::write_checkpoint(opt.out_dir, s + 1, checkpoint_payload(s + 1));
-      checkpoints.written();
-      if (d.stop) {
-        progress.finish(t1, s + 1);
-        throw Interrupted{d.signal_number, file.string()};
-      }
-    }
+    checkpoints.save_if_due(s + 1, t1, opt.out_dir, series, progress,
+                            [&] { return checkpoint_payload(s + 1); });
     progress.update(t1, s + 1, fmt::format("T_max {:.0f} K", max_temperature_ever));
   }
   progress.finish(ld.end_time, steps);

@@ -164,8 +164,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
   const auto checkpoint_payload = [&](long long step) {
     BinaryWriter w;
-    w.put_string("otm_thermal");
-    w.put(scenario_hash);
+    put_checkpoint_header(w, "otm_thermal", scenario_hash);
     w.put<std::int64_t>(step);
     w.put<std::uint64_t>(np);
     solver.serialize(w);
@@ -192,10 +191,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   if (opt.resume) {
     const auto payload = load_newest_checkpoint(opt.out_dir);
     BinaryReader r(payload.data(), payload.size(), "checkpoint");
-    if (r.get_string() != "otm_thermal") throw Error("checkpoint: not an otm_thermal run");
-    if (r.get<std::uint64_t>() != scenario_hash)
-      throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
-                              opt.out_dir.string()));
+    check_checkpoint_header(r, "otm_thermal", scenario_hash, opt.out_dir);
     first_step = r.get<std::int64_t>();
     if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the number of material points differs");
     solver.restore(r);
@@ -329,15 +325,8 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
-    if (const auto dec = checkpoints.check(s + 1); dec.write) {
-      series.flush();
-      const auto file = io::write_checkpoint(opt.out_dir, s + 1, checkpoint_payload(s + 1));
-      checkpoints.written();
-      if (dec.stop) {
-        progress.finish(t1, s + 1);
-        throw Interrupted{dec.signal_number, file.string()};
-      }
-    }
+    checkpoints.save_if_due(s + 1, t1, opt.out_dir, series, progress,
+                            [&] { return checkpoint_payload(s + 1); });
     progress.update(t1, s + 1, fmt::format("T_max {:.0f} K", max_temperature_ever));
   }
   progress.finish(o.end_time, steps);

@@ -56,8 +56,7 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
   const auto checkpoint_payload = [&] {
     BinaryWriter w;
-    w.put_string("powder_bed");
-    w.put(scenario_hash);
+    put_checkpoint_header(w, "powder_bed", scenario_hash);
     system.serialize(w);
     w.put<std::uint8_t>(soft_stage ? 1 : 0);
     w.put(soft_stage_end);
@@ -72,10 +71,7 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   if (opt.resume) {
     const auto payload = load_newest_checkpoint(opt.out_dir);
     BinaryReader r(payload.data(), payload.size(), "checkpoint");
-    if (r.get_string() != "powder_bed") throw Error("checkpoint: not a powder_bed run");
-    if (r.get<std::uint64_t>() != scenario_hash)
-      throw Error(fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written",
-                              opt.out_dir.string()));
+    check_checkpoint_header(r, "powder_bed", scenario_hash, opt.out_dir);
     system.restore(r);
     soft_stage = r.get<std::uint8_t>() != 0;
     soft_stage_end = r.get<double>();
@@ -170,15 +166,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
       }
     }
     // Checkpoints: every N steps, every T seconds of wall time, and on SIGINT/SIGTERM.
-    if (const auto d = checkpoints.check(s); d.write) {
-      series.flush();
-      const auto file = io::write_checkpoint(opt.out_dir, s, checkpoint_payload());
-      checkpoints.written();
-      if (d.stop) {
-        progress.finish(system.time(), s);
-        throw Interrupted{d.signal_number, file.string()};
-      }
-    }
+    checkpoints.save_if_due(s, system.time(), opt.out_dir, series, progress,
+                            [&] { return checkpoint_payload(); });
     progress.update(system.time(), s, fmt::format("{} contacts", system.statistics().contacts));
   }
   progress.finish(system.time(), system.step_count());

@@ -260,6 +260,20 @@ CheckpointClock::Decision CheckpointClock::check(long long step) {
 
 void CheckpointClock::written() { last_ = std::chrono::steady_clock::now(); }
 
+void put_checkpoint_header(BinaryWriter& w, const std::string& kind, std::uint64_t fingerprint) {
+  w.put_string(kind);
+  w.put(fingerprint);
+}
+
+void check_checkpoint_header(BinaryReader& r, const std::string& kind, std::uint64_t fingerprint,
+                             const std::filesystem::path& dir) {
+  if (r.get_string() != kind)
+    throw Error(fmt::format("checkpoint: written by a different kind of run (expected {})", kind));
+  if (r.get<std::uint64_t>() != fingerprint)
+    throw Error(
+        fmt::format("{}: scenario.resolved.toml was changed after the checkpoint was written", dir.string()));
+}
+
 std::uint64_t scenario_fingerprint(const io::Scenario& sc, const RunOptions& opt) {
   if (!opt.resume) return fnv1a64(sc.resolved_toml.data(), sc.resolved_toml.size());
   std::ifstream in(opt.out_dir / "scenario.resolved.toml", std::ios::binary);

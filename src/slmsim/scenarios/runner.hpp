@@ -7,6 +7,10 @@
 #include <utility>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
+#include "slmsim/core/progress.hpp"
+#include "slmsim/io/checkpoint.hpp"
+#include "slmsim/io/output.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/summary.hpp"
 
@@ -60,6 +64,22 @@ class CheckpointClock {
   };
   Decision check(long long step);
   void written();
+  /// The end of every step of a runner: if a checkpoint is due after `step`, flushes `series`,
+  /// writes make_payload() (called after the flush, so the series state it holds is the written
+  /// one) into `dir`, and on a stop finishes `progress` at `time` and throws Interrupted.
+  template <class MakePayload>
+  void save_if_due(long long step, double time, const std::filesystem::path& dir, io::CsvSeries& series,
+                   Progress& progress, MakePayload&& make_payload) {
+    const Decision d = check(step);
+    if (!d.write) return;
+    series.flush();
+    const auto file = io::write_checkpoint(dir, step, make_payload());
+    written();
+    if (d.stop) {
+      progress.finish(time, step);
+      throw Interrupted{d.signal_number, file.string()};
+    }
+  }
 
  private:
   io::CheckpointSettings settings_;
@@ -70,6 +90,12 @@ class CheckpointClock {
 /// Hash of the scenario.resolved.toml text of this run (the file on disk when resuming), stored in
 /// checkpoints so that a resume refuses an edited scenario.
 std::uint64_t scenario_fingerprint(const io::Scenario& scenario, const RunOptions& options);
+/// Every runner's checkpoint starts with its kind and the scenario fingerprint.
+void put_checkpoint_header(BinaryWriter& w, const std::string& kind, std::uint64_t fingerprint);
+/// Reads that header back; throws slmsim::Error if the checkpoint in `dir` is of another kind or
+/// the scenario was edited after it was written.
+void check_checkpoint_header(BinaryReader& r, const std::string& kind, std::uint64_t fingerprint,
+                             const std::filesystem::path& dir);
 
 /// Common summary header (version, scenario, threads).
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);
