@@ -11,8 +11,7 @@
 
 namespace slmsim::io {
 
-void read_otm_thermal(TomlReader& root, Scenario& sc) {
-  OtmThermalSettings& o = sc.otm_thermal;
+void read_otm_geometry(TomlReader& root, OtmThermalSettings& o) {
   {
     auto m = root.table("material");
     o.material_name = m.choice("preset", "iron", material::preset_names());
@@ -58,31 +57,9 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
     if (o.lme.enlarge < 1) l.fail("enlarge", "accepted: ≥ 1");
     l.finish();
   }
-  {
-    auto s = root.table("solver");
-    o.solver.scheme =
-        s.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) == "backward_euler"
-            ? otm::TimeScheme::backward_euler
-            : otm::TimeScheme::crank_nicolson;
-    const std::string cap = s.choice("capacity", "lumped", {"lumped", "consistent"});
-    o.solver.capacity = cap == "lumped" ? otm::CapacityModel::lumped : otm::CapacityModel::consistent;
-    if (cap == "consistent" && o.generator.points_per_edge < 2)
-      s.fail("capacity",
-             "the consistent capacity needs body.points_per_edge ≥ 2 (one point per cell leaves zero-energy "
-             "modes)");
-    const std::string ls = s.choice("linear_solver", "matrix_free",
-                                    {"matrix_free", "direct", "cg_diagonal", "cg_incomplete_cholesky"});
-    o.solver.linear_solver = ls == "matrix_free"   ? otm::LinearSolverKind::matrix_free
-                             : ls == "direct"      ? otm::LinearSolverKind::direct
-                             : ls == "cg_diagonal" ? otm::LinearSolverKind::cg_diagonal
-                                                   : otm::LinearSolverKind::cg_incomplete_cholesky;
-    o.solver.temperature_tolerance = s.positive("temperature_tolerance", 1e-9, "K (Newton)");
-    o.solver.max_newton_iterations = static_cast<int>(s.integer("max_newton_iterations", 40, 1, 1000));
-    o.solver.cg_tolerance = s.positive("cg_tolerance", 1e-12, "(relative CG residual)");
-    o.solver.stabilisation =
-        s.non_negative("stabilisation", 1.0, "(τ_s of the nodal-mode stabilisation, docs/otm.md; 0: off)");
-    s.finish();
-  }
+}
+
+void read_otm_heating(TomlReader& root, const Scenario& sc, OtmThermalSettings& o) {
   {
     auto t = root.table("time");
     o.dt = t.positive("dt", 1e-6, "s");
@@ -142,6 +119,37 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
     o.volumetric = read_volumetric(v, 0.75, 40e-6);
     v.finish();
   }
+}
+
+void read_otm_thermal(TomlReader& root, Scenario& sc) {
+  OtmThermalSettings& o = sc.otm_thermal;
+  read_otm_geometry(root, o);
+  {
+    auto s = root.table("solver");
+    o.solver.scheme =
+        s.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) == "backward_euler"
+            ? otm::TimeScheme::backward_euler
+            : otm::TimeScheme::crank_nicolson;
+    const std::string cap = s.choice("capacity", "lumped", {"lumped", "consistent"});
+    o.solver.capacity = cap == "lumped" ? otm::CapacityModel::lumped : otm::CapacityModel::consistent;
+    if (cap == "consistent" && o.generator.points_per_edge < 2)
+      s.fail("capacity",
+             "the consistent capacity needs body.points_per_edge ≥ 2 (one point per cell leaves zero-energy "
+             "modes)");
+    const std::string ls = s.choice("linear_solver", "matrix_free",
+                                    {"matrix_free", "direct", "cg_diagonal", "cg_incomplete_cholesky"});
+    o.solver.linear_solver = ls == "matrix_free"   ? otm::LinearSolverKind::matrix_free
+                             : ls == "direct"      ? otm::LinearSolverKind::direct
+                             : ls == "cg_diagonal" ? otm::LinearSolverKind::cg_diagonal
+                                                   : otm::LinearSolverKind::cg_incomplete_cholesky;
+    o.solver.temperature_tolerance = s.positive("temperature_tolerance", 1e-9, "K (Newton)");
+    o.solver.max_newton_iterations = static_cast<int>(s.integer("max_newton_iterations", 40, 1, 1000));
+    o.solver.cg_tolerance = s.positive("cg_tolerance", 1e-12, "(relative CG residual)");
+    o.solver.stabilisation =
+        s.non_negative("stabilisation", 1.0, "(τ_s of the nodal-mode stabilisation, docs/otm.md; 0: off)");
+    s.finish();
+  }
+  read_otm_heating(root, sc, o);
 }
 
 }  // namespace slmsim::io

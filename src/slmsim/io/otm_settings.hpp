@@ -47,5 +47,9 @@ struct OtmThermalSettings {
 };
 
 void read_otm_thermal(TomlReader& root, Scenario& scenario);
+/// The parts shared with kind = "otm_fusion": [material], [body], [lme] ...
+void read_otm_geometry(TomlReader& root, OtmThermalSettings& o);
+/// ... and [time], [dirichlet], [beam], source, [rays], [volumetric] (after the geometry).
+void read_otm_heating(TomlReader& root, const Scenario& scenario, OtmThermalSettings& o);
 
 }  // namespace slmsim::io
