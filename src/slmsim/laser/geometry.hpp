@@ -32,14 +32,21 @@ struct Box {
 };
 
 /// Read-only view of the absorbers (no ownership). `volumes` may be empty: then the sphere
-/// volume 4/3 π r^3 is used wherever a volume is needed.
+/// volume 4/3 π r^3 is used wherever a volume is needed. `normals` may be empty (the default):
+/// a ray then reflects at the tangent plane of the sphere it enters (DEM particles, eq. 45);
+/// given (one outward normal per absorber, any length > 0), a ray that enters sphere i reflects
+/// at the plane through the entry point with normal n_i instead, R is evaluated at the angle
+/// between the ray and n_i, and a ray entering with d·n_i ≥ 0 (from the inside of that plane)
+/// passes through without interacting (OTM surface points with indicator normals, docs/otm.md).
 struct AbsorberView {
   std::span<const Vec3> centres;
   std::span<const double> radii;
-  std::span<const double> volumes;  // optional (OTM material-point volumes)
+  std::span<const double> volumes;     // optional (OTM material-point volumes)
+  std::span<const Vec3> normals = {};  // optional per-absorber surface normals
 
   std::size_t size() const { return centres.size(); }
-  /// Throws slmsim::Error if the spans disagree in length or hold a non-positive radius.
+  /// Throws slmsim::Error if the spans disagree in length, hold a non-positive radius or a zero
+  /// or non-finite normal.
   void validate() const;
   double volume(std::size_t i) const;
   Box bounds() const;  // box holding all spheres (empty box for no absorbers)

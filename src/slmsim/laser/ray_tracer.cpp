@@ -170,8 +170,14 @@ RayTracer::RayTracer(const RayTracerSettings& settings) : settings_(settings) {
 }
 
 void RayTracer::set_absorbers(const AbsorberView& absorbers) {
-  materialize();  // a pending set was emitted into the old domain
-  grid_.build(absorbers, settings_.cell_size);
+  materialize();                                // a pending set was emitted into the old domain
+  grid_.build(absorbers, settings_.cell_size);  // validates the view (normals included)
+  slot_normal_.clear();
+  if (!absorbers.normals.empty()) {
+    slot_normal_.resize(grid_.sphere_count());
+    for (std::size_t slot = 0; slot < slot_normal_.size(); ++slot)
+      slot_normal_[slot] = normalized(absorbers.normals[static_cast<std::size_t>(grid_.id_of(slot))]);
+  }
   if (!domain_given_) {
     double rmax = 0.0;
     for (double r : absorbers.radii) rmax = std::max(rmax, r);
@@ -394,7 +400,9 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const StartPoint* start_points = emit_sorted_.data();
   // First hit only and no paths recorded: hits are queued per block and processed after the
   // block's queries (same order, same numbers).
-  const bool split = first_only && paths_.empty();
+  // Per-absorber normals (plane reflection, pass-through from inside) are handled hit by hit.
+  const Vec3* slot_normal = slot_normal_.empty() ? nullptr : slot_normal_.data();
+  const bool split = first_only && paths_.empty() && slot_normal == nullptr;
   // Instantaneous mode with every absorber inside the domain: where on its line a new ray
   // starts does not matter as long as it is not past the first absorber it could meet (no
   // absorber lies outside the grid bounds, and the ray is traced to its end). So the pending set
@@ -460,6 +468,7 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         ++blk.rays_escaped;
         continue;
       }
+      bool on_sphere = false;  // p lies on a sphere (after a hit or a pass-through)
       for (;;) {
         double te0 = 0.0, te1 = inf;
         double t_max = remaining;
@@ -471,7 +480,7 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           t_max = std::min(remaining, te1);
         }
         double t;
-        const std::int64_t slot = grid.first_hit_slot(p, d, inv_d, t_max, last, t, nhits > 0);
+        const std::int64_t slot = grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
         if (slot < 0) {
           // No absorber within reach: leave the domain or travel the rest of the step.
           if (fast_domain && !(clip_to_box_inv(domain, p, inv_d, te0, te1) && te1 >= 0.0)) {
@@ -490,13 +499,23 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           alive = false;
           break;
         }
-        const Vec3 centre = grid.slot_centre(static_cast<std::size_t>(slot));
         p = p + d * t;
         remaining -= t;
-        const Vec3 pc = p - centre;
-        const Vec3 n =
-            pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45 (normalised: |p − c| = r only to rounding)
-        const double cos_i = -dot(d, n);        // eq. 48
+        on_sphere = true;
+        Vec3 n;
+        if (slot_normal != nullptr) {
+          // The absorber's own plane through the entry point; from its inside side the ray does
+          // not interact (it continues, skipping this sphere, which it is now inside anyway).
+          n = slot_normal[slot];
+          if (!(dot(d, n) < 0.0)) {
+            last = slot;
+            continue;
+          }
+        } else {
+          const Vec3 pc = p - grid.slot_centre(static_cast<std::size_t>(slot));
+          n = pc * (1.0 / std::sqrt(norm2(pc)));  // eq. 45 (normalised: |p − c| = r only to rounding)
+        }
+        const double cos_i = -dot(d, n);  // eq. 48
         const double R = reflectance(cos_i);
         const double e_reflected = R * e;
         const double e_absorbed = e - e_reflected;  // eq. 37

@@ -20,8 +20,11 @@
 // (analytic ray–sphere intersection in a uniform grid with 3D-DDA), so there is no
 // tunnelling, and a ray may reflect several times in one step. At a hit (eq. 42–48) the ray
 // is mirrored at the tangent plane, the absorber receives (1 − R)E (eq. 37) and the ray
-// continues with R·E. A ray ends when its energy drops below min_energy_fraction × its
-// initial energy (the rest is booked as cut off) or when it leaves the domain box (escaped).
+// continues with R·E. With per-absorber normals (AbsorberView::normals) the plane is the one
+// through the entry point with the absorber's normal, R is taken at the angle to that normal, and
+// a ray entering from the inside of the plane (d·n ≥ 0) passes through (no hit, energy unchanged). A ray ends
+// when its energy drops below min_energy_fraction × its initial energy (the rest is booked as cut off) or
+// when it leaves the domain box (escaped).
 //
 // Energy ledger (J): emitted = absorbed + escaped + in flight + cut off, to rounding; the
 // totals are compensated (Neumaier) sums taken in ray order.
@@ -111,8 +114,9 @@ class RayTracer {
   explicit RayTracer(const RayTracerSettings& settings);
   const RayTracerSettings& settings() const { return settings_; }
 
-  /// (Re)builds the acceleration structure from the absorbers. Call again whenever the
-  /// absorbers moved or changed; the view is copied, it need not outlive the call.
+  /// (Re)builds the acceleration structure from the absorbers (and their normals, if the view
+  /// has them). Call again whenever the absorbers moved or changed; the view is copied, it need
+  /// not outlive the call.
   void set_absorbers(const AbsorberView& absorbers);
 
   /// Advances the rays over [t, t + dt): creates the sets with t_k in that interval, moves
@@ -191,6 +195,7 @@ class RayTracer {
 
   RayTracerSettings settings_;
   SphereGrid grid_;
+  std::vector<Vec3> slot_normal_;  // unit absorber normals in grid-slot order; empty: sphere normals
   Box domain_;
   bool domain_given_ = false;
   bool domain_holds_grid_ = false;  // domain ⊇ grid bounds: hits need no domain test
