@@ -6,14 +6,20 @@
   (1 - R) P t = 4.5e-4 J; the uncorrected source absorbs less; the mean, lowest and highest end
   temperatures equal H^-1(H(300 K) + E/m) to 1e-6 relative; the energy ledger closes to 1e-12;
   the VTU opens with meshio.
+- the same with rays.surface = "indicator" (thesis §5 / Fig. 17: surface points of the LME indicator,
+  reflection at their normal plane): static R = 0.25 absorbs exactly 4.5e-4 J (every ray meets a
+  surface point); Zohdi's n̂ = 9 absorbs a fraction within [1 - max R, 1 - min R] over 0-60° incidence;
+  the VTU carries the surface flags and normals.
 - otm_ray_study.toml and otm_enlarge_study.toml (sweeps), two values each: absorbed energy, melting
   and consolidation, equilibrium at the analytical temperature.
 - a Newton failure (max_newton_iterations = 1): exit 3, step/quantity/residual named, diagnostic.vtu,
   checkpoint, no summary.
 - bad input: a sphere with a negative radius, an unsupported body overlap, a consistent capacity
-  with one point per cell: exit 2, key named, no summary written.
+  with one point per cell, an unknown rays.surface, rays.surface_threshold without the indicator:
+  exit 2, key named, no summary written.
 """
 import json
+import math
 import os
 import sys
 import unittest
@@ -36,9 +42,9 @@ def summary(out):
 
 
 class OtmTable1(unittest.TestCase):
-    def run_source(self, name, extra):
+    def run_source(self, name, extra, path=None):
         out = work_path(name)
-        proc = run(["-q", "run", scenario("otm_table1.toml"), "--out", out] + REDUCED + extra, timeout=600)
+        proc = run(["-q", "run", path or scenario("otm_table1.toml"), "--out", out] + REDUCED + extra, timeout=600)
         self.assertEqual(proc.returncode, 0, describe(proc))
         s = summary(out)
         e, r = s["energy"], s["result"]
@@ -76,6 +82,47 @@ class OtmTable1(unittest.TestCase):
         self.assertAlmostEqual(s["energy"]["absorbed"], 4.5e-4, delta=1e-12)
         self.assertEqual(s["energy"]["spread_pending"], 0.0)
         self.assertEqual(s["result"]["spread_steps"], 5)
+
+    def test_rays_indicator_surface_static(self):
+        out, s = self.run_source("rays_indicator", ["--set", "source=rays", "--set", "rays.surface=indicator"])
+        r = s["result"]
+        self.assertEqual(r["ray_surface"], "indicator")
+        self.assertGreater(r["ray_absorbers"], 0)
+        self.assertLess(r["ray_absorbers"], s["discretisation"]["material_points"])  # interior points are not absorbers
+        self.assertAlmostEqual(s["energy"]["absorbed"], 4.5e-4, delta=1e-12)
+        self.assertLess(abs(s["energy"]["laser_ledger_relative_imbalance"]), 1e-12)
+        import meshio
+        vtus = sorted(f for f in os.listdir(out) if f.endswith(".vtu"))
+        m = meshio.read(os.path.join(out, vtus[-1]))
+        self.assertEqual(int(round(float(m.point_data["surface"].sum()))), r["ray_absorbers"])
+        self.assertEqual(m.point_data["surface_normal"].shape, (len(m.points), 3))
+
+    def test_rays_indicator_surface_zohdi(self):
+        # Angle-dependent reflectance at the indicator normals. The beam (radius 15 um) lies within
+        # the 20 um particle's silhouette: every ray meets a surface point at an incidence below
+        # ~60° (asin 0.75 = 49° plus the normals' error), so the absorbed fraction lies between
+        # 1 - max R and 1 - min R over 0-60°.
+        with open(scenario("otm_table1.toml")) as f:
+            text = f.read().replace('reflectance = "static"', 'reflectance = "zohdi"')
+        text = "\n".join(line for line in text.splitlines() if not line.startswith("reflectance_value"))
+        path = work_path("table1_zohdi.toml")
+        write(path, text)
+        _, s = self.run_source("rays_indicator_zohdi", ["--set", "rays.surface=indicator", "--set",
+                                                        "rays.absorb_first_hit_only=false"], path=path)
+
+        def zohdi(c, n=9.0):
+            q = math.sqrt(n * n - (1 - c * c))
+            return 0.5 * (((c - q) / (c + q)) ** 2 + ((n * n * c - q) / (n * n * c + q)) ** 2)
+        rs = [zohdi(math.cos(math.radians(0.1 * k))) for k in range(601)]
+        e = s["energy"]
+        fraction = e["absorbed"] / e["emitted"]
+        print(f"  zohdi at the indicator normals: absorbed fraction {fraction:.6f}, bounds "
+              f"[{1 - max(rs):.6f}, {1 - min(rs):.6f}]", file=sys.stderr)
+        self.assertGreaterEqual(fraction, 1 - max(rs))
+        self.assertLessEqual(fraction, 1 - min(rs))
+        self.assertLess(abs(e["laser_ledger_relative_imbalance"]), 1e-12)
+        # Every emitted joule is absorbed or reflected out (no ray is left in flight).
+        self.assertAlmostEqual(e["absorbed"] + e["reflected_out"], e["emitted"], delta=1e-15)
 
     def test_volumetric_corrected(self):
         _, s = self.run_source("vol_corrected", ["--set", "source=volumetric"])
@@ -163,6 +210,14 @@ class OtmBadInput(unittest.TestCase):
     def test_unsupported_overlap(self):
         self.bad("overlap", 'kind = "otm_thermal"\n[body]\nspheres = [1e-5, 1e-5, 1e-5, 5e-6]\n'
                  'boxes = [0.0, 0.0, 0.0, 1e-5, 1e-5, 1e-5]\n', "body.boxes", "not supported")
+
+    def test_unknown_ray_surface(self):
+        self.bad("ray_surface", 'kind = "otm_thermal"\n[body]\nspheres = [0.0, 0.0, 0.0, 2e-5]\n'
+                 '[rays]\nsurface = "mesh"\n', "rays.surface", "detection", "indicator")
+
+    def test_surface_threshold_needs_indicator(self):
+        self.bad("surface_threshold", 'kind = "otm_thermal"\n[body]\nspheres = [0.0, 0.0, 0.0, 2e-5]\n'
+                 '[rays]\nsurface_threshold = 0.3\n', "rays.surface_threshold", "indicator")
 
     def test_consistent_capacity_needs_points(self):
         self.bad("consistent", 'kind = "otm_thermal"\n[body]\nspheres = [0.0, 0.0, 0.0, 2e-5]\n'

@@ -112,6 +112,14 @@ void read_otm_heating(TomlReader& root, const Scenario& sc, OtmThermalSettings& 
         r.non_negative("spread_radius", 0.0, "m (spread a detection over the points within; 0: off)");
     o.detection_radius =
         r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
+    // Thesis §5 / Fig. 17: surface points from the LME indicator, reflecting at their normal plane.
+    o.ray_surface = r.choice("surface", "detection", {"detection", "indicator"});
+    if (o.ray_surface == "indicator") {
+      o.surface_threshold =
+          r.positive("surface_threshold", 0.2, "(|∇c| h above which a point is a surface point)");
+    } else if (r.has("surface_threshold")) {
+      r.fail("surface_threshold", "only with rays.surface = \"indicator\"");
+    }
     r.finish();
   }
   {

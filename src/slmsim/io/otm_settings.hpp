@@ -36,7 +36,12 @@ struct OtmThermalSettings {
   std::string source = "rays";  // rays | volumetric
   laser::RayTracerSettings rays;
   double detection_radius = 0.0;  // r_det (m), eq. 55
-  double rays_per_second = 0.0;   // > 0: rays per set = rate × Δt_ray
+  // Which points detect rays (docs/otm.md): "detection" (every material point's detection sphere,
+  // eq. 55, sphere normals) or "indicator" (only the surface points of otm/surface_indicator.hpp,
+  // |∇c| h > surface_threshold, reflecting at the plane with the indicator normal).
+  std::string ray_surface = "detection";
+  double surface_threshold = 0.2;
+  double rays_per_second = 0.0;  // > 0: rays per set = rate × Δt_ray
   // Thesis §5 smoothing options (off by default): a detected ray's energy is spread evenly over
   // spread_steps time steps (0 in the file: one ray-set interval), and over the material points within
   // spread_radius of the detecting point (volume weighted; 0: off).

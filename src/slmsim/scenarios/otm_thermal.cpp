@@ -2,7 +2,9 @@
 //
 // Stages: 1. discretise the body (lattice nodes, material points with exact volumes) and build
 // the LME shape functions, 2. the heat source: rays absorbed in the material points' detection
-// spheres (eq. 55–57) or the volumetric Beer–Lambert source on the points (eq. 5–10),
+// spheres (eq. 55–57; with rays.surface = "indicator" only the surface points of the LME
+// indicator, reflecting at the plane of their normal) or the volumetric Beer–Lambert source on
+// the points (eq. 5–10),
 // 3. the loop: laser power per point -> implicit thermal step (Newton, CG),
 // 4. outputs: VTU of the material points, CSV energy ledger, summary.json (Table 1 quantities).
 // Checkpoints (issue 7): nodal/point temperatures, the solver ledger, rays in flight, the
@@ -29,6 +31,7 @@
 #include "slmsim/laser/volumetric_source.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/lme.hpp"
+#include "slmsim/otm/surface_indicator.hpp"
 #include "slmsim/otm/thermal_solver.hpp"
 #include "slmsim/scenarios/runner.hpp"
 
@@ -64,9 +67,36 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   std::optional<laser::RayTracer> tracer;
   std::optional<laser::VolumetricSource> volumetric;
   std::optional<laser::SurfaceHeight> surface;
+  // rays.surface = "indicator": the absorbers are the surface points only (ids in point order),
+  // with the indicator normals; the tracer's energies are scattered back to the points.
+  otm::IndicatorSurface indicator;
+  std::vector<std::uint32_t> surface_ids;
+  std::vector<Vec3> surface_centres, surface_normals;
+  std::vector<double> surface_radii, surface_volumes, surface_energy;
   if (o.source == "rays") {
     tracer.emplace(o.rays);
-    tracer->set_absorbers({d.points.positions, radii, d.points.volume});
+    if (o.ray_surface == "indicator") {
+      indicator = otm::indicator_surface(sf, d.points.volume, d.nodes.size(), {o.surface_threshold});
+      for (std::size_t p = 0; p < np; ++p)
+        if (indicator.surface[p]) {
+          surface_ids.push_back(static_cast<std::uint32_t>(p));
+          surface_centres.push_back(d.points.positions[p]);
+          surface_normals.push_back(indicator.normal[p]);
+          surface_radii.push_back(o.detection_radius);
+          surface_volumes.push_back(d.points.volume[p]);
+        }
+      if (surface_ids.empty())
+        throw Error(fmt::format(
+            "otm_thermal: no surface point has |∇c| h > rays.surface_threshold = {:g} "
+            "(largest {:g}); lower the threshold",
+            o.surface_threshold, *std::max_element(indicator.strength.begin(), indicator.strength.end())));
+      surface_energy.assign(surface_ids.size(), 0.0);
+      spdlog::info("ray surface: {} of {} material points (|∇c| h > {:g})", surface_ids.size(), np,
+                   o.surface_threshold);
+      tracer->set_absorbers({surface_centres, surface_radii, surface_volumes, surface_normals});
+    } else {
+      tracer->set_absorbers({d.points.positions, radii, d.points.volume});
+    }
   } else {
     volumetric.emplace(o.volumetric);
     surface = laser::SurfaceHeight::from_absorbers({d.points.positions, equivalent, d.points.volume});
@@ -156,6 +186,17 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
       phase[p] =
           static_cast<double>(o.material.phase_from_enthalpy(o.material.enthalpy(d.points.temperature[p])));
     fields.push_back({"phase", 1, true, phase});
+    if (!surface_ids.empty()) {
+      std::vector<double> flag(np), normal(3 * np);
+      for (std::size_t p = 0; p < np; ++p) {
+        flag[p] = indicator.surface[p];
+        normal[3 * p] = indicator.normal[p].x;
+        normal[3 * p + 1] = indicator.normal[p].y;
+        normal[3 * p + 2] = indicator.normal[p].z;
+      }
+      fields.push_back({"surface", 1, true, flag});
+      fields.push_back({"surface_normal", 3, false, normal});
+    }
     frames.write_frame(t, d.points.positions, fields);
   };
   // Checkpoint state.
@@ -237,7 +278,13 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     auto t0 = clock();
     if (tracer) {
       // Eq. 56/57: H_p = Σ E_r (1 − R) over the rays detected by point p in this step; r_p V_p = H_p/Δt.
-      tracer->advance(o.beam, t, o.dt, energy);
+      if (surface_ids.empty()) {
+        tracer->advance(o.beam, t, o.dt, energy);
+      } else {
+        tracer->advance(o.beam, t, o.dt, surface_energy);
+        std::fill(energy.begin(), energy.end(), 0.0);
+        for (std::size_t k = 0; k < surface_ids.size(); ++k) energy[surface_ids[k]] = surface_energy[k];
+      }
       emitted = tracer->ledger().emitted;
       if (!spread_offsets.empty()) {
         std::fill(spread_tmp.begin(), spread_tmp.end(), 0.0);
@@ -362,6 +409,9 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     s.set("energy.spread_pending", waiting);
   }
   if (tracer) {
+    s.set("result.ray_surface", o.ray_surface);
+    s.set("result.ray_absorbers", static_cast<std::int64_t>(surface_ids.empty() ? np : surface_ids.size()));
+    if (!surface_ids.empty()) s.set("result.surface_threshold", o.surface_threshold);
     s.set("result.spread_steps", static_cast<std::int64_t>(spread_steps));
     s.set("result.spread_radius", o.spread_radius);
   }
