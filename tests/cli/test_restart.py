@@ -165,12 +165,13 @@ class OtmRestart(unittest.TestCase):
             "--set", "output.interval=2e-4", "--set", "output.plot=false",
             "--set", "rays.spread_steps=3", "--set", "rays.spread_radius=6e-6"]  # §5 spreading buffer too
 
-    def test_otm_thermal_split_run_is_bit_identical(self):
+    def test_otm_thermal_split_run_is_bit_identical(self, extra=(), name="otm"):
         table1 = os.path.join(cliutil.SOURCE, "scenarios", "otm_table1.toml")
-        full, split = work_path("otm_full"), work_path("otm_split")
-        proc = run(["-q", "run", table1, "--out", full, "--threads", "1"] + self.SETS, timeout=300)
+        full, split = work_path(name + "_full"), work_path(name + "_split")
+        sets = self.SETS + list(extra)
+        proc = run(["-q", "run", table1, "--out", full, "--threads", "1"] + sets, timeout=300)
         self.assertEqual(proc.returncode, 0, describe(proc))
-        proc = run(["-q", "run", table1, "--out", split, "--stop-at-step", "25", "--threads", "2"] + self.SETS,
+        proc = run(["-q", "run", table1, "--out", split, "--stop-at-step", "25", "--threads", "2"] + sets,
                    timeout=300)
         self.assertEqual(proc.returncode, 0, describe(proc))
         self.assertIn("resume with: slmsim resume", proc.stderr)
@@ -182,6 +183,12 @@ class OtmRestart(unittest.TestCase):
         self.assertEqual(len(vtus), 4)
         for name in ["series.csv", "points.pvd"] + vtus:
             self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
+
+    def test_otm_thermal_indicator_surface_split_run_is_bit_identical(self):
+        # rays.surface = "indicator" with the reflections followed: the surface points and normals
+        # are rebuilt on resume, the rays in flight continue.
+        self.test_otm_thermal_split_run_is_bit_identical(
+            ["--set", "rays.surface=indicator", "--set", "rays.absorb_first_hit_only=false"], "otm_indicator")
 
     def test_otm_thermal_sigterm_checkpoints(self):
         table1 = os.path.join(cliutil.SOURCE, "scenarios", "otm_table1.toml")
