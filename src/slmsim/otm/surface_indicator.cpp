@@ -6,8 +6,9 @@
 
 namespace slmsim::otm {
 
-IndicatorSurface indicator_surface(const ShapeFunctions& sf, std::span<const double> volumes,
+IndicatorSurface indicator_surface(const ShapeFunctions& shape_functions, std::span<const double> volumes,
                                    std::size_t node_count, const IndicatorSettings& settings) {
+  const ShapeFunctions& sf = shape_functions;
   require(volumes.size() == sf.size(), "indicator surface: one volume per material point needed");
   require(settings.threshold > 0.0 && std::isfinite(settings.threshold),
           "indicator surface: the threshold must be > 0");
