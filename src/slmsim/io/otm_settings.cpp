@@ -16,6 +16,13 @@ void read_otm_geometry(TomlReader& root, OtmThermalSettings& o) {
     auto m = root.table("material");
     o.material_name = m.choice("preset", "iron", material::preset_names());
     o.material = material::preset(o.material_name);
+    // Widths of the latent-heat windows (thesis §1.3, Fig. 1): wider windows smooth the apparent
+    // heat capacity, which Newton needs when points cross them in a few steps (docs/otm.md).
+    o.material.melting_interval =
+        m.positive("melting_interval", o.material.melting_interval, "K (width ΔΘ of the melting window)");
+    o.material.boiling_interval =
+        m.positive("boiling_interval", o.material.boiling_interval, "K (width ΔΘ of the boiling window)");
+    o.material.finalise();
     m.finish();
   }
   {
@@ -112,6 +119,10 @@ void read_otm_heating(TomlReader& root, const Scenario& sc, OtmThermalSettings& 
         r.non_negative("spread_radius", 0.0, "m (spread a detection over the points within; 0: off)");
     o.detection_radius =
         r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
+    // A cut cell at a curved surface can hold a sliver point of a few % of a cell's volume; with the
+    // same r_det it catches as many rays as a full point and overheats. "volume": r_det (V_p/h_p³)^{1/3}.
+    o.detection_scaling =
+        r.choice("detection_scaling", sc.kind == "otm_fusion" ? "volume" : "none", {"none", "volume"}) == "volume";
     // Thesis §5 / Fig. 17: surface points from the LME indicator, reflecting at their normal plane.
     o.ray_surface = r.choice("surface", "detection", {"detection", "indicator"});
     if (o.ray_surface == "indicator") {

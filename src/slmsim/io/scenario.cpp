@@ -422,6 +422,8 @@ Scenario read(const toml::table& table, const std::string& file) {
     read_laser_dem(root, sc);
   else if (sc.kind == "otm_thermal")
     read_otm_thermal(root, sc);
+  else if (sc.kind == "otm_fusion")
+    read_otm_fusion(root, sc);
   root.finish();
   std::ostringstream ss;
   ss << "# resolved scenario (all defaults filled in), from " << file << "\n"
@@ -433,7 +435,7 @@ Scenario read(const toml::table& table, const std::string& file) {
 }  // namespace
 
 std::vector<std::string> scenario_kinds() {
-  return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal"};
+  return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal", "otm_fusion"};
 }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }

@@ -11,6 +11,7 @@
 #include "slmsim/dem/powder.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/laser_settings.hpp"
+#include "slmsim/io/otm_fusion_settings.hpp"
 #include "slmsim/io/otm_settings.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/material/material.hpp"
@@ -85,6 +86,7 @@ struct Scenario {
   AbsorptivitySettings absorptivity;  // kind = "absorptivity"
   LaserDemSettings laser_dem;         // kind = "laser_dem"
   OtmThermalSettings otm_thermal;     // kind = "otm_thermal"
+  OtmFusionSettings otm_fusion;       // kind = "otm_fusion"
   SweepSettings sweep;                // the base scenario above runs once per sweep value
   std::string resolved_toml;
 };

@@ -68,6 +68,24 @@ void ThermoMechanicalSolver::update_masses() {
   for (std::size_t p = 0; p < sf_.size(); ++p)
     for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k)
       mass_[sf_.nodes[k]] += sf_.values[k] * d_.points.mass[p];
+  double total = 0.0;
+  std::size_t carrying = 0;
+  for (const double M : mass_)
+    if (M > 0.0) {
+      total += M;
+      ++carrying;
+    }
+  const double mean = carrying ? total / static_cast<double>(carrying) : 0.0;
+  const auto weights = [&](double fraction, std::vector<double>& w) {
+    w.assign(mass_.size(), 1.0);
+    if (fraction > 0.0 && mean > 0.0)
+      for (std::size_t a = 0; a < mass_.size(); ++a) w[a] = std::min(1.0, mass_[a] / (fraction * mean));
+  };
+  weights(settings_.deposit_mass_fraction, deposit_weight_);
+  active_.assign(mass_.size(), 0);
+  for (std::size_t a = 0; a < mass_.size(); ++a)
+    active_[a] = mass_[a] > 0.0 && mass_[a] > settings_.inactive_mass_fraction * mean ? 1 : 0;
+  weights(settings_.mass_weighted_convergence ? 1.0 : 0.0, convergence_weight_);
 }
 
 Eigen::VectorXd ThermoMechanicalSolver::predictor(double dt) const {
@@ -75,7 +93,7 @@ Eigen::VectorXd ThermoMechanicalSolver::predictor(double dt) const {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dof_count()));
   for (std::size_t a = 0; a < nn; ++a) {
     const auto b = static_cast<Eigen::Index>(nd_ * a);
-    if (!fixed_u_[a] && mass_[a] > 0.0)
+    if (!fixed_u_[a] && active_[a])
       for (int i = 0; i < 3; ++i) x(b + i) = dt * velocity_[a][i];
     if (nd_ == 4) x(b + 3) = fixed_t_[a] ? fixed_value_t_[a] : d_.nodes.temperature[a];
   }
@@ -93,7 +111,7 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
   const bool thermal = nd_ == 4;
   r.setZero(ndof);
   auto is_fixed = [&](std::size_t a, int k) {
-    if (mass_[a] <= 0.0) return true;
+    if (!active_[a]) return true;
     return k < 3 ? fixed_u_[a] != 0 : fixed_t_[a] != 0;
   };
   std::vector<Eigen::Triplet<double>> trip;
@@ -233,10 +251,16 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
         }
       }
     }
-    if (thermal && !power.empty())
-      for (std::size_t m = 0; m < n; ++m)
-        r(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(sf_.nodes[o + m]) + 3) -=
-            sf_.values[o + m] * power[p];
+    if (thermal && !power.empty() && power[p] != 0.0) {
+      double sum = 0.0;
+      for (std::size_t m = 0; m < n; ++m) sum += sf_.values[o + m] * deposit_weight_[sf_.nodes[o + m]];
+      const double scale = sum > 0.0 ? power[p] / sum : 0.0;
+      for (std::size_t m = 0; m < n; ++m) {
+        const std::size_t a = sf_.nodes[o + m];
+        r(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(a) + 3) -=
+            sum > 0.0 ? sf_.values[o + m] * deposit_weight_[a] * scale : sf_.values[o + m] * power[p];
+      }
+    }
   }
   // Nodal terms: inertia, gravity, heat capacity (lumped).
   const auto& capp = material_.apparent_heat_capacity();
@@ -251,8 +275,13 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     if (thermal) {
       const double tha = x(b + 3);
       r(b + 3) += M * (material_.enthalpy(tha) - material_.enthalpy(d_.nodes.temperature[a])) / dt;
-      if (K && !(constrained && is_fixed(a, 3)))
-        trip.emplace_back(static_cast<int>(b + 3), static_cast<int>(b + 3), M * capp(tha) / dt);
+      if (K && !(constrained && is_fixed(a, 3))) {
+        const double thn = d_.nodes.temperature[a];
+        const double c = settings_.secant_capacity && std::abs(tha - thn) > 1e-3
+                             ? (material_.enthalpy(tha) - material_.enthalpy(thn)) / (tha - thn)
+                             : capp(tha);
+        trip.emplace_back(static_cast<int>(b + 3), static_cast<int>(b + 3), M * c / dt);
+      }
     }
   }
   if (constrained) {
@@ -292,6 +321,12 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
   for (int it = 1; it <= settings_.max_newton_iterations && !rep.converged; ++it) {
     t0 = Clock::now();
     Eigen::VectorXd dx;
+    // Symmetric Jacobi equilibration K̂ = S K S, S = diag(|K_ii|^{-1/2}): displacement rows (~E h)
+    // and temperature rows (~k h, M c/Δt) differ by ~1e9, which costs the LU digits otherwise.
+    Eigen::VectorXd eq = K.diagonal().cwiseAbs();
+    for (Eigen::Index i = 0; i < eq.size(); ++i) eq(i) = eq(i) > 0.0 ? 1.0 / std::sqrt(eq(i)) : 1.0;
+    K = eq.asDiagonal() * K * eq.asDiagonal();
+    const Eigen::VectorXd rhs = -(eq.cwiseProduct(r));
     if (settings_.linear_solver == TmLinearSolver::sparse_lu) {
       K.makeCompressed();
       if (!analysed) {
@@ -306,12 +341,12 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
                 "(Newton iteration {})",
                 time_, it),
             ErrorKind::physics);
-      dx = lu.solve(-r);
+      dx = eq.cwiseProduct(Eigen::VectorXd(lu.solve(rhs)));
     } else {
       bicg.setTolerance(settings_.bicgstab_tolerance);
       bicg.preconditioner().setDroptol(1e-6);
       bicg.compute(K);
-      dx = bicg.solve(-r);
+      dx = eq.cwiseProduct(Eigen::VectorXd(bicg.solve(rhs)));
       if (bicg.info() != Eigen::Success)
         throw Error(
             fmt::format(
@@ -354,9 +389,10 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
     rep.newton_iterations = it;
     double du = 0.0, dth = 0.0;
     for (std::size_t a = 0; a < nn; ++a) {
+      const double w = convergence_weight_[a];
       for (int i = 0; i < 3; ++i)
-        du = std::max(du, std::abs(alpha * dx(static_cast<Eigen::Index>(nd_ * a) + i)));
-      if (nd_ == 4) dth = std::max(dth, std::abs(alpha * dx(static_cast<Eigen::Index>(nd_ * a) + 3)));
+        du = std::max(du, w * std::abs(alpha * dx(static_cast<Eigen::Index>(nd_ * a) + i)));
+      if (nd_ == 4) dth = std::max(dth, w * std::abs(alpha * dx(static_cast<Eigen::Index>(nd_ * a) + 3)));
     }
     if ((du <= settings_.displacement_tolerance * h && dth <= settings_.temperature_tolerance) ||
         m <= settings_.residual_tolerance * m0)
@@ -367,12 +403,20 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
       rep.assembly_seconds += seconds_since(t0);
     }
   }
-  if (!rep.converged)
+  if (!rep.converged) {
+    Eigen::Index worst = 0;
+    (void)r.cwiseProduct(scale).cwiseAbs().maxCoeff(&worst);
+    const auto a = static_cast<std::size_t>(worst) / static_cast<std::size_t>(nd_);
+    const int k = static_cast<int>(static_cast<std::size_t>(worst) % static_cast<std::size_t>(nd_));
     throw Error(
         fmt::format("OTM thermo-mechanical step at t = {:g} s (dt = {:g} s): Newton did not converge in {} "
-                    "iterations (scaled residual {:g}, first {:g})",
-                    time_, dt, settings_.max_newton_iterations, m, m0),
+                    "iterations (scaled residual {:g}, first {:g}; largest at node {} {}, Θ = {:g} K, "
+                    "nodal mass {:g} kg)",
+                    time_, dt, settings_.max_newton_iterations, m, m0, a,
+                    k < 3 ? fmt::format("u_{}", "xyz"[k]) : std::string("Θ"), x(nd_ * static_cast<Eigen::Index>(a) + 3 * (nd_ == 4)),
+                    mass_[a]),
         ErrorKind::physics);
+  }
 
   t0 = Clock::now();
   rep.max_displacement = commit(dt, x, power);
@@ -384,7 +428,6 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   require(x.size() == static_cast<Eigen::Index>(dof_count()),
           "ThermoMechanicalSolver::commit: wrong unknown vector size");
   const std::size_t nn = d_.nodes.size(), np = d_.points.size();
-  const double h = d_.spacing;
   // Dirichlet heat from the unconstrained residual, then points, nodes, rebuild.
   const bool thermal = nd_ == 4;
   if (thermal) {
@@ -392,7 +435,7 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     evaluate(dt, x, ru, nullptr, power, false);
     double qd = 0.0;
     for (std::size_t a = 0; a < nn; ++a)
-      if (fixed_t_[a] || mass_[a] <= 0.0)
+      if (fixed_t_[a] || !active_[a])
         qd += ru(static_cast<Eigen::Index>(nd_ * a + 3));  // reaction = heat supplied
     ledger_.dirichlet += qd * dt;
     for (const double P : power) ledger_.absorbed += P * dt;
@@ -451,50 +494,70 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     if (thermal) d_.nodes.temperature[a] = x(b + 3);
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
-  if (settings_.rebuild_shape_functions) {
-    sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme);
-    update_masses();
-    // Nodal velocities and temperatures are kept; the total momentum and the total enthalpy of the
-    // free nodes are restored by a uniform shift (bounded even where a node's mass drops sharply,
-    // unlike v = p_a/M_a'). Dirichlet nodes: the enthalpy change goes to the Dirichlet ledger.
-    Vec3 p_old{0, 0, 0}, p_new{0, 0, 0};
-    double m_u = 0.0, s_old = 0.0, s_new = 0.0, m_t = 0.0;
-    for (std::size_t a = 0; a < nn; ++a) {
-      const double M = mass_[a];
-      if (!fixed_u_[a]) {
-        p_old += momentum[a];
-        p_new += M * velocity_[a];
-        m_u += M;
-      }
-      if (thermal) {
-        if (fixed_t_[a]) {
-          ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]) - energy[a];
-        } else {
-          s_old += energy[a];
-          s_new += M * material_.enthalpy(d_.nodes.temperature[a]);
-          m_t += M;
-        }
-      }
-    }
-    if (m_u > 0.0) {
-      const Vec3 dv = (p_old - p_new) / m_u;
-      for (std::size_t a = 0; a < nn; ++a)
-        if (!fixed_u_[a] && mass_[a] > 0.0) velocity_[a] += dv;
-    }
-    if (thermal && m_t > 0.0) {
-      const double dh = (s_old - s_new) / m_t;
-      for (std::size_t a = 0; a < nn; ++a)
-        if (!fixed_t_[a] && mass_[a] > 0.0)
-          d_.nodes.temperature[a] =
-              material_.temperature_from_enthalpy(material_.enthalpy(d_.nodes.temperature[a]) + dh);
-    }
-    for (std::size_t p = 0; p < np; ++p) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
-  }
+  if (settings_.rebuild_shape_functions) rebuild_and_remap(momentum, energy);
   for (std::size_t a = 0; a < nn; ++a)
     if (fixed_u_[a]) velocity_[a] = Vec3{0, 0, 0};
   if (thermal) ledger_.stored = stored_heat() - initial_stored_;
   time_ += dt;
   return umax;
+}
+
+void ThermoMechanicalSolver::rebuild_and_remap(const std::vector<Vec3>& momentum,
+                                               const std::vector<double>& energy) {
+  const std::size_t nn = d_.nodes.size(), np = d_.points.size();
+  const double h = d_.spacing;
+  const bool thermal = nd_ == 4;
+  sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme);
+  update_masses();
+  // Nodal velocities and temperatures are kept; the total momentum and the total enthalpy of the
+  // free nodes are restored by a uniform shift (bounded even where a node's mass drops sharply,
+  // unlike v = p_a/M_a'). Dirichlet nodes: the enthalpy change goes to the Dirichlet ledger.
+  Vec3 p_old{0, 0, 0}, p_new{0, 0, 0};
+  double m_u = 0.0, s_old = 0.0, s_new = 0.0, m_t = 0.0;
+  for (std::size_t a = 0; a < nn; ++a) {
+    const double M = mass_[a];
+    if (!fixed_u_[a]) {
+      p_old += momentum[a];
+      p_new += M * velocity_[a];
+      m_u += M;
+    }
+    if (thermal) {
+      if (fixed_t_[a]) {
+        ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]) - energy[a];
+      } else {
+        s_old += energy[a];
+        s_new += M * material_.enthalpy(d_.nodes.temperature[a]);
+        m_t += M;
+      }
+    }
+  }
+  if (m_u > 0.0) {
+    const Vec3 dv = (p_old - p_new) / m_u;
+    for (std::size_t a = 0; a < nn; ++a)
+      if (!fixed_u_[a] && active_[a]) velocity_[a] += dv;
+  }
+  if (thermal && m_t > 0.0) {
+    const double dh = (s_old - s_new) / m_t;
+    for (std::size_t a = 0; a < nn; ++a)
+      if (!fixed_t_[a] && active_[a])
+        d_.nodes.temperature[a] =
+            material_.temperature_from_enthalpy(material_.enthalpy(d_.nodes.temperature[a]) + dh);
+  }
+  for (std::size_t p = 0; p < np; ++p) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
+}
+
+void ThermoMechanicalSolver::set_enlarge(double enlarge) {
+  require(enlarge >= 1.0, "ThermoMechanicalSolver::set_enlarge: the enlarge factor must be at least 1");
+  settings_.lme.enlarge = enlarge;
+  const std::size_t nn = d_.nodes.size();
+  std::vector<Vec3> momentum(nn);
+  std::vector<double> energy(nn);
+  for (std::size_t a = 0; a < nn; ++a) {
+    momentum[a] = mass_[a] * velocity_[a];
+    energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
+  }
+  rebuild_and_remap(momentum, energy);
+  if (nd_ == 4) ledger_.stored = stored_heat() - initial_stored_;
 }
 
 Vec3 ThermoMechanicalSolver::momentum() const {

@@ -47,6 +47,22 @@ struct TmSettings {
   LmeParameters lme;                   // used for the rebuilds
   bool rebuild_shape_functions = true;
   double bicgstab_tolerance = 1e-12;
+  // Laser power of a point goes to its nodes with weights N_a w_a / Σ_b N_b w_b, w_a = min(1, M_a /
+  // (deposit_mass_fraction × mean nodal mass)): the consistent N_a for well-supported nodes, but a
+  // node that carries almost no mass (the edge of a surface point's support) no longer heats at the
+  // rate of an isolated point and runs away (docs/otm_mechanics.md). 0: plain N_a.
+  double deposit_mass_fraction = 0.0;
+  // Newton's increment test weighs each node by min(1, M_a / mean nodal mass): a node that carries
+  // almost no mass (and energy) need not converge tighter than a typical one, and its nearly singular
+  // row otherwise keeps max |δΘ| at rounding noise (docs/otm_mechanics.md). false: unweighted.
+  bool mass_weighted_convergence = false;
+  // Nodes whose lumped mass is at most this fraction of the mean are left out of the unknowns like
+  // massless ones (u = 0, Θ kept; heat through them is booked as Dirichlet heat). 0: only massless.
+  double inactive_mass_fraction = 0.0;
+  // Capacity term of the Jacobian: false: the exact c_app(Θ_a) (quadratic convergence); true: the
+  // secant [H(Θ_a) − H(Θ_a^n)]/(Θ_a − Θ_a^n), which converges (linearly) even when nodes cross the
+  // edges of the latent-heat windows, where c_app jumps by L/ΔΘ and exact Newton can cycle.
+  bool secant_capacity = false;
 };
 
 struct TmStepReport {
@@ -100,6 +116,11 @@ class ThermoMechanicalSolver {
   /// nodes, updates F, V, ρ, σ, surface areas, ledgers, rebuilds the LME functions. Returns max |u_a|.
   double commit(double dt, const Eigen::VectorXd& x, std::span<const double> point_power = {});
 
+  /// Rebuilds the LME functions with a new enlarge factor (thesis §4.5: widened after a failure);
+  /// momentum and enthalpy are conserved by the remap of rebuild_and_remap.
+  void set_enlarge(double enlarge);
+  double enlarge() const { return settings_.lme.enlarge; }
+
   const ShapeFunctions& shape() const { return sf_; }
   const PointMechanics& point_mechanics() const { return pm_; }
   PointMechanics& point_mechanics() { return pm_; }
@@ -116,7 +137,9 @@ class ThermoMechanicalSolver {
   TmSettings& settings() { return settings_; }
 
  private:
-  void rebuild();
+  /// New LME functions on the current nodes and points; nodal velocities and temperatures kept, the
+  /// total momentum and enthalpy (given per node before the rebuild) restored by a uniform shift.
+  void rebuild_and_remap(const std::vector<Vec3>& momentum, const std::vector<double>& energy);
   void update_masses();
   Discretisation& d_;
   const material::Material& material_;
@@ -127,6 +150,9 @@ class ThermoMechanicalSolver {
   PointMechanics pm_;
   std::vector<Vec3> velocity_;
   std::vector<double> mass_;
+  std::vector<double> deposit_weight_;  // w_a of TmSettings::deposit_mass_fraction
+  std::vector<double> convergence_weight_;  // min(1, M_a / mean M) or 1
+  std::vector<std::uint8_t> active_;        // node carries unknowns (mass above the floor)
   std::vector<std::uint8_t> fixed_u_, fixed_t_;
   std::vector<double> fixed_value_t_;
   TmLedger ledger_;

@@ -1,0 +1,75 @@
+#include "slmsim/io/otm_fusion_settings.hpp"
+
+#include <fmt/format.h>
+
+#include "slmsim/io/scenario.hpp"
+#include "slmsim/io/toml_reader.hpp"
+
+namespace slmsim::io {
+
+void read_otm_fusion(TomlReader& root, Scenario& sc) {
+  OtmFusionSettings& f = sc.otm_fusion;
+  OtmThermalSettings& o = f.base;
+  read_otm_geometry(root, o);
+  {
+    auto m = root.table("mechanics");
+    otm::MechanicsParameters& p = f.mechanics;
+    p = otm::mechanics_parameters(o.material);
+    p.viscosity = m.positive("viscosity", p.viscosity, "Pa s (liquid; default: liquid iron, physics.md §4.2)");
+    p.liquid_bulk_modulus = m.positive("liquid_bulk_modulus", p.liquid_bulk_modulus,
+                                       "Pa (weakly compressible liquid; default: the solid's)");
+    p.expansion = m.non_negative("expansion", p.expansion, "1/K (linear thermal expansion α)");
+    p.surface_tension = m.non_negative("surface_tension", p.surface_tension, "N/m (γ₀ at surface_tension_temperature)");
+    p.surface_tension_slope = m.number("surface_tension_slope", p.surface_tension_slope, "N/(m K) (dγ/dΘ)");
+    p.reference_temperature = m.positive("reference_temperature", o.generator.initial_temperature,
+                                         "K (stress-free temperature of the solid; default: the initial one)");
+    f.surface_tension = m.boolean("surface_tension_enabled", true);
+    f.surface.threshold = m.positive("surface_threshold", f.surface.threshold,
+                                     "(|centroid offset|/h above which a point is on the surface)");
+    f.tm.stabilisation = m.non_negative("stabilisation", 0.05, "(β of the hourglass control; 0: off)");
+    f.tm.thermal_stabilisation =
+        m.non_negative("thermal_stabilisation", 1.0, "(β of the thermal hourglass control; 0: off)");
+    f.tm.gravity = m.vec3("gravity", {0, 0, -9.81});
+    f.tm.deposit_mass_fraction = m.non_negative(
+        "deposit_mass_fraction", 0.1,
+        "(laser power to a node in proportion to min(1, M_a / (this × mean nodal mass)); 0: plain N_a)");
+    f.fix_bottom_displacement = m.boolean("fix_bottom_displacement", true);
+    if (m.has("rigid_below_z"))
+      f.rigid_below_z = m.number("rigid_below_z", 0.0, "m: nodes with z ≤ this get u = 0 (a rigid bed); absent: off");
+    m.finish();
+  }
+  {
+    auto n = root.table("newton");
+    f.tm.max_newton_iterations = static_cast<int>(n.integer("max_iterations", 30, 1, 1000));
+    f.tm.displacement_tolerance =
+        n.positive("displacement_tolerance", 1e-7, "(max |δu| / h at which Newton stops)");
+    f.tm.temperature_tolerance = n.positive("temperature_tolerance", 1e-4, "K (max |δΘ| at which Newton stops)");
+    f.tm.residual_tolerance =
+        n.positive("residual_tolerance", 1e-10, "(scaled residual / the first one at which Newton stops)");
+    f.tm.line_search_steps = static_cast<int>(n.integer("line_search_steps", 10, 0, 60));
+    f.tm.linear_solver = n.choice("linear_solver", "sparse_lu", {"sparse_lu", "bicgstab_ilut"}) == "sparse_lu"
+                             ? otm::TmLinearSolver::sparse_lu
+                             : otm::TmLinearSolver::bicgstab_ilut;
+    f.tm.mass_weighted_convergence = n.boolean("mass_weighted_convergence", true);
+    f.tm.inactive_mass_fraction = n.non_negative(
+        "inactive_mass_fraction", 0.01,
+        "(nodes with lumped mass ≤ this × the mean carry no unknowns; 0: only massless nodes)");
+    f.max_halvings = static_cast<int>(n.integer("max_halvings", 4, 0, 20));
+    f.enlarge_increment = n.non_negative("enlarge_increment", 0.05,
+                                         "(added to lme.enlarge when the smallest substep fails; 0: never)");
+    f.max_enlarge = n.positive("max_enlarge", 1.5, "(largest lme.enlarge the failure handling may reach)");
+    if (f.max_enlarge < o.lme.enlarge)
+      n.fail("max_enlarge", fmt::format("must be at least lme.enlarge = {:g}", o.lme.enlarge));
+    n.finish();
+  }
+  read_otm_heating(root, sc, o);
+  f.tm.thermal = true;
+  f.tm.lme = o.lme;
+  if (o.spread_steps != 1 || o.spread_radius > 0.0)
+    throw Error(fmt::format("{}: rays.spread_steps and rays.spread_radius are options of kind = \"otm_thermal\" "
+                            "only; remove them for kind = \"otm_fusion\"",
+                            sc.file),
+                ErrorKind::input);
+}
+
+}  // namespace slmsim::io
