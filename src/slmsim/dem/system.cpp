@@ -20,59 +20,104 @@ constexpr std::size_t kPairChunks = 16;
 // Contacts per packed batch: 27 fields x 128 x 8 B = 27 KB, so a batch stays in L1.
 constexpr std::size_t kBatch = 128;
 
-// Screens pairs [k, end) and packs the touching ones (ContactPack layout, stride kBatch) until
-// kBatch are packed or the range ends; advances k past the screened pairs. Raw pointers keep
-// every address in a register. Branch-free compaction: every pair is written at slot `count`,
-// which only advances for touching pairs (about 40 % of the listed pairs do not touch, in no
-// predictable pattern); only the touching pairs' velocities and constants are then packed.
-std::size_t pack_touching_pairs(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-                                const ContactModel::PairConstants* __restrict constants,
-                                const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
-                                std::size_t& k, std::size_t end, double* __restrict pack,
-                                std::int32_t* __restrict list) {
-  using P = ContactPack;
-  std::size_t count = 0, q = k;
-  // Pass 1: screen (positions only), keep the separation of every touching pair.
-  for (; q < end && count < kBatch; ++q) {
-    const std::size_t i = static_cast<std::size_t>(first[q]), j = static_cast<std::size_t>(second[q]);
-    const Vec3 d = x[i] - x[j];
-    const double cut = constants[q].radius_sum;
-    double* s = pack + count;
-    s[P::dx * kBatch] = d.x;
-    s[P::dy * kBatch] = d.y;
-    s[P::dz * kBatch] = d.z;
-    list[count] = static_cast<std::int32_t>(q);
-    count += norm2(d) < cut * cut ? 1 : 0;
-  }
-  // Pass 2: pack the rest of the touching pairs' data.
-  for (std::size_t m = 0; m < count; ++m) {
-    const std::size_t pq = static_cast<std::size_t>(list[m]);
-    const ContactModel::PairConstants& pc = constants[pq];
-    const std::size_t i = static_cast<std::size_t>(first[pq]), j = static_cast<std::size_t>(second[pq]);
-    const Vec3 dv = v[i] - v[j];
-    const Vec3& wi = w[i];
-    const Vec3& wj = w[j];
-    double* s = pack + m;
-    s[P::vx * kBatch] = dv.x;
-    s[P::vy * kBatch] = dv.y;
-    s[P::vz * kBatch] = dv.z;
-    s[P::wix * kBatch] = wi.x;
-    s[P::wiy * kBatch] = wi.y;
-    s[P::wiz * kBatch] = wi.z;
-    s[P::wjx * kBatch] = wj.x;
-    s[P::wjy * kBatch] = wj.y;
-    s[P::wjz * kBatch] = wj.z;
-    s[P::radius_sum * kBatch] = pc.radius_sum;
-    s[P::reff * kBatch] = pc.reff;
-    s[P::eeff * kBatch] = pc.eeff;
-    s[P::meff * kBatch] = pc.meff;
-    s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
-    s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
-  }
-  k = q;
-  return count;
-}
+// The contact candidates are the Verlet pairs whose gap is below this fraction of the skin;
+// refiltered (O(pairs)) when some particle moved more than half of that since the last filtering.
+constexpr double kCandidateSkinFraction = 0.125;
 }  // namespace
+
+namespace detail {
+// One pair chunk: screens candidate pairs [begin, end) on positions, packs the touching ones
+// (ContactPack layout, stride kBatch) into batches of up to kBatch contacts, evaluates each batch
+// with the vectorised kernel and adds its forces, in pair order, into the chunk's accumulators
+// (6 doubles per particle of [lo, lo + window); slot `window` takes the static particles' side).
+// Raw pointers keep every address in a register. Branch-free compaction: every pair is written at
+// slot `count`, which only advances for touching pairs (in no predictable pattern); only the
+// touching pairs' velocities and constants are then packed. Compiled for AVX2 and baseline
+// x86-64 (no FMA in either: identical results).
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
+                        const ContactModel::PairConstants* __restrict constants, std::size_t begin,
+                        std::size_t end, const Vec3* __restrict x, const Vec3* __restrict v,
+                        const Vec3* __restrict w, std::size_t lo, std::size_t window, std::size_t nfree,
+                        double* __restrict acc, const ContactModel::Coefficients& coefficients,
+                        std::size_t& contacts, double& max_ratio) {
+  using P = ContactPack;
+  alignas(64) double pack[static_cast<std::size_t>(P::field_count) * kBatch];
+  std::int32_t list[kBatch], list_i[kBatch], list_j[kBatch];
+  for (std::size_t q = begin; q < end;) {
+    std::size_t count = 0;
+    // Pass 1: screen (positions only), keep the separation of every touching pair.
+    for (; q < end && count < kBatch; ++q) {
+      const std::int32_t i = first[q], j = second[q];
+      const Vec3 d = x[i] - x[j];
+      const double cut = constants[q].radius_sum;
+      double* s = pack + count;
+      s[P::dx * kBatch] = d.x;
+      s[P::dy * kBatch] = d.y;
+      s[P::dz * kBatch] = d.z;
+      list[count] = static_cast<std::int32_t>(q);
+      list_i[count] = i;
+      list_j[count] = j;
+      count += norm2(d) < cut * cut ? 1 : 0;
+    }
+    if (count == 0) continue;
+    // Pass 2: pack the rest of the touching pairs' data.
+    for (std::size_t m = 0; m < count; ++m) {
+      const ContactModel::PairConstants& pc = constants[list[m]];
+      const std::int32_t i = list_i[m], j = list_j[m];
+      const Vec3 dv = v[i] - v[j];
+      const Vec3& wi = w[i];
+      const Vec3& wj = w[j];
+      double* s = pack + m;
+      s[P::vx * kBatch] = dv.x;
+      s[P::vy * kBatch] = dv.y;
+      s[P::vz * kBatch] = dv.z;
+      s[P::wix * kBatch] = wi.x;
+      s[P::wiy * kBatch] = wi.y;
+      s[P::wiz * kBatch] = wi.z;
+      s[P::wjx * kBatch] = wj.x;
+      s[P::wjy * kBatch] = wj.y;
+      s[P::wjz * kBatch] = wj.z;
+      s[P::radius_sum * kBatch] = pc.radius_sum;
+      s[P::reff * kBatch] = pc.reff;
+      s[P::eeff * kBatch] = pc.eeff;
+      s[P::meff * kBatch] = pc.meff;
+      s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
+      s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
+    }
+    max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, count, coefficients));
+    const double* FX = pack + P::fx * kBatch;
+    const double* FY = pack + P::fy * kBatch;
+    const double* FZ = pack + P::fz * kBatch;
+    const double* TIX = pack + P::tix * kBatch;
+    const double* TIY = pack + P::tiy * kBatch;
+    const double* TIZ = pack + P::tiz * kBatch;
+    const double* TJX = pack + P::tjx * kBatch;
+    const double* TJY = pack + P::tjy * kBatch;
+    const double* TJZ = pack + P::tjz * kBatch;
+    for (std::size_t m = 0; m < count; ++m) {
+      const auto i = static_cast<std::size_t>(list_i[m]), j = static_cast<std::size_t>(list_j[m]);
+      double* ai = acc + 6 * (i - lo);
+      double* aj = acc + 6 * (j < nfree ? j - lo : window);
+      ai[0] += FX[m];
+      ai[1] += FY[m];
+      ai[2] += FZ[m];
+      aj[0] -= FX[m];
+      aj[1] -= FY[m];
+      aj[2] -= FZ[m];
+      ai[3] += TIX[m];
+      ai[4] += TIY[m];
+      ai[5] += TIZ[m];
+      aj[3] += TJX[m];
+      aj[4] += TJY[m];
+      aj[5] += TJZ[m];
+    }
+    contacts += count;
+  }
+}
+}  // namespace detail
 
 std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
   return {{lo, {0, 0, 1}}, {lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}}, {hi, {0, -1, 0}}};
@@ -119,6 +164,7 @@ void System::refresh_pair_constants() {
     pair_constants_[k] = ContactModel::pair_constants(p.radius[i], p.radius[j], p.inverse_mass[i],
                                                       p.inverse_mass[j], p.compliance[i], p.compliance[j]);
   }
+  filter_candidates();
 }
 
 void System::serialize(BinaryWriter& w) const {
@@ -164,17 +210,6 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
   const std::size_t pairs = list_.pair_count();
   coefficients_ = contact_.coefficients();
   pair_constants_.resize(pairs);
-  // Wall candidates: a particle moves less than skin/2 before the next rebuild, so a wall whose
-  // plane is at least r + skin away from the reference position cannot be touched until then.
-  wall_offset_.assign(p.free_count + 1, 0);
-  wall_candidates_.clear();
-  for (std::size_t i = 0; i < p.free_count; ++i) {
-    const Vec3& x = reference ? (*reference)[i] : p.position[i];
-    for (std::size_t w = 0; w < walls_.size(); ++w)
-      if (dot(x - walls_[w].point, walls_[w].normal) < p.radius[i] + skin_)
-        wall_candidates_.push_back(static_cast<std::int32_t>(w));
-    wall_offset_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
-  }
   const auto& first = list_.first();
   const auto& second = list_.second();
   for (std::size_t k = 0; k < pairs; ++k) {
@@ -188,18 +223,24 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
   chunk_lo_.assign(chunks, 0);
   chunk_offset_.assign(chunks + 1, 0);
   for (std::size_t c = 0; c <= chunks; ++c) chunk_begin_[c] = chunks ? pairs * c / chunks : 0;
+  chunk_window_.assign(chunks, 0);
+  const auto nfree = static_cast<std::int32_t>(p.free_count);
   for (std::size_t c = 0; c < chunks; ++c) {
-    std::int32_t lo = first[chunk_begin_[c]], hi = lo;
-    for (std::size_t k = chunk_begin_[c]; k < chunk_begin_[c + 1]; ++k) hi = std::max(hi, second[k]);
+    // The window covers the chunk's free particles; pairs are sorted by their first (free) particle.
+    const std::int32_t lo = first[chunk_begin_[c]];
+    std::int32_t hi = first[chunk_begin_[c + 1] - 1];
+    for (std::size_t k = chunk_begin_[c]; k < chunk_begin_[c + 1]; ++k)
+      if (second[k] < nfree) hi = std::max(hi, second[k]);
     chunk_lo_[c] = lo;
-    chunk_offset_[c + 1] = chunk_offset_[c] + static_cast<std::size_t>(hi - lo + 1);
+    chunk_window_[c] = hi - lo + 1;
+    chunk_offset_[c + 1] = chunk_offset_[c] + static_cast<std::size_t>(hi - lo + 2);  // + the static slot
   }
   accumulators_.assign(6 * chunk_offset_[chunks], 0.0);
   // Per particle, the chunks whose range covers it (in chunk order).
   particle_chunk_offset_.assign(p.size() + 1, 0);
   for (std::size_t c = 0; c < chunks; ++c)
     for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
-         i < static_cast<std::size_t>(chunk_lo_[c]) + (chunk_offset_[c + 1] - chunk_offset_[c]); ++i)
+         i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
       ++particle_chunk_offset_[i + 1];
   for (std::size_t i = 0; i < p.size(); ++i) particle_chunk_offset_[i + 1] += particle_chunk_offset_[i];
   particle_chunks_.assign(particle_chunk_offset_[p.size()], 0);
@@ -207,72 +248,81 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
     std::vector<std::size_t> fill(particle_chunk_offset_.begin(), particle_chunk_offset_.end() - 1);
     for (std::size_t c = 0; c < chunks; ++c)
       for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
-           i < static_cast<std::size_t>(chunk_lo_[c]) + (chunk_offset_[c + 1] - chunk_offset_[c]); ++i)
+           i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
         particle_chunks_[fill[i]++] = static_cast<std::int32_t>(c);
   }
+  candidate_skin_ = kCandidateSkinFraction * skin_;
+  filter_candidates();
 }
+
+void System::filter_candidates() {
+  const Particles& p = particles_;
+  const std::vector<Vec3>& x = p.position;
+  candidate_reference_ = x;
+  // A particle moves at most candidate_skin_/2 before the next filtering, so a pair (or a wall)
+  // whose gap is at least candidate_skin_ now cannot touch until then (the Verlet list's argument).
+  const double s = candidate_skin_;
+  wall_offset_.assign(p.free_count + 1, 0);
+  wall_candidates_.clear();
+  for (std::size_t i = 0; i < p.free_count; ++i) {
+    for (std::size_t w = 0; w < walls_.size(); ++w)
+      if (dot(x[i] - walls_[w].point, walls_[w].normal) < p.radius[i] + s)
+        wall_candidates_.push_back(static_cast<std::int32_t>(w));
+    wall_offset_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
+  }
+  const auto& first = list_.first();
+  const auto& second = list_.second();
+  const std::size_t chunks = chunk_lo_.size();
+  candidate_first_.clear();
+  candidate_second_.clear();
+  candidate_constants_.clear();
+  candidate_begin_.assign(chunks + 1, 0);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    candidate_begin_[c] = candidate_first_.size();
+    for (std::size_t k = chunk_begin_[c]; k < chunk_begin_[c + 1]; ++k) {
+      const auto i = static_cast<std::size_t>(first[k]), j = static_cast<std::size_t>(second[k]);
+      const double cut = pair_constants_[k].radius_sum + s;
+      if (norm2(x[i] - x[j]) < cut * cut) {
+        candidate_first_.push_back(first[k]);
+        candidate_second_.push_back(second[k]);
+        candidate_constants_.push_back(pair_constants_[k]);
+      }
+    }
+  }
+  candidate_begin_[chunks] = candidate_first_.size();
+}
+
+bool System::candidates_stale() const {
+  const std::vector<Vec3>& x = particles_.position;
+  if (candidate_reference_.size() != x.size()) return true;
+  const double limit2 = 0.25 * candidate_skin_ * candidate_skin_;
+  for (std::size_t i = 0; i < particles_.free_count; ++i)
+    if (norm2(x[i] - candidate_reference_[i]) > limit2) return true;
+  return false;
+}
+
 
 // Called by every thread of an enclosing parallel region (orphaned worksharing), or serially.
 void System::force_loops(ForceStatistics& stats) {
   Particles& p = particles_;
-  const auto& first = list_.first();
-  const auto& second = list_.second();
   const std::size_t n = p.size();
   const std::size_t nfree = p.free_count;
   const ContactModel& model = contact_;
   std::size_t contacts = 0, wall_contacts = 0;
   double max_ratio = 0.0;
-  // 1. Pair forces. The pairs are cut into fixed chunks; each chunk screens its pairs, packs the
-  //    touching ones into a small batch (kBatch contacts, 27 fields: about 27 KB, so it stays in
-  //    L1), evaluates the batch with the vectorised kernel and adds the forces, in pair order,
-  //    into its own accumulators (a window of particle indices). No chunk shares memory with another.
-  using P = ContactPack;
-  alignas(64) double pack[static_cast<std::size_t>(P::field_count) * kBatch];
-  std::int32_t list[kBatch];
+  // 1. Pair forces. The pairs are cut into fixed chunks (of the Verlet list, so that the contact
+  //    candidates change no sum); each chunk adds its touching pairs' forces, in pair order, into
+  //    its own accumulators (a window of particle indices). No chunk shares memory with another.
   const std::size_t chunks = chunk_lo_.size();
 #pragma omp for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
-    const std::size_t begin = chunk_begin_[c], end = chunk_begin_[c + 1];
-    const std::size_t lo = static_cast<std::size_t>(chunk_lo_[c]);
     double* acc = accumulators_.data() + 6 * chunk_offset_[c];
     std::fill(acc, acc + 6 * (chunk_offset_[c + 1] - chunk_offset_[c]), 0.0);
-    const auto field = [&](int f) { return pack + static_cast<std::size_t>(f) * kBatch; };
-    const auto flush = [&](std::size_t count) {
-      max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, count, coefficients_));
-      const double* FX = field(P::fx);
-      const double* FY = field(P::fy);
-      const double* FZ = field(P::fz);
-      const double* TIX = field(P::tix);
-      const double* TIY = field(P::tiy);
-      const double* TIZ = field(P::tiz);
-      const double* TJX = field(P::tjx);
-      const double* TJY = field(P::tjy);
-      const double* TJZ = field(P::tjz);
-      for (std::size_t m = 0; m < count; ++m) {
-        const std::size_t k = static_cast<std::size_t>(list[m]);
-        double* ai = acc + 6 * (static_cast<std::size_t>(first[k]) - lo);
-        double* aj = acc + 6 * (static_cast<std::size_t>(second[k]) - lo);
-        ai[0] += FX[m];
-        ai[1] += FY[m];
-        ai[2] += FZ[m];
-        aj[0] -= FX[m];
-        aj[1] -= FY[m];
-        aj[2] -= FZ[m];
-        ai[3] += TIX[m];
-        ai[4] += TIY[m];
-        ai[5] += TIZ[m];
-        aj[3] += TJX[m];
-        aj[4] += TJY[m];
-        aj[5] += TJZ[m];
-      }
-      contacts += count;
-    };
-    for (std::size_t k = begin; k < end;) {
-      const std::size_t count =
-          pack_touching_pairs(first.data(), second.data(), pair_constants_.data(), p.position.data(),
-                              p.velocity.data(), p.angular_velocity.data(), k, end, pack, list);
-      if (count > 0) flush(count);
-    }
+    detail::process_pair_chunk(candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
+                               candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
+                               p.velocity.data(), p.angular_velocity.data(),
+                               static_cast<std::size_t>(chunk_lo_[c]), static_cast<std::size_t>(chunk_window_[c]),
+                               nfree, acc, coefficients_, contacts, max_ratio);
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and the walls.
 #pragma omp for schedule(static)
@@ -317,7 +367,10 @@ void System::force_loops(ForceStatistics& stats) {
 }
 
 void System::evaluate_forces() {
-  if (list_.needs_rebuild(particles_.position)) prepare_neighbours();
+  if (list_.needs_rebuild(particles_.position))
+    prepare_neighbours();
+  else if (candidates_stale())
+    filter_candidates();
   ForceStatistics stats;
 #pragma omp parallel if (particles_.size() > kParallelThreshold)
   {
@@ -331,8 +384,10 @@ void System::step() {
   Particles& p = particles_;
   const std::size_t nfree = p.free_count;
   const double limit2 = 0.25 * skin_ * skin_;
+  const double candidate_limit2 = 0.25 * candidate_skin_ * candidate_skin_;
   const auto& reference = list_.reference();
-  bool must_build = !list_.built_for(p.size());
+  const auto& candidate_reference = candidate_reference_;
+  bool must_build = !list_.built_for(p.size()) || candidate_reference_.size() != p.size();
   int moved = 0;
   ForceStatistics stats;
 #pragma omp parallel if (particles_.size() > kParallelThreshold)
@@ -348,19 +403,27 @@ void System::step() {
                    &p.angular_jerk[0].x, &p.angular_snap[0].x, n3, dt_);
     }
     if (!must_build) {
+      // Bit 0: some particle moved more than half the skin (rebuild the list); bit 1: more than
+      // half the candidate skin (refilter the contact candidates).
       int local = 0;
 #pragma omp for schedule(static)
-      for (std::size_t i = 0; i < nfree; ++i) local |= norm2(p.position[i] - reference[i]) > limit2;
+      for (std::size_t i = 0; i < nfree; ++i)
+        local |= (norm2(p.position[i] - reference[i]) > limit2 ? 1 : 0) |
+                 (norm2(p.position[i] - candidate_reference[i]) > candidate_limit2 ? 2 : 0);
       if (local) {
-#pragma omp atomic write
-        moved = 1;
+#pragma omp atomic update
+        moved |= local;
       }
 #pragma omp barrier
     }
-    // 2. Neighbour list, only when some particle moved more than half the skin.
+    // 2. Neighbour list, only when some particle moved more than half the skin; the contact
+    //    candidates when some moved more than half the candidate skin.
 #pragma omp single
     {
-      if (must_build || moved) prepare_neighbours();
+      if (must_build || (moved & 1))
+        prepare_neighbours();
+      else if (moved & 2)
+        filter_candidates();
     }
     // 3. Forces at the predicted state (eq. 15–30).
     force_loops(stats);

@@ -81,6 +81,9 @@ class System {
 
  private:
   void prepare_neighbours(const std::vector<Vec3>* reference = nullptr);
+  /// Refilters the contact candidates (and wall candidates) from the current positions.
+  void filter_candidates();
+  bool candidates_stale() const;
   void force_loops(ForceStatistics& stats);
   Particles particles_;
   ContactModel contact_;
@@ -91,13 +94,23 @@ class System {
   double skin_ = 0.0;
   GearCoefficients gear_;
   spatial::VerletList list_;
-  // Fixed pair chunks with private force/torque accumulators (6 doubles per covered particle).
+  // Fixed pair chunks with private force/torque accumulators (6 doubles per covered free particle,
+  // and one discarded slot for the static particles' side).
   std::vector<std::size_t> chunk_begin_, chunk_offset_, particle_chunk_offset_;
-  std::vector<std::int32_t> chunk_lo_, particle_chunks_;
+  std::vector<std::int32_t> chunk_lo_, chunk_window_, particle_chunks_;
+  // Contact candidates: the Verlet pairs whose gap was below candidate_skin_ at the last filtering
+  // (positions candidate_reference_), in list order, with their constants; candidate_begin_[c] is
+  // chunk c's first candidate. They stay a superset of the touching pairs while no particle has
+  // moved more than candidate_skin_/2, so the forces are exactly those of the whole list.
+  std::vector<std::int32_t> candidate_first_, candidate_second_;
+  std::vector<ContactModel::PairConstants> candidate_constants_;
+  std::vector<std::size_t> candidate_begin_;
+  std::vector<Vec3> candidate_reference_;
+  double candidate_skin_ = 0.0;
   std::vector<double> accumulators_;
   std::vector<ContactModel::PairConstants> pair_constants_;
   std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector
-  // Per free particle, the walls it may touch before the next rebuild (CSR, wall order).
+  // Per free particle, the walls it may touch before the next filtering (CSR, wall order).
   std::vector<std::int32_t> wall_offset_, wall_candidates_;
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
