@@ -4,6 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#include <immintrin.h>
+#define SLMSIM_DEM_AVX2_SCATTER 1
+#endif
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/fpu.hpp"
@@ -26,6 +30,99 @@ constexpr double kCandidateSkinFraction = 0.125;
 }  // namespace
 
 namespace detail {
+using P = ContactPack;
+
+// Adds a packed batch's forces and torques into the chunk accumulators, contact after contact:
+// particle i's slot (6 doubles) gets (F, T_i), j's slot gets (−F, T_j), or the discarded slot
+// `window` where j is static.
+inline void scatter_batch(const double* __restrict pack, std::size_t count, const std::int32_t* __restrict li,
+                          const std::int32_t* __restrict lj, std::size_t lo, std::size_t window,
+                          std::size_t nfree, double* __restrict acc) {
+  const double* FX = pack + P::fx * kBatch;
+  const double* FY = pack + P::fy * kBatch;
+  const double* FZ = pack + P::fz * kBatch;
+  const double* TIX = pack + P::tix * kBatch;
+  const double* TIY = pack + P::tiy * kBatch;
+  const double* TIZ = pack + P::tiz * kBatch;
+  const double* TJX = pack + P::tjx * kBatch;
+  const double* TJY = pack + P::tjy * kBatch;
+  const double* TJZ = pack + P::tjz * kBatch;
+  for (std::size_t m = 0; m < count; ++m) {
+    const auto i = static_cast<std::size_t>(li[m]), j = static_cast<std::size_t>(lj[m]);
+    double* ai = acc + 6 * (i - lo);
+    double* aj = acc + 6 * (j < nfree ? j - lo : window);
+    ai[0] += FX[m];
+    ai[1] += FY[m];
+    ai[2] += FZ[m];
+    aj[0] -= FX[m];
+    aj[1] -= FY[m];
+    aj[2] -= FZ[m];
+    ai[3] += TIX[m];
+    ai[4] += TIY[m];
+    ai[5] += TIZ[m];
+    aj[3] += TJX[m];
+    aj[4] += TJY[m];
+    aj[5] += TJZ[m];
+  }
+}
+
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+// The same with AVX2: four contacts' outputs are transposed into per-contact rows (F, T_i) and
+// (−F, T_j), each added to its slot with one 4-wide and one 2-wide add, still contact after
+// contact (a − b and a + (−b) are the same IEEE operation: identical results).
+__attribute__((target("avx2"))) inline void transpose4(__m256d a, __m256d b, __m256d c, __m256d d,
+                                                        __m256d* r) {
+  const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
+  const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
+  r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+__attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict pack, std::size_t count,
+                                                        const std::int32_t* __restrict li,
+                                                        const std::int32_t* __restrict lj, std::size_t lo,
+                                                        std::size_t window, std::size_t nfree,
+                                                        double* __restrict acc) {
+  const std::size_t full = count & ~std::size_t{3};
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  for (std::size_t m = 0; m < full; m += 4) {
+    const double* base = pack + m;
+    const __m256d fx = _mm256_load_pd(base + P::fx * kBatch), fy = _mm256_load_pd(base + P::fy * kBatch),
+                  fz = _mm256_load_pd(base + P::fz * kBatch);
+    const __m256d nfx = _mm256_xor_pd(fx, sign), nfy = _mm256_xor_pd(fy, sign), nfz = _mm256_xor_pd(fz, sign);
+    const __m256d tix = _mm256_load_pd(base + P::tix * kBatch), tiy = _mm256_load_pd(base + P::tiy * kBatch),
+                  tiz = _mm256_load_pd(base + P::tiz * kBatch);
+    const __m256d tjx = _mm256_load_pd(base + P::tjx * kBatch), tjy = _mm256_load_pd(base + P::tjy * kBatch),
+                  tjz = _mm256_load_pd(base + P::tjz * kBatch);
+    // 4x4 transposes: rows [fx fy fz tix] and [-fx -fy -fz tjx] of contacts m..m+3.
+    __m256d ri[4], rj[4];
+    transpose4(fx, fy, fz, tix, ri);
+    transpose4(nfx, nfy, nfz, tjx, rj);
+    // Pairs [tiy tiz] and [tjy tjz]: contacts 0, 2 in ui0's halves, 1, 3 in ui1's.
+    const __m256d ui0 = _mm256_unpacklo_pd(tiy, tiz), ui1 = _mm256_unpackhi_pd(tiy, tiz);
+    const __m256d uj0 = _mm256_unpacklo_pd(tjy, tjz), uj1 = _mm256_unpackhi_pd(tjy, tjz);
+    const __m128d ti[4] = {_mm256_castpd256_pd128(ui0), _mm256_castpd256_pd128(ui1), _mm256_extractf128_pd(ui0, 1),
+                           _mm256_extractf128_pd(ui1, 1)};
+    const __m128d tj[4] = {_mm256_castpd256_pd128(uj0), _mm256_castpd256_pd128(uj1), _mm256_extractf128_pd(uj0, 1),
+                           _mm256_extractf128_pd(uj1, 1)};
+    for (int k = 0; k < 4; ++k) {
+      const auto i = static_cast<std::size_t>(li[m + static_cast<std::size_t>(k)]);
+      const auto j = static_cast<std::size_t>(lj[m + static_cast<std::size_t>(k)]);
+      double* ai = acc + 6 * (i - lo);
+      double* aj = acc + 6 * (j < nfree ? j - lo : window);
+      _mm256_storeu_pd(ai, _mm256_add_pd(_mm256_loadu_pd(ai), ri[k]));
+      _mm_storeu_pd(ai + 4, _mm_add_pd(_mm_loadu_pd(ai + 4), ti[k]));
+      _mm256_storeu_pd(aj, _mm256_add_pd(_mm256_loadu_pd(aj), rj[k]));
+      _mm_storeu_pd(aj + 4, _mm_add_pd(_mm_loadu_pd(aj + 4), tj[k]));
+    }
+  }
+  // The last count % 4 contacts: the scalar loop on the fields shifted by `full`.
+  if (full < count) scatter_batch(pack + full, count - full, li + full, lj + full, lo, window, nfree, acc);
+}
+#endif
+
 // One pair chunk: screens candidate pairs [begin, end) on positions, packs the touching ones
 // (ContactPack layout, stride kBatch) into batches of up to kBatch contacts, evaluates each batch
 // with the vectorised kernel and adds its forces, in pair order, into the chunk's accumulators
@@ -43,13 +140,19 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
                         const Vec3* __restrict w, std::size_t lo, std::size_t window, std::size_t nfree,
                         double* __restrict acc, const ContactModel::Coefficients& coefficients,
                         std::size_t& contacts, double& max_ratio) {
-  using P = ContactPack;
   alignas(64) double pack[static_cast<std::size_t>(P::field_count) * kBatch];
   std::int32_t list[kBatch], list_i[kBatch], list_j[kBatch];
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+  static const bool has_avx2 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+#endif
   for (std::size_t q = begin; q < end;) {
     std::size_t count = 0;
-    // Pass 1: screen (positions only), keep the separation of every touching pair.
-    for (; q < end && count < kBatch; ++q) {
+    // Pass 1: screen (positions only) up to kBatch pairs, keep the separation of every touching pair.
+    const std::size_t stop = std::min(end, q + kBatch);
+    for (; q < stop; ++q) {
       const std::int32_t i = first[q], j = second[q];
       const Vec3 d = x[i] - x[j];
       const double cut = constants[q].radius_sum;
@@ -88,32 +191,12 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
       s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
     }
     max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, count, coefficients));
-    const double* FX = pack + P::fx * kBatch;
-    const double* FY = pack + P::fy * kBatch;
-    const double* FZ = pack + P::fz * kBatch;
-    const double* TIX = pack + P::tix * kBatch;
-    const double* TIY = pack + P::tiy * kBatch;
-    const double* TIZ = pack + P::tiz * kBatch;
-    const double* TJX = pack + P::tjx * kBatch;
-    const double* TJY = pack + P::tjy * kBatch;
-    const double* TJZ = pack + P::tjz * kBatch;
-    for (std::size_t m = 0; m < count; ++m) {
-      const auto i = static_cast<std::size_t>(list_i[m]), j = static_cast<std::size_t>(list_j[m]);
-      double* ai = acc + 6 * (i - lo);
-      double* aj = acc + 6 * (j < nfree ? j - lo : window);
-      ai[0] += FX[m];
-      ai[1] += FY[m];
-      ai[2] += FZ[m];
-      aj[0] -= FX[m];
-      aj[1] -= FY[m];
-      aj[2] -= FZ[m];
-      ai[3] += TIX[m];
-      ai[4] += TIY[m];
-      ai[5] += TIZ[m];
-      aj[3] += TJX[m];
-      aj[4] += TJY[m];
-      aj[5] += TJZ[m];
-    }
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+    if (has_avx2)
+      scatter_batch_avx2(pack, count, list_i, list_j, lo, window, nfree, acc);
+    else
+#endif
+      scatter_batch(pack, count, list_i, list_j, lo, window, nfree, acc);
     contacts += count;
   }
 }
