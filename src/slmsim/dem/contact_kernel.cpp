@@ -94,4 +94,83 @@ evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
   return max_ratio;
 }
 
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+double
+evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, double wall_compliance,
+                   const ContactModel::Coefficients& c) {
+  using P = WallPack;
+  const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
+  const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };
+  const double* __restrict NX = in(P::nx);
+  const double* __restrict NY = in(P::ny);
+  const double* __restrict NZ = in(P::nz);
+  const double* __restrict DI = in(P::dist);
+  const double* __restrict RA = in(P::radius);
+  const double* __restrict CO = in(P::compliance);
+  const double* __restrict IM = in(P::inverse_mass);
+  const double* __restrict VX = in(P::vx);
+  const double* __restrict VY = in(P::vy);
+  const double* __restrict VZ = in(P::vz);
+  const double* __restrict WX = in(P::wx);
+  const double* __restrict WY = in(P::wy);
+  const double* __restrict WZ = in(P::wz);
+  double* __restrict FX = out(P::fx);
+  double* __restrict FY = out(P::fy);
+  double* __restrict FZ = out(P::fz);
+  double* __restrict TX = out(P::tx);
+  double* __restrict TY = out(P::ty);
+  double* __restrict TZ = out(P::tz);
+  const double damping_prefactor = c.damping_prefactor, rotation_factor = c.rotation_factor;
+  const double friction = c.friction, tangential_ratio = c.tangential_ratio;
+  const double tangential_absolute = c.tangential_absolute;
+  const bool absolute = tangential_absolute >= 0.0;
+  const double clip = c.clip_attractive ? 0.0 : -HUGE_VAL;
+  double max_ratio = 0.0;
+#pragma omp simd reduction(max : max_ratio)
+  for (std::size_t m = 0; m < count; ++m) {
+    // Same operations in the same order as ContactModel::sphere_plane/evaluate (the plane is the
+    // second body: lever_j = 0, w_j = 0).
+    const double nx = NX[m], ny = NY[m], nz = NZ[m];
+    const double dist = DI[m], ri = RA[m];
+    const double overlap = ri - dist;
+    const double eeff = 1.0 / (CO[m] + wall_compliance);
+    const double meff = 1.0 / IM[m];
+    const double lever_i = dist, lever_j = 0.0;
+    const double a = std::sqrt(ri * overlap);
+    const double elastic = (4.0 / 3.0) * eeff * a * overlap;
+    const double vrx = VX[m], vry = VY[m], vrz = VZ[m];
+    const double overlap_rate = -(vrx * nx + vry * ny + vrz * nz);
+    const double damping = damping_prefactor * std::sqrt(eeff * meff * a);
+    double normal = elastic + damping * overlap_rate;
+    normal = normal < clip ? 0.0 : normal;
+    const double sx = (lever_i * WX[m] + lever_j * 0.0) * rotation_factor;
+    const double sy = (lever_i * WY[m] + lever_j * 0.0) * rotation_factor;
+    const double sz = (lever_i * WZ[m] + lever_j * 0.0) * rotation_factor;
+    const double vcx = vrx - (sy * nz - sz * ny);
+    const double vcy = vry - (sz * nx - sx * nz);
+    const double vcz = vrz - (sx * ny - sy * nx);
+    const double vcn = vcx * nx + vcy * ny + vcz * nz;
+    const double vtx = vcx - vcn * nx, vty = vcy - vcn * ny, vtz = vcz - vcn * nz;
+    const double vt_norm = std::sqrt(vtx * vtx + vty * vty + vtz * vtz);
+    const double gamma = absolute ? tangential_absolute : tangential_ratio * damping;
+    const double viscous = gamma * vt_norm, limit = friction * std::fabs(normal);
+    const double magnitude = viscous < limit ? viscous : limit;
+    const double safe_norm = vt_norm > 0.0 ? vt_norm : 1.0;
+    const double scale = vt_norm > 0.0 ? -magnitude / safe_norm : 0.0;
+    const double ftx = vtx * scale, fty = vty * scale, ftz = vtz * scale;
+    const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+    FX[m] = normal * nx + ftx;
+    FY[m] = normal * ny + fty;
+    FZ[m] = normal * nz + ftz;
+    TX[m] = -lever_i * cx;
+    TY[m] = -lever_i * cy;
+    TZ[m] = -lever_i * cz;
+    const double ratio = overlap / ri;
+    max_ratio = ratio > max_ratio ? ratio : max_ratio;
+  }
+  return max_ratio;
+}
+
 }  // namespace slmsim::dem

@@ -123,6 +123,67 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
 }
 #endif
 
+// Adds the wall contacts of free particles [i0, i1) to their forces and torques, particle after
+// particle, each in wall order; returns their number. Candidates are screened and packed without
+// branches (like the pairs) and evaluated kBatch at a time.
+std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::int32_t* __restrict candidates,
+                            const PlaneWall* __restrict walls, std::size_t i0, std::size_t i1, Particles& p,
+                            double wall_compliance, const ContactModel::Coefficients& coefficients,
+                            double& max_ratio) {
+  using W = WallPack;
+  alignas(64) double pack[static_cast<std::size_t>(W::field_count) * kBatch];
+  std::int32_t owner[kBatch];
+  std::size_t count = 0, contacts = 0;
+  const auto flush = [&] {
+    if (count == 0) return;
+    for (std::size_t m = 0; m < count; ++m) {  // the touching ones' particle data
+      const auto i = static_cast<std::size_t>(owner[m]);
+      double* s = pack + m;
+      s[W::radius * kBatch] = p.radius[i];
+      s[W::compliance * kBatch] = p.compliance[i];
+      s[W::inverse_mass * kBatch] = p.inverse_mass[i];
+      s[W::vx * kBatch] = p.velocity[i].x;
+      s[W::vy * kBatch] = p.velocity[i].y;
+      s[W::vz * kBatch] = p.velocity[i].z;
+      s[W::wx * kBatch] = p.angular_velocity[i].x;
+      s[W::wy * kBatch] = p.angular_velocity[i].y;
+      s[W::wz * kBatch] = p.angular_velocity[i].z;
+    }
+    max_ratio = std::max(max_ratio, evaluate_wall_pack(pack, kBatch, count, wall_compliance, coefficients));
+    const double* FX = pack + W::fx * kBatch;
+    const double* FY = pack + W::fy * kBatch;
+    const double* FZ = pack + W::fz * kBatch;
+    const double* TX = pack + W::tx * kBatch;
+    const double* TY = pack + W::ty * kBatch;
+    const double* TZ = pack + W::tz * kBatch;
+    for (std::size_t m = 0; m < count; ++m) {
+      const auto i = static_cast<std::size_t>(owner[m]);
+      p.force[i] += Vec3{FX[m], FY[m], FZ[m]};
+      p.torque[i] += Vec3{TX[m], TY[m], TZ[m]};
+    }
+    contacts += count;
+    count = 0;
+  };
+  for (std::size_t i = i0; i < i1; ++i) {
+    const Vec3 x = p.position[i];
+    const double r = p.radius[i];
+    for (std::int32_t e = offset[i]; e < offset[i + 1]; ++e) {
+      if (count == kBatch) flush();
+      const PlaneWall& w = walls[candidates[e]];
+      const double dist = dot(x - w.point, w.normal);
+      double* s = pack + count;
+      s[W::nx * kBatch] = w.normal.x;
+      s[W::ny * kBatch] = w.normal.y;
+      s[W::nz * kBatch] = w.normal.z;
+      s[W::dist * kBatch] = dist;
+      owner[count] = static_cast<std::int32_t>(i);
+      count += dist < r ? 1 : 0;
+    }
+  }
+  flush();
+  return contacts;
+}
+
 // One pair chunk: screens candidate pairs [begin, end) on positions, packs the touching ones
 // (ContactPack layout, stride kBatch) into batches of up to kBatch contacts, evaluates each batch
 // with the vectorised kernel and adds its forces, in pair order, into the chunk's accumulators
@@ -390,7 +451,6 @@ void System::force_loops(ForceStatistics& stats) {
   Particles& p = particles_;
   const std::size_t n = p.size();
   const std::size_t nfree = p.free_count;
-  const ContactModel& model = contact_;
   std::size_t contacts = 0, wall_contacts = 0;
   double max_ratio = 0.0;
   // 1. Pair forces. The pairs are cut into fixed chunks (of the Verlet list, so that the contact
@@ -407,36 +467,35 @@ void System::force_loops(ForceStatistics& stats) {
                                static_cast<std::size_t>(chunk_lo_[c]), static_cast<std::size_t>(chunk_window_[c]),
                                nfree, acc, coefficients_, contacts, max_ratio);
   }
-  // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and the walls.
+  // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and then its wall
+  //    contacts (in wall order), in fixed blocks of particles; the wall contacts of a block are
+  //    screened, packed and evaluated in batches by the vectorised kernel.
+  const std::size_t blocks = (n + kBatch - 1) / kBatch;
 #pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i >= nfree) {
-      p.force[i] = Vec3{};
-      p.torque[i] = Vec3{};
-      continue;
-    }
-    Vec3 force = p.mass[i] * gravity_;
-    Vec3 torque{};
-    for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
-      const std::size_t c = static_cast<std::size_t>(particle_chunks_[e]);
-      const double* a =
-          accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
-      force += Vec3{a[0], a[1], a[2]};
-      torque += Vec3{a[3], a[4], a[5]};
-    }
-    for (std::int32_t e = wall_offset_[i]; e < wall_offset_[i + 1]; ++e) {
-      const PlaneWall& w = walls_[static_cast<std::size_t>(wall_candidates_[static_cast<std::size_t>(e)])];
-      PairForce f;
-      if (model.sphere_plane(p.position[i], p.radius[i], p.velocity[i], p.angular_velocity[i],
-                             p.inverse_mass[i], p.compliance[i], wall_compliance_, w.point, w.normal, f)) {
-        force += f.force;
-        torque += f.torque_i;
-        ++wall_contacts;
-        max_ratio = std::max(max_ratio, f.overlap / p.radius[i]);
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t i0 = b * kBatch, i1 = std::min(n, i0 + kBatch);
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (i >= nfree) {
+        p.force[i] = Vec3{};
+        p.torque[i] = Vec3{};
+        continue;
       }
+      Vec3 force = p.mass[i] * gravity_;
+      Vec3 torque{};
+      for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
+        const std::size_t c = static_cast<std::size_t>(particle_chunks_[e]);
+        const double* a =
+            accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
+        force += Vec3{a[0], a[1], a[2]};
+        torque += Vec3{a[3], a[4], a[5]};
+      }
+      p.force[i] = force;
+      p.torque[i] = torque;
     }
-    p.force[i] = force;
-    p.torque[i] = torque;
+    if (i0 < std::min(i1, nfree))
+      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(), walls_.data(), i0,
+                                               std::min(i1, nfree), p, wall_compliance_, coefficients_,
+                                               max_ratio);
   }
   // Integer sums and maxima are exact: the result does not depend on the thread count.
 #pragma omp critical(slmsim_force_statistics)
