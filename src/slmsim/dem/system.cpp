@@ -127,7 +127,8 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
 // particle, each in wall order; returns their number. Candidates are screened and packed without
 // branches (like the pairs) and evaluated kBatch at a time.
 std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::int32_t* __restrict candidates,
-                            const PlaneWall* __restrict walls, std::size_t i0, std::size_t i1, Particles& p,
+                            const std::int32_t* __restrict owners, const PlaneWall* __restrict walls,
+                            std::size_t i0, std::size_t i1, Particles& p,
                             double wall_compliance, const ContactModel::Coefficients& coefficients,
                             double& max_ratio) {
   using W = WallPack;
@@ -164,23 +165,24 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
     contacts += count;
     count = 0;
   };
-  for (std::size_t i = i0; i < i1; ++i) {
-    const Vec3 x = p.position[i];
-    const double r = p.radius[i];
-    for (std::int32_t e = offset[i]; e < offset[i + 1]; ++e) {
-      if (count == kBatch) flush();
+  const auto end = static_cast<std::size_t>(offset[i1]);
+  for (auto e = static_cast<std::size_t>(offset[i0]); e < end;) {
+    // One flat loop over the candidates (particle after particle), kBatch at most per batch.
+    const std::size_t stop = std::min(end, e + kBatch);
+    for (; e < stop; ++e) {
+      const std::int32_t i = owners[e];
       const PlaneWall& w = walls[candidates[e]];
-      const double dist = dot(x - w.point, w.normal);
+      const double dist = dot(p.position[static_cast<std::size_t>(i)] - w.point, w.normal);
       double* s = pack + count;
       s[W::nx * kBatch] = w.normal.x;
       s[W::ny * kBatch] = w.normal.y;
       s[W::nz * kBatch] = w.normal.z;
       s[W::dist * kBatch] = dist;
-      owner[count] = static_cast<std::int32_t>(i);
-      count += dist < r ? 1 : 0;
+      owner[count] = i;
+      count += dist < p.radius[static_cast<std::size_t>(i)] ? 1 : 0;
     }
+    flush();
   }
-  flush();
   return contacts;
 }
 
@@ -408,10 +410,13 @@ void System::filter_candidates() {
   const double s = candidate_skin_;
   wall_offset_.assign(p.free_count + 1, 0);
   wall_candidates_.clear();
+  wall_owner_.clear();
   for (std::size_t i = 0; i < p.free_count; ++i) {
     for (std::size_t w = 0; w < walls_.size(); ++w)
-      if (dot(x[i] - walls_[w].point, walls_[w].normal) < p.radius[i] + s)
+      if (dot(x[i] - walls_[w].point, walls_[w].normal) < p.radius[i] + s) {
         wall_candidates_.push_back(static_cast<std::int32_t>(w));
+        wall_owner_.push_back(static_cast<std::int32_t>(i));
+      }
     wall_offset_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
   }
   const auto& first = list_.first();
@@ -493,7 +498,8 @@ void System::force_loops(ForceStatistics& stats) {
       p.torque[i] = torque;
     }
     if (i0 < std::min(i1, nfree))
-      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(), walls_.data(), i0,
+      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(),
+                                               walls_.data(), i0,
                                                std::min(i1, nfree), p, wall_compliance_, coefficients_,
                                                max_ratio);
   }

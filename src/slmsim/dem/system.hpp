@@ -111,7 +111,7 @@ class System {
   std::vector<ContactModel::PairConstants> pair_constants_;
   std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector
   // Per free particle, the walls it may touch before the next filtering (CSR, wall order).
-  std::vector<std::int32_t> wall_offset_, wall_candidates_;
+  std::vector<std::int32_t> wall_offset_, wall_candidates_, wall_owner_;  // owner: the candidate's particle
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;
