@@ -23,6 +23,7 @@ constexpr std::size_t kParallelThreshold = 256;
 constexpr std::size_t kPairChunks = 16;
 // Contacts per packed batch: 27 fields x 128 x 8 B = 27 KB, so a batch stays in L1.
 constexpr std::size_t kBatch = 128;
+static_assert(kBatch % 4 == 0, "batches are padded to whole AVX2 vectors");
 
 // The contact candidates are the Verlet pairs whose gap is below this fraction of the skin;
 // refiltered (O(pairs)) when some particle moved more than half of that since the last filtering.
@@ -253,7 +254,13 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
       s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
       s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
     }
-    max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, count, coefficients));
+    // Pad to a multiple of 4 with copies of the last contact (ignored below), so that the kernel
+    // never runs its scalar remainder loop.
+    const std::size_t padded = (count + 3) & ~std::size_t{3};
+    for (std::size_t m = count; m < padded; ++m)
+      for (int f = 0; f < P::input_count; ++f)
+        pack[static_cast<std::size_t>(f) * kBatch + m] = pack[static_cast<std::size_t>(f) * kBatch + count - 1];
+    max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, padded, coefficients));
 #ifdef SLMSIM_DEM_AVX2_SCATTER
     if (has_avx2)
       scatter_batch_avx2(pack, count, list_i, list_j, lo, window, nfree, acc);
