@@ -15,14 +15,27 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     auto m = root.table("mechanics");
     otm::MechanicsParameters& p = f.mechanics;
     p = otm::mechanics_parameters(o.material);
-    p.viscosity = m.positive("viscosity", p.viscosity, "Pa s (liquid; default: liquid iron, physics.md §4.2)");
+    // Softened solid (like the DEM's youngs_modulus_scale): the solid's elastic strains are not a result
+    // of the fusion study, and E/1000 (2e8 Pa) is still ~1e3 × the capillary pressure γ/a of a 20 µm
+    // particle, so the solid keeps its shape; full stiffness makes Newton fail where points melt
+    // between stiff solid ones (docs/otm_mechanics.md).
+    const double scale =
+        m.positive("stiffness_scale", 1.0,
+                   "(factor on the solid's shear and bulk moduli and the liquid's bulk modulus)");
+    p.shear_modulus *= scale;
+    p.bulk_modulus *= scale;
+    p.liquid_bulk_modulus *= scale;
+    p.viscosity =
+        m.positive("viscosity", p.viscosity, "Pa s (liquid; default: liquid iron, physics.md §4.2)");
     p.liquid_bulk_modulus = m.positive("liquid_bulk_modulus", p.liquid_bulk_modulus,
                                        "Pa (weakly compressible liquid; default: the solid's)");
     p.expansion = m.non_negative("expansion", p.expansion, "1/K (linear thermal expansion α)");
-    p.surface_tension = m.non_negative("surface_tension", p.surface_tension, "N/m (γ₀ at surface_tension_temperature)");
+    p.surface_tension =
+        m.non_negative("surface_tension", p.surface_tension, "N/m (γ₀ at surface_tension_temperature)");
     p.surface_tension_slope = m.number("surface_tension_slope", p.surface_tension_slope, "N/(m K) (dγ/dΘ)");
-    p.reference_temperature = m.positive("reference_temperature", o.generator.initial_temperature,
-                                         "K (stress-free temperature of the solid; default: the initial one)");
+    p.reference_temperature =
+        m.positive("reference_temperature", o.generator.initial_temperature,
+                   "K (stress-free temperature of the solid; default: the initial one)");
     f.surface_tension = m.boolean("surface_tension_enabled", true);
     f.surface.threshold = m.positive("surface_threshold", f.surface.threshold,
                                      "(|centroid offset|/h above which a point is on the surface)");
@@ -34,8 +47,10 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
         "deposit_mass_fraction", 0.1,
         "(laser power to a node in proportion to min(1, M_a / (this × mean nodal mass)); 0: plain N_a)");
     f.fix_bottom_displacement = m.boolean("fix_bottom_displacement", true);
+    f.tm.rebuild_shape_functions = m.boolean("rebuild_shape_functions", true);
     if (m.has("rigid_below_z"))
-      f.rigid_below_z = m.number("rigid_below_z", 0.0, "m: nodes with z ≤ this get u = 0 (a rigid bed); absent: off");
+      f.rigid_below_z =
+          m.number("rigid_below_z", 0.0, "m: nodes with z ≤ this get u = 0 (a rigid bed); absent: off");
     m.finish();
   }
   {
@@ -43,7 +58,8 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     f.tm.max_newton_iterations = static_cast<int>(n.integer("max_iterations", 30, 1, 1000));
     f.tm.displacement_tolerance =
         n.positive("displacement_tolerance", 1e-7, "(max |δu| / h at which Newton stops)");
-    f.tm.temperature_tolerance = n.positive("temperature_tolerance", 1e-4, "K (max |δΘ| at which Newton stops)");
+    f.tm.temperature_tolerance =
+        n.positive("temperature_tolerance", 1e-4, "K (max |δΘ| at which Newton stops)");
     f.tm.residual_tolerance =
         n.positive("residual_tolerance", 1e-10, "(scaled residual / the first one at which Newton stops)");
     f.tm.line_search_steps = static_cast<int>(n.integer("line_search_steps", 10, 0, 60));
@@ -54,6 +70,7 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     f.tm.inactive_mass_fraction = n.non_negative(
         "inactive_mass_fraction", 0.01,
         "(nodes with lumped mass ≤ this × the mean carry no unknowns; 0: only massless nodes)");
+    f.secant_on_retry = n.boolean("secant_on_retry", false);
     f.max_halvings = static_cast<int>(n.integer("max_halvings", 4, 0, 20));
     f.enlarge_increment = n.non_negative("enlarge_increment", 0.05,
                                          "(added to lme.enlarge when the smallest substep fails; 0: never)");
@@ -65,11 +82,18 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
   read_otm_heating(root, sc, o);
   f.tm.thermal = true;
   f.tm.lme = o.lme;
-  if (o.spread_steps != 1 || o.spread_radius > 0.0)
-    throw Error(fmt::format("{}: rays.spread_steps and rays.spread_radius are options of kind = \"otm_thermal\" "
-                            "only; remove them for kind = \"otm_fusion\"",
-                            sc.file),
+  if (o.ray_surface != "detection")
+    throw Error(fmt::format("{}: rays.surface = \"{}\" is an option of kind = \"otm_thermal\" only (the "
+                            "indicator surface is found once, on the starting points); accepted here: "
+                            "\"detection\"",
+                            sc.file, o.ray_surface),
                 ErrorKind::input);
+  if (o.spread_steps != 1 || o.spread_radius > 0.0)
+    throw Error(
+        fmt::format("{}: rays.spread_steps and rays.spread_radius are options of kind = \"otm_thermal\" "
+                    "only; remove them for kind = \"otm_fusion\"",
+                    sc.file),
+        ErrorKind::input);
 }
 
 }  // namespace slmsim::io

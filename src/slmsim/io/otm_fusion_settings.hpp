@@ -28,6 +28,7 @@ struct OtmFusionSettings {
   // substep fails too, the LME enlarge factor grows by enlarge_increment (up to max_enlarge) and
   // the step is tried again; beyond that the run stops with a physics error.
   int max_halvings = 4;
+  bool secant_on_retry = false;  // substeps after a failure use the secant capacity (TmSettings)
   double enlarge_increment = 0.05;
   double max_enlarge = 1.5;
 };

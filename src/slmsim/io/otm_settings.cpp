@@ -51,6 +51,10 @@ void read_otm_geometry(TomlReader& root, OtmThermalSettings& o) {
     o.generator.points_per_edge = static_cast<int>(b.integer("points_per_edge", 1, 1, 8));
     o.generator.subsamples = static_cast<int>(b.integer("subsamples", 4, 1, 64));
     o.generator.origin = b.vec3("origin", {0, 0, 0});
+    o.generator.merge_fraction = b.non_negative(
+        "merge_fraction", 0.0,
+        "(merge points below this fraction of a full point's volume into a neighbour; 0: off)");
+    if (o.generator.merge_fraction >= 1) b.fail("merge_fraction", "accepted: a fraction in [0, 1)");
     o.generator.initial_temperature = b.positive("initial_temperature", 300.0, "K");
     o.generator.density = o.material.density(o.generator.initial_temperature);
     b.finish();
@@ -121,8 +125,8 @@ void read_otm_heating(TomlReader& root, const Scenario& sc, OtmThermalSettings& 
         r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
     // A cut cell at a curved surface can hold a sliver point of a few % of a cell's volume; with the
     // same r_det it catches as many rays as a full point and overheats. "volume": r_det (V_p/h_p³)^{1/3}.
-    o.detection_scaling =
-        r.choice("detection_scaling", sc.kind == "otm_fusion" ? "volume" : "none", {"none", "volume"}) == "volume";
+    o.detection_scaling = r.choice("detection_scaling", sc.kind == "otm_fusion" ? "volume" : "none",
+                                   {"none", "volume"}) == "volume";
     // Thesis §5 / Fig. 17: surface points from the LME indicator, reflecting at their normal plane.
     o.ray_surface = r.choice("surface", "detection", {"detection", "indicator"});
     if (o.ray_surface == "indicator") {

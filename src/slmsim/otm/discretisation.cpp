@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <tuple>
 
@@ -166,6 +167,47 @@ Body box_body(const Vec3& lo, const Vec3& hi) {
   return b;
 }
 
+namespace {
+// Merges every point whose volume is below v_min into its nearest remaining neighbour (ties: the
+// lower index), in index order: volumes and masses add, the position is the mass centroid, the
+// temperature the mass mean. Σ V and Σ m are unchanged. O(n²); meant for the small continuum bodies.
+void merge_small_points(MaterialPoints& p, double v_min) {
+  const std::size_t n = p.size();
+  std::vector<std::uint8_t> gone(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (gone[i] || p.volume[i] >= v_min) continue;
+    std::size_t best = n;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i || gone[j]) continue;
+      const double d2 = norm2(p.positions[j] - p.positions[i]);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = j;
+      }
+    }
+    if (best == n) continue;
+    const double m = p.mass[i] + p.mass[best];
+    p.positions[best] = (p.mass[i] * p.positions[i] + p.mass[best] * p.positions[best]) / m;
+    p.temperature[best] = (p.mass[i] * p.temperature[i] + p.mass[best] * p.temperature[best]) / m;
+    p.volume[best] += p.volume[i];
+    p.mass[best] = m;
+    p.density[best] = m / p.volume[best];
+    gone[i] = 1;
+  }
+  MaterialPoints q;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!gone[i]) {
+      q.positions.push_back(p.positions[i]);
+      q.volume.push_back(p.volume[i]);
+      q.mass.push_back(p.mass[i]);
+      q.density.push_back(p.density[i]);
+      q.temperature.push_back(p.temperature[i]);
+    }
+  p = std::move(q);
+}
+}  // namespace
+
 Discretisation generate(const Body& body, const GeneratorSettings& settings) {
   const GeneratorSettings& st = settings;
   require(st.spacing > 0.0, "otm::generate: the spacing must be positive");
@@ -270,6 +312,8 @@ Discretisation generate(const Body& body, const GeneratorSettings& settings) {
     d.nodes.reference_positions[a] = x;
     d.nodes.temperature[a] = st.initial_temperature;
   }
+  if (st.merge_fraction > 0.0)
+    merge_small_points(d.points, st.merge_fraction * std::pow(st.spacing / st.points_per_edge, 3));
   return d;
 }
 

@@ -79,6 +79,10 @@ struct GeneratorSettings {
   Vec3 origin{0, 0, 0};     // a lattice point
   double density = 7870.0;  // kg/m^3
   double initial_temperature = 300.0;  // K
+  // Points of a cut cell with less than this fraction of a full point's volume (h/q)³ are merged
+  // into their nearest neighbour (Σ V and Σ m unchanged). 0: keep all. Slivers at curved surfaces
+  // overheat under rays and get crushed in a liquid (docs/otm_mechanics.md).
+  double merge_fraction = 0.0;
 };
 
 struct Discretisation {

@@ -50,7 +50,10 @@ S phi_of(const MechanicsParameters& p, const S& theta) {
   const double t = value_of(theta);
   if (t <= p.solidus) return S(0.0);
   if (t >= p.liquidus) return S(1.0);
-  return (theta - p.solidus) / (p.liquidus - p.solidus);
+  // C¹ smoothstep s²(3 − 2s) instead of the linear ramp: φ' is continuous at the solidus and the
+  // liquidus, so Newton does not cycle when a point's temperature crosses them (docs/otm_mechanics.md).
+  const S s = (theta - p.solidus) / (p.liquidus - p.solidus);
+  return s * s * (3.0 - 2.0 * s);
 }
 
 template <class S>

@@ -1,6 +1,7 @@
 #include "slmsim/otm/tm_solver.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseLU>
@@ -411,10 +412,14 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
     throw Error(
         fmt::format("OTM thermo-mechanical step at t = {:g} s (dt = {:g} s): Newton did not converge in {} "
                     "iterations (scaled residual {:g}, first {:g}; largest at node {} {}, Θ = {:g} K, "
-                    "nodal mass {:g} kg)",
+                    "nodal mass {:g} kg; last scaled residuals {:.3g}, line-search cuts {})",
                     time_, dt, settings_.max_newton_iterations, m, m0, a,
-                    k < 3 ? fmt::format("u_{}", "xyz"[k]) : std::string("Θ"), x(nd_ * static_cast<Eigen::Index>(a) + 3 * (nd_ == 4)),
-                    mass_[a]),
+                    k < 3 ? fmt::format("u_{}", "xyz"[k]) : std::string("Θ"),
+                    x(nd_ * static_cast<Eigen::Index>(a) + 3 * (nd_ == 4)), mass_[a],
+                    fmt::join(rep.residual_history.end() -
+                                  std::min<std::ptrdiff_t>(8, std::ssize(rep.residual_history)),
+                              rep.residual_history.end(), ", "),
+                    rep.line_search_cuts),
         ErrorKind::physics);
   }
 
@@ -534,12 +539,12 @@ void ThermoMechanicalSolver::rebuild_and_remap(const std::vector<Vec3>& momentum
   if (m_u > 0.0) {
     const Vec3 dv = (p_old - p_new) / m_u;
     for (std::size_t a = 0; a < nn; ++a)
-      if (!fixed_u_[a] && active_[a]) velocity_[a] += dv;
+      if (!fixed_u_[a] && mass_[a] > 0.0) velocity_[a] += dv;
   }
   if (thermal && m_t > 0.0) {
     const double dh = (s_old - s_new) / m_t;
     for (std::size_t a = 0; a < nn; ++a)
-      if (!fixed_t_[a] && active_[a])
+      if (!fixed_t_[a] && mass_[a] > 0.0)
         d_.nodes.temperature[a] =
             material_.temperature_from_enthalpy(material_.enthalpy(d_.nodes.temperature[a]) + dh);
   }

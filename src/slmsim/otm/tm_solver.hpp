@@ -150,7 +150,7 @@ class ThermoMechanicalSolver {
   PointMechanics pm_;
   std::vector<Vec3> velocity_;
   std::vector<double> mass_;
-  std::vector<double> deposit_weight_;  // w_a of TmSettings::deposit_mass_fraction
+  std::vector<double> deposit_weight_;      // w_a of TmSettings::deposit_mass_fraction
   std::vector<double> convergence_weight_;  // min(1, M_a / mean M) or 1
   std::vector<std::uint8_t> active_;        // node carries unknowns (mass above the floor)
   std::vector<std::uint8_t> fixed_u_, fixed_t_;

@@ -125,11 +125,11 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     return otm::liquid_fraction(f.mechanics, d.points.temperature[p]);
   };
   io::PvdSeries frames(opt.out_dir, "points");
-  io::CsvSeries series(
-      opt.out_dir / "series.csv",
-      {"time", "emitted", "absorbed", "stored_change", "dirichlet", "structural", "imbalance", "max_temperature",
-       "mean_temperature", "liquid_points", "melted_points", "evaporated_points", "kinetic_energy",
-       "surface_energy", "particle_centroid_z", "newton_iterations", "substeps", "enlarge"});
+  io::CsvSeries series(opt.out_dir / "series.csv",
+                       {"time", "emitted", "absorbed", "stored_change", "dirichlet", "structural",
+                        "imbalance", "max_temperature", "mean_temperature", "liquid_points", "melted_points",
+                        "evaporated_points", "kinetic_energy", "surface_energy", "particle_centroid_z",
+                        "newton_iterations", "substeps", "enlarge"});
   const auto row = [&](double t) {
     double tmax = -1e300, tmean = 0.0;
     std::size_t liquid = 0, nm = 0, ne = 0;
@@ -184,7 +184,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     for (;;) {
       try {
         // After a failure, the secant capacity (robust across the latent windows' edges).
-        solver.settings().secant_capacity = depth > 0;
+        solver.settings().secant_capacity = f.secant_on_retry && depth > 0;
         const auto rep = solver.step(dt, power);
         total.newton += rep.newton_iterations;
         row_counts.newton += rep.newton_iterations;
@@ -200,16 +200,18 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       } catch (const Error& e) {
         if (e.kind() != ErrorKind::physics) throw;
         if (depth < f.max_halvings) {
-          spdlog::debug("otm_fusion: t = {:g} s: {}; splitting the step of {:g} s", solver.time(), e.what(), dt);
+          spdlog::debug("otm_fusion: t = {:g} s: {}; splitting the step of {:g} s", solver.time(), e.what(),
+                        dt);
           self(self, 0.5 * dt, depth + 1);
           self(self, 0.5 * dt, depth + 1);
           return;
         }
         const double next = solver.enlarge() + f.enlarge_increment;
         if (f.enlarge_increment <= 0.0 || next > f.max_enlarge * (1.0 + 1e-12)) throw;
-        spdlog::info("otm_fusion: t = {:g} s: the smallest substep ({:g} s) failed ({}); enlarge factor "
-                     "{:g} -> {:g}",
-                     solver.time(), dt, e.what(), solver.enlarge(), next);
+        spdlog::info(
+            "otm_fusion: t = {:g} s: the smallest substep ({:g} s) failed ({}); enlarge factor "
+            "{:g} -> {:g}",
+            solver.time(), dt, e.what(), solver.enlarge(), next);
         solver.set_enlarge(next);
         ++enlarge_changes;
       }
@@ -222,6 +224,97 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   const long long steps_per_frame =
       sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / o.dt)) : 0;
   Progress progress("otm_fusion", o.end_time, opt.progress && sc.output.progress);
+  // 5. Summary (Fig. 16 quantities, the energy ledger, where the time went); also written for a run
+  // that failed (result.failed, result.failure_time), so that a sweep over the power can go on.
+  const auto make_summary = [&](long long steps_done, double failure_time) {
+    const auto& L = solver.ledger();
+    std::size_t nm = 0, ne = 0, npart = 0, pm = 0;
+    double tmax_end = -1e300;
+    for (std::size_t p = 0; p < np; ++p) {
+      nm += melted[p];
+      ne += evaporated[p];
+      npart += particle[p];
+      pm += particle[p] && melted[p] ? 1 : 0;
+      tmax_end = std::max(tmax_end, d.points.temperature[p]);
+    }
+    io::Summary s;
+    s.set("result.failed", failure_time >= 0.0);
+    s.set("result.failure_time", failure_time);
+    describe_run(s, sc, opt);
+    s.set("discretisation.nodes", nn);
+    s.set("discretisation.material_points", np);
+    s.set("discretisation.particle_points", npart);
+    s.set("discretisation.surface_points", surface_points);
+    s.set("discretisation.spacing", d.spacing);
+    s.set("discretisation.body_volume", d.body_volume);
+    s.set("discretisation.mass", total_mass);
+    s.set("discretisation.unknowns", solver.dof_count());
+    s.set("discretisation.dirichlet_nodes", fixed);
+    s.set("discretisation.rigid_nodes", rigid);
+    s.set("energy.emitted", emitted);
+    s.set("energy.absorbed", L.absorbed);
+    s.set("energy.reflected_out",
+          tracer ? tracer->ledger().escaped + tracer->ledger().cut_off : volumetric_lost);
+    s.set("energy.in_flight", tracer ? tracer->ledger().in_flight : 0.0);
+    s.set("energy.stored_change", L.stored);
+    s.set("energy.dirichlet", L.dirichlet);
+    s.set("energy.structural", L.structural);
+    s.set("energy.balance_error", L.imbalance());
+    s.set("energy.balance_error_relative", L.absorbed > 0 ? L.imbalance() / L.absorbed : 0.0);
+    s.set("energy.kinetic_end", solver.kinetic_energy());
+    s.set("energy.surface_end", solver.surface_energy());
+    if (tracer) s.set("energy.laser_ledger_relative_imbalance", tracer->ledger().relative_imbalance());
+    s.set("result.source", o.source);
+    s.set("result.power", o.beam.power.peak_power());
+    s.set("result.max_temperature", max_temperature_ever);
+    s.set("result.end_temperature_max", tmax_end);
+    s.set("result.melted", last_above_solidus >= 0.0);
+    s.set("result.melted_fraction", static_cast<double>(nm) / static_cast<double>(np));
+    s.set("result.particle_melted_fraction",
+          npart ? static_cast<double>(pm) / static_cast<double>(npart) : 0.0);
+    s.set("result.evaporated_fraction", static_cast<double>(ne) / static_cast<double>(np));
+    const bool consolidated = tmax_end < solidus;
+    s.set("result.consolidated", consolidated);
+    // Fig. 16 (left): until the last material point is below the solidus; 0 if nothing melted,
+    // −1 if a point is still at or above it at the end.
+    s.set("result.consolidation_time", !consolidated ? -1.0 : std::max(last_above_solidus, 0.0));
+    s.set("result.beam_end_time", beam_end);
+    // Fig. 16 (right): the enlarge factor the run ended with.
+    s.set("result.enlarge_factor", solver.enlarge());
+    s.set("result.enlarge_changes", enlarge_changes);
+    s.set(
+        "result.particle_centroid_z_change", particle_centroid_z() - [&] {
+          double z = 0.0, m = 0.0;
+          for (std::size_t p = 0; p < np; ++p)
+            if (particle[p]) {
+              z += d.points.mass[p] * initial_positions[p].z;
+              m += d.points.mass[p];
+            }
+          return m > 0 ? z / m : 0.0;
+        }());
+    s.set("result.steps", static_cast<std::int64_t>(steps_done));
+    s.set("result.substeps", total.substeps);
+    s.set("result.max_halvings", halvings_max);
+    s.set("result.newton_iterations", total.newton);
+    s.set("result.newton_per_substep", static_cast<double>(total.newton) / std::max(1, total.substeps));
+    s.set("result.max_newton_iterations", newton_max);
+    s.set("result.line_search_cuts", total.cuts);
+    if (tracer) s.set("result.rays_emitted", static_cast<std::int64_t>(tracer->ledger().rays_emitted));
+    s.set("timing.laser_seconds", seconds_laser);
+    s.set("timing.assembly_seconds", seconds_assembly);
+    s.set("timing.solve_seconds", seconds_solve);
+    s.set("timing.update_seconds", seconds_update);
+    s.set("timing.per_step", since(wall_start) / static_cast<double>(std::max(steps_done, 1LL)));
+    s.set("timing.total_seconds", since(wall_start));
+    s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+    s.set("output.frames", frames.frames());
+    if (sc.output.vtu) s.set("output.pvd", "points.pvd");
+    s.set("output.series", "series.csv");
+    if (sc.output.plot &&
+        plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_fusion: " + sc.title))
+      s.set("output.plot", "series.png");
+    return s;
+  };
   for (long long s = 0; s < steps; ++s) {
     const double t = static_cast<double>(s) * o.dt;
     auto t0 = clock();
@@ -255,7 +348,9 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       if (e.kind() != ErrorKind::physics) throw;
       row(t);
       series.flush();
-      io::write_file_atomic(opt.out_dir / "diagnostic.vtu", io::vtu_points(d.points.positions, point_fields()));
+      io::write_file_atomic(opt.out_dir / "diagnostic.vtu",
+                            io::vtu_points(d.points.positions, point_fields()));
+      make_summary(s, t).write(opt.out_dir / "summary.json");
       throw Error(fmt::format("otm_fusion: step {} (t = {:g} s … {:g} s) failed with {} halvings and enlarge "
                               "factor {:g} (newton.max_enlarge {:g}): {}; the state at the start of the "
                               "failing substep is in {}",
@@ -280,97 +375,14 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       series.flush();
     }
     progress.update(t1, s + 1,
-                    fmt::format("T_max {:.0f} K, {} Newton/step", tmax,
-                                total.newton / std::max(1LL, s + 1)));
+                    fmt::format("T_max {:.0f} K, {} Newton/step", tmax, total.newton / std::max(1LL, s + 1)));
   }
   progress.finish(o.end_time, steps);
   if (steps % steps_per_row != 0) row(o.end_time);
   series.flush();
   if (steps_per_frame == 0 || steps % steps_per_frame != 0) write_frame(o.end_time);
 
-  // 5. Summary (Fig. 16 quantities, the energy ledger, where the time went).
-  const auto& L = solver.ledger();
-  std::size_t nm = 0, ne = 0, npart = 0, pm = 0;
-  double tmax_end = -1e300;
-  for (std::size_t p = 0; p < np; ++p) {
-    nm += melted[p];
-    ne += evaporated[p];
-    npart += particle[p];
-    pm += particle[p] && melted[p] ? 1 : 0;
-    tmax_end = std::max(tmax_end, d.points.temperature[p]);
-  }
-  io::Summary s;
-  describe_run(s, sc, opt);
-  s.set("discretisation.nodes", nn);
-  s.set("discretisation.material_points", np);
-  s.set("discretisation.particle_points", npart);
-  s.set("discretisation.surface_points", surface_points);
-  s.set("discretisation.spacing", d.spacing);
-  s.set("discretisation.body_volume", d.body_volume);
-  s.set("discretisation.mass", total_mass);
-  s.set("discretisation.unknowns", solver.dof_count());
-  s.set("discretisation.dirichlet_nodes", fixed);
-  s.set("discretisation.rigid_nodes", rigid);
-  s.set("energy.emitted", emitted);
-  s.set("energy.absorbed", L.absorbed);
-  s.set("energy.reflected_out", tracer ? tracer->ledger().escaped + tracer->ledger().cut_off : volumetric_lost);
-  s.set("energy.in_flight", tracer ? tracer->ledger().in_flight : 0.0);
-  s.set("energy.stored_change", L.stored);
-  s.set("energy.dirichlet", L.dirichlet);
-  s.set("energy.structural", L.structural);
-  s.set("energy.balance_error", L.imbalance());
-  s.set("energy.balance_error_relative", L.absorbed > 0 ? L.imbalance() / L.absorbed : 0.0);
-  s.set("energy.kinetic_end", solver.kinetic_energy());
-  s.set("energy.surface_end", solver.surface_energy());
-  if (tracer) s.set("energy.laser_ledger_relative_imbalance", tracer->ledger().relative_imbalance());
-  s.set("result.source", o.source);
-  s.set("result.power", o.beam.power.peak_power());
-  s.set("result.max_temperature", max_temperature_ever);
-  s.set("result.end_temperature_max", tmax_end);
-  s.set("result.melted", last_above_solidus >= 0.0);
-  s.set("result.melted_fraction", static_cast<double>(nm) / static_cast<double>(np));
-  s.set("result.particle_melted_fraction", npart ? static_cast<double>(pm) / static_cast<double>(npart) : 0.0);
-  s.set("result.evaporated_fraction", static_cast<double>(ne) / static_cast<double>(np));
-  const bool consolidated = tmax_end < solidus;
-  s.set("result.consolidated", consolidated);
-  // Fig. 16 (left): until the last material point is below the solidus; 0 if nothing melted,
-  // −1 if a point is still at or above it at the end.
-  s.set("result.consolidation_time", !consolidated ? -1.0 : std::max(last_above_solidus, 0.0));
-  s.set("result.beam_end_time", beam_end);
-  // Fig. 16 (right): the enlarge factor the run ended with.
-  s.set("result.enlarge_factor", solver.enlarge());
-  s.set("result.enlarge_changes", enlarge_changes);
-  s.set("result.particle_centroid_z_change",
-        particle_centroid_z() - [&] {
-          double z = 0.0, m = 0.0;
-          for (std::size_t p = 0; p < np; ++p)
-            if (particle[p]) {
-              z += d.points.mass[p] * initial_positions[p].z;
-              m += d.points.mass[p];
-            }
-          return m > 0 ? z / m : 0.0;
-        }());
-  s.set("result.steps", static_cast<std::int64_t>(steps));
-  s.set("result.substeps", total.substeps);
-  s.set("result.max_halvings", halvings_max);
-  s.set("result.newton_iterations", total.newton);
-  s.set("result.newton_per_substep", static_cast<double>(total.newton) / std::max(1, total.substeps));
-  s.set("result.max_newton_iterations", newton_max);
-  s.set("result.line_search_cuts", total.cuts);
-  if (tracer) s.set("result.rays_emitted", static_cast<std::int64_t>(tracer->ledger().rays_emitted));
-  s.set("timing.laser_seconds", seconds_laser);
-  s.set("timing.assembly_seconds", seconds_assembly);
-  s.set("timing.solve_seconds", seconds_solve);
-  s.set("timing.update_seconds", seconds_update);
-  s.set("timing.per_step", since(wall_start) / static_cast<double>(std::max(steps, 1LL)));
-  s.set("timing.total_seconds", since(wall_start));
-  s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
-  s.set("output.frames", frames.frames());
-  if (sc.output.vtu) s.set("output.pvd", "points.pvd");
-  s.set("output.series", "series.csv");
-  if (sc.output.plot &&
-      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_fusion: " + sc.title))
-    s.set("output.plot", "series.png");
+  io::Summary s = make_summary(steps, -1.0);
   s.write(opt.out_dir / "summary.json");
   return s;
 }

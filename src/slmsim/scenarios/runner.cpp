@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <omp.h>
 #include <spawn.h>
 #include <spdlog/spdlog.h>
@@ -98,7 +99,10 @@ class JsonFlattener {
       const std::string tok = s_.substr(start, i_ - start);
       char* end = nullptr;
       const double v = std::strtod(tok.c_str(), &end);
-      if (!tok.empty() && end == tok.c_str() + tok.size()) out_.emplace_back(path, v);
+      if (!tok.empty() && end == tok.c_str() + tok.size())
+        out_.emplace_back(path, v);
+      else if (tok == "true" || tok == "false")  // flags (e.g. result.failed) as 1 / 0 in sweep.csv
+        out_.emplace_back(path, tok == "true" ? 1.0 : 0.0);
     }
   }
   void object(const std::string& prefix, int depth = 0) {
@@ -157,6 +161,7 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
   const auto& sw = scenario.sweep;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::vector<std::pair<std::string, double>>> results;
+  std::vector<std::size_t> failed;
   for (std::size_t i = 0; i < sw.runs.size(); ++i) {
     RunOptions o = options;
     o.out_dir = options.out_dir / fmt::format("run_{:03d}", i);
@@ -168,7 +173,15 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
       spdlog::info("sweep: run {} finished earlier; its summary is reused", i);
     } else {
       o.resume = options.resume && !io::list_checkpoints(o.out_dir).empty();
-      run(sub, o);
+      try {
+        run(sub, o);
+      } catch (const Error& e) {
+        // A physics failure of one run (e.g. Newton at a high laser power) is a result of the
+        // study: the run's summary says result.failed; the sweep goes on and exits with status 3.
+        if (e.kind() != ErrorKind::physics || !std::filesystem::exists(summary_file)) throw;
+        spdlog::warn("sweep: run {} failed: {}", i, e.what());
+        failed.push_back(i);
+      }
     }
     results.push_back(summary_numbers(read_text(summary_file)));
   }
@@ -216,6 +229,7 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
   s.set("sweep.key", sw.key);
   s.set("sweep.runs", sw.runs.size());
   s.set("sweep.columns", static_cast<std::int64_t>(columns.size()));
+  s.set("sweep.failed_runs", failed.size());
   s.set("output.csv", "sweep.csv");
   if (scenario.output.plot &&
       run_plot_tool("plot_sweep.py", options.out_dir / "sweep.csv", options.out_dir / "sweep.png",
@@ -224,6 +238,11 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
   s.set("timing.total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   s.write(options.out_dir / "summary.json");
   spdlog::info("sweep of {}: {} runs, {}/sweep.csv", sw.key, sw.runs.size(), options.out_dir.string());
+  if (!failed.empty())
+    throw Error(
+        fmt::format("sweep of {}: {} of {} runs failed (run {}); sweep.csv lists them with result.failed = 1",
+                    sw.key, failed.size(), sw.runs.size(), fmt::join(failed, ", ")),
+        ErrorKind::physics);
   return s;
 }
 
