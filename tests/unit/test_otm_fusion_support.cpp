@@ -1,0 +1,78 @@
+// Pieces the fusion scenario relies on (docs/otm_mechanics.md "Fusion scenario"): sliver merging in
+// the discretisation keeps volume and mass exact and leaves no point below the threshold; the liquid
+// fraction is a C¹ smoothstep (no kink at the solidus and liquidus for Newton); the deposit weighting
+// of the laser power keeps the deposited power exact (the thermal ledger closes).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "slmsim/material/material.hpp"
+#include "slmsim/otm/discretisation.hpp"
+#include "slmsim/otm/mechanics.hpp"
+#include "slmsim/otm/tm_solver.hpp"
+
+using namespace slmsim;
+using namespace slmsim::otm;
+
+TEST(OtmFusionSupport, MergingSliversKeepsVolumeAndMassExact) {
+  Body body = sphere_body({0.3e-6, -0.2e-6, 0.1e-6}, 20e-6);  // off the lattice: many cut cells
+  GeneratorSettings gs;
+  gs.spacing = 8e-6;
+  const Discretisation plain = generate(body, gs);
+  gs.merge_fraction = 0.3;
+  const Discretisation merged = generate(body, gs);
+  const double cell = gs.spacing * gs.spacing * gs.spacing;
+  std::size_t slivers = 0;
+  for (double v : plain.points.volume) slivers += v < 0.3 * cell ? 1 : 0;
+  ASSERT_GT(slivers, 0u);
+  EXPECT_EQ(merged.points.size(), plain.points.size() - slivers);
+  for (double v : merged.points.volume) EXPECT_GE(v, 0.3 * cell);
+  EXPECT_NEAR(merged.points.total_volume(), plain.points.total_volume(), 1e-13 * plain.points.total_volume());
+  EXPECT_NEAR(merged.points.total_mass(), plain.points.total_mass(), 1e-13 * plain.points.total_mass());
+  // The mass centroid does not move (merged points sit at their pair's centroid).
+  Vec3 c0{0, 0, 0}, c1{0, 0, 0};
+  for (std::size_t p = 0; p < plain.points.size(); ++p)
+    c0 += plain.points.mass[p] * plain.points.positions[p];
+  for (std::size_t p = 0; p < merged.points.size(); ++p)
+    c1 += merged.points.mass[p] * merged.points.positions[p];
+  EXPECT_LT(norm(c1 - c0) / plain.points.total_mass(), 1e-12 * gs.spacing);
+}
+
+TEST(OtmFusionSupport, LiquidFractionIsASmoothstep) {
+  MechanicsParameters p;
+  const double w = p.liquidus - p.solidus, e = 1e-4 * w;
+  // Slopes just inside the window vanish at both ends (C¹), and the middle slope is 3/(2w).
+  EXPECT_LT((liquid_fraction(p, p.solidus + e) - liquid_fraction(p, p.solidus)) / e, 1e-3 / w);
+  EXPECT_LT((liquid_fraction(p, p.liquidus) - liquid_fraction(p, p.liquidus - e)) / e, 1e-3 / w);
+  const double m = 0.5 * (p.solidus + p.liquidus);
+  EXPECT_NEAR((liquid_fraction(p, m + e) - liquid_fraction(p, m - e)) / (2 * e), 1.5 / w, 1e-6 / w);
+  EXPECT_NEAR(liquid_fraction(p, p.solidus + 0.25 * w), 0.25 * 0.25 * (3 - 0.5), 1e-14);
+}
+
+TEST(OtmFusionSupport, DepositWeightingKeepsTheThermalLedgerClosed) {
+  // A heated sphere whose top points carry the power: with and without the weighting the absorbed
+  // energy is exactly Σ P Δt and stored + structural heat equals it (no Dirichlet nodes): the weighting
+  // changes where the power goes, not how much.
+  const auto mat = material::preset("iron");
+  for (int weighted = 0; weighted < 2; ++weighted) {
+    GeneratorSettings gs;
+    gs.spacing = 8e-6;
+    Discretisation d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
+    TmSettings s;
+    s.lme.gamma = 4.0;
+    s.deposit_mass_fraction = weighted ? 0.5 : 0.0;
+    ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+    std::vector<double> power(d.points.size(), 0.0);
+    for (std::size_t p = 0; p < d.points.size(); ++p)
+      if (d.points.positions[p].z > 10e-6) power[p] = 1e-2;
+    double absorbed = 0.0;
+    for (int k = 0; k < 2; ++k) {
+      solver.step(1e-6, power);
+      for (double P : power) absorbed += P * 1e-6;
+    }
+    EXPECT_NEAR(solver.ledger().absorbed, absorbed, 1e-12 * absorbed);
+    EXPECT_LT(std::abs(solver.ledger().imbalance()), 1e-9 * absorbed);
+    EXPECT_NEAR(solver.ledger().stored + solver.ledger().structural, absorbed, 1e-6 * absorbed);
+  }
+}
