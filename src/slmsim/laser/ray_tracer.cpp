@@ -64,6 +64,12 @@ inline double gaussian_weight_exp(double x) {
   return q * std::bit_cast<double>(scale);
 }
 
+/// A ray set along −z exactly (the usual beam), which the grid's down map serves.
+template <class PendingSet>
+bool ps_is_down(const PendingSet& ps) {
+  return ps.count > 0 && ps.d.x == 0.0 && ps.d.y == 0.0 && ps.d.z == -1.0;
+}
+
 /// A first hit waiting for its physics: ray start p, direction d, energy e, distance t, grid slot.
 struct DeferredHit {
   Vec3 p, d;
@@ -172,6 +178,7 @@ RayTracer::RayTracer(const RayTracerSettings& settings) : settings_(settings) {
 void RayTracer::set_absorbers(const AbsorberView& absorbers) {
   materialize();                                // a pending set was emitted into the old domain
   grid_.build(absorbers, settings_.cell_size);  // validates the view (normals included)
+  down_rays_ = 0;
   slot_normal_.clear();
   if (!absorbers.normals.empty()) {
     slot_normal_.resize(grid_.sphere_count());
@@ -393,6 +400,18 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const std::size_t max_hits = settings_.max_hits_per_ray;
   const Box domain = domain_;
   const bool fast_domain = domain_holds_grid_;  // every hit lies in the domain: test it only on a miss
+  // A pending set along −z: its rays' first queries go through the grid's down map (the same
+  // results, fewer instructions), built once 8 such rays per absorber met these absorbers: the
+  // build costs about as much as the first queries of ~10 rays per absorber save, so it pays
+  // off when the absorbers stay for more than that, and if they change at once it adds at most
+  // ~25 % to the work done since they were set (less in multi-bounce mode).
+  const bool down = ps_is_down(pending_);
+  if (down) {
+    down_rays_ += pending_.count;
+    if (!grid_.has_down_map() && down_rays_ >= 8 * static_cast<std::uint64_t>(grid_.sphere_count()))
+      grid_.build_down_map();
+  }
+  const bool use_down = down && grid_.has_down_map();
   const SphereGrid& grid = grid_;
   Ray* rays = rays_.data();
   std::vector<std::vector<Vec3>>& paths = paths_;
@@ -480,7 +499,9 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           t_max = std::min(remaining, te1);
         }
         double t;
-        const std::int64_t slot = grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
+        const std::int64_t slot = use_down && r >= stored && nhits == 0 && !on_sphere
+                                      ? grid.first_hit_down(p, d, inv_d, t_max, last, t, on_sphere)
+                                      : grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
         if (slot < 0) {
           // No absorber within reach: leave the domain or travel the rest of the step.
           if (fast_domain && !(clip_to_box_inv(domain, p, inv_d, te0, te1) && te1 >= 0.0)) {

@@ -209,6 +209,7 @@ class RayTracer {
   std::int64_t record_set_ = -1;
   std::vector<std::vector<Vec3>> paths_;
   std::uint64_t next_set_ = 0;
+  std::uint64_t down_rays_ = 0;  // rays along −z traced since set_absorbers (builds the down map)
   std::vector<double> emit_u_, emit_v_, emit_w_;  // emission scratch
   std::vector<std::uint32_t> emit_key_;
   struct StartPoint {

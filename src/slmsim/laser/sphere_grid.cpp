@@ -13,7 +13,124 @@ namespace slmsim::laser {
 
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
+
+/// Tests the candidates item[b, e) (slots into rec) against the ray p + t d and keeps the nearest
+/// entry distance in (best, best_slot), ignoring slot `skip`; ties keep the earlier candidate.
+template <class Record>
+inline void test_candidates(const std::uint32_t* __restrict item, std::uint32_t b, std::uint32_t e,
+                            const Record* __restrict rec, const Vec3& p, const Vec3& d, std::int64_t skip,
+                            double& best, std::int64_t& best_slot) {
+  std::uint32_t k = b;
+#if defined(__SSE2__)
+  const __m128d vpx = _mm_set1_pd(p.x), vpy = _mm_set1_pd(p.y), vpz = _mm_set1_pd(p.z);
+  const __m128d vdx = _mm_set1_pd(d.x), vdy = _mm_set1_pd(d.y), vdz = _mm_set1_pd(d.z);
+  // Two candidates per iteration (SSE2, part of the x86-64 baseline): the same operations in
+  // the same order as the scalar loop below, lane by lane, so the results are identical; only
+  // candidates that pass the entry test leave the vector registers.
+  for (; k + 1 < e; k += 2) {
+    const std::uint32_t s0 = item[k], s1 = item[k + 1];
+    const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
+    const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
+    const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
+    const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
+    const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
+    const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
+    const __m128d bb =
+        _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
+    const __m128d c2 =
+        _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
+    const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
+    const __m128d zero = _mm_setzero_pd();
+    const int mask = _mm_movemask_pd(
+        _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(c2, zero), _mm_cmpge_pd(disc, zero)), _mm_cmpgt_pd(bb, zero)));
+    if (mask != 0) [[unlikely]] {
+      alignas(16) double vb[2], vc[2], vd[2];
+      _mm_store_pd(vb, bb);
+      _mm_store_pd(vc, c2);
+      _mm_store_pd(vd, disc);
+      for (int l = 0; l < 2; ++l) {
+        if (!(mask & (1 << l))) continue;
+        const double t = vc[l] / (vb[l] + std::sqrt(vd[l]));  // smaller root, no cancellation
+        const std::uint32_t sl = l == 0 ? s0 : s1;
+        if (t < best && static_cast<std::int64_t>(sl) != skip) {
+          best = t;
+          best_slot = sl;
+        }
+      }
+    }
+  }
+#endif
+  for (; k < e; ++k) {
+    const std::uint32_t s = item[k];
+    const Record& q = rec[s];
+    const double ox = q.x - p.x, oy = q.y - p.y, oz = q.z - p.z;
+    const double bb = ox * d.x + oy * d.y + oz * d.z;
+    const double c2 = ox * ox + oy * oy + oz * oz - q.r2;
+    const double disc = bb * bb - c2;
+    if (c2 > 0.0 && disc >= 0.0 && bb > 0.0) {
+      const double t = c2 / (bb + std::sqrt(disc));  // smaller root, no cancellation
+      if (t < best && static_cast<std::int64_t>(s) != skip) {
+        best = t;
+        best_slot = s;
+      }
+    }
+  }
 }
+
+/// test_candidates without data-dependent branches (for the short lists of the down map, where
+/// about every third candidate is entered and the branch would be mispredicted): every
+/// candidate's entry distance, the same operations lane by lane, masked to +inf where the
+/// entry test fails; the nearest, ties to the earlier candidate, as test_candidates finds it
+/// (starting from best = +inf).
+template <class Record>
+inline void test_candidates_flat(const std::uint32_t* __restrict item, std::uint32_t b, std::uint32_t e,
+                                 const Record* __restrict rec, const Vec3& p, const Vec3& d, std::int64_t skip,
+                                 double& best, std::int64_t& best_slot) {
+#if defined(__SSE2__)
+  const __m128d vpx = _mm_set1_pd(p.x), vpy = _mm_set1_pd(p.y), vpz = _mm_set1_pd(p.z);
+  const __m128d vdx = _mm_set1_pd(d.x), vdy = _mm_set1_pd(d.y), vdz = _mm_set1_pd(d.z);
+  const __m128d zero = _mm_setzero_pd(), vinf = _mm_set1_pd(inf);
+  const __m128d vskip = _mm_set1_pd(static_cast<double>(skip));
+  __m128d vbest = vinf, vpos = _mm_set1_pd(-1.0);
+  __m128d pos = _mm_set_pd(static_cast<double>(b) + 1.0, static_cast<double>(b));
+  const __m128d two = _mm_set1_pd(2.0);
+  for (std::uint32_t k = b; k < e; k += 2) {
+    const std::uint32_t s0 = item[k], s1 = k + 1 < e ? item[k + 1] : s0;  // odd tail: s0 twice
+    const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
+    const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
+    const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
+    const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
+    const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
+    const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
+    const __m128d bb =
+        _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
+    const __m128d c2 =
+        _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
+    const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
+    const __m128d slot = _mm_set_pd(static_cast<double>(s1), static_cast<double>(s0));
+    const __m128d ok = _mm_andnot_pd(
+        _mm_cmpeq_pd(slot, vskip),
+        _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(c2, zero), _mm_cmpge_pd(disc, zero)), _mm_cmpgt_pd(bb, zero)));
+    const __m128d t = _mm_div_pd(c2, _mm_add_pd(bb, _mm_sqrt_pd(disc)));  // smaller root
+    const __m128d tm = _mm_or_pd(_mm_and_pd(ok, t), _mm_andnot_pd(ok, vinf));
+    const __m128d lt = _mm_cmplt_pd(tm, vbest);
+    vbest = _mm_or_pd(_mm_and_pd(lt, tm), _mm_andnot_pd(lt, vbest));
+    vpos = _mm_or_pd(_mm_and_pd(lt, pos), _mm_andnot_pd(lt, vpos));
+    pos = _mm_add_pd(pos, two);
+  }
+  alignas(16) double tb[2], pb[2];
+  _mm_store_pd(tb, vbest);
+  _mm_store_pd(pb, vpos);
+  const int l = (tb[1] < tb[0] || (tb[1] == tb[0] && pb[1] < pb[0])) ? 1 : 0;
+  if (pb[l] >= 0.0) {
+    best = tb[l];
+    best_slot = item[static_cast<std::size_t>(pb[l])];
+  }
+#else
+  test_candidates(item, b, e, rec, p, d, skip, best, best_slot);
+#endif
+}
+}  // namespace
 
 void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   absorbers.validate();
@@ -25,6 +142,10 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   slot_id_.clear();
   id_slot_.clear();
   radii_.assign(absorbers.radii.begin(), absorbers.radii.end());
+  pix_start_.clear();
+  pix_item_.clear();
+  pix_floor_.clear();
+  npx_ = npy_ = 0;
   bounds_ = Box{};
   nx_ = ny_ = nz_ = 0;
   if (n == 0) return;
@@ -164,65 +285,8 @@ std::int64_t SphereGrid::first_hit_slot(const Vec3& p, const Vec3& d, const Vec3
   const Record* __restrict rec = rec_.data();
   double best = inf;
   std::int64_t best_slot = -1;
-#if defined(__SSE2__)
-  const __m128d vpx = _mm_set1_pd(p.x), vpy = _mm_set1_pd(p.y), vpz = _mm_set1_pd(p.z);
-  const __m128d vdx = _mm_set1_pd(d.x), vdy = _mm_set1_pd(d.y), vdz = _mm_set1_pd(d.z);
-#endif
   for (;;) {
-    const std::uint32_t b = start[cell], e = start[cell + 1];
-    std::uint32_t k = b;
-#if defined(__SSE2__)
-    // Two candidates per iteration (SSE2, part of the x86-64 baseline): the same operations in
-    // the same order as the scalar loop below, lane by lane, so the results are identical; only
-    // candidates that pass the entry test leave the vector registers.
-    for (; k + 1 < e; k += 2) {
-      const std::uint32_t s0 = item[k], s1 = item[k + 1];
-      const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
-      const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
-      const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
-      const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
-      const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
-      const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
-      const __m128d bb =
-          _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
-      const __m128d c2 =
-          _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
-      const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
-      const __m128d zero = _mm_setzero_pd();
-      const int mask = _mm_movemask_pd(
-          _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(c2, zero), _mm_cmpge_pd(disc, zero)), _mm_cmpgt_pd(bb, zero)));
-      if (mask != 0) [[unlikely]] {
-        alignas(16) double vb[2], vc[2], vd[2];
-        _mm_store_pd(vb, bb);
-        _mm_store_pd(vc, c2);
-        _mm_store_pd(vd, disc);
-        for (int l = 0; l < 2; ++l) {
-          if (!(mask & (1 << l))) continue;
-          const double t = vc[l] / (vb[l] + std::sqrt(vd[l]));  // smaller root, no cancellation
-          const std::uint32_t sl = l == 0 ? s0 : s1;
-          if (t < best && static_cast<std::int64_t>(sl) != skip) {
-            best = t;
-            best_slot = sl;
-          }
-        }
-      }
-    }
-#endif
-    for (; k < e; ++k) {
-      const std::uint32_t s = item[k];
-      const Record& q = rec[s];
-      const double ox = q.x - p.x, oy = q.y - p.y, oz = q.z - p.z;
-      const double bb = ox * d.x + oy * d.y + oz * d.z;
-      const double c2 = ox * ox + oy * oy + oz * oz - q.r2;
-      const double disc = bb * bb - c2;
-      if (c2 > 0.0 && disc >= 0.0 && bb > 0.0) {
-        const double t = c2 / (bb + std::sqrt(disc));  // smaller root, no cancellation
-        if (t < best && static_cast<std::int64_t>(s) != skip) {
-          best = t;
-          best_slot = s;
-        }
-      }
-    }
+    test_candidates(item, start[cell], start[cell + 1], rec, p, d, skip, best, best_slot);
     const double t_exit = std::min(tnx, std::min(tny, tnz));
     if (best <= t_exit || t_exit >= t1) break;
     if (tnx <= tny && tnx <= tnz) {
@@ -242,6 +306,171 @@ std::int64_t SphereGrid::first_hit_slot(const Vec3& p, const Vec3& d, const Vec3
       cell += step_z;
     }
   }
+  if (best_slot >= 0 && best <= t1 && best >= 0.0) {
+    t_hit = best;
+    return best_slot;
+  }
+  return -1;
+}
+
+void SphereGrid::build_down_map() {
+  pix_start_.clear();
+  pix_item_.clear();
+  pix_floor_.clear();
+  npx_ = npy_ = 0;
+  const std::size_t n = rec_.size();
+  if (n == 0) return;
+  // Pixels of a quarter cell (half the mean radius): lists of ~2 candidates; bounded count.
+  double pix = 0.25 * cell_;
+  const Vec3 size = bounds_.size();
+  for (;;) {
+    const double cx = std::max(1.0, std::ceil(size.x / pix)), cy = std::max(1.0, std::ceil(size.y / pix));
+    if (cx * cy <= 64.0 * static_cast<double>(n) + 64.0) break;
+    pix *= 1.25;
+  }
+  pix_ = pix;
+  inv_pix_ = 1.0 / pix;
+  npx_ = std::max(1, static_cast<int>(std::ceil(size.x * inv_pix_)));
+  npy_ = std::max(1, static_cast<int>(std::ceil(size.y * inv_pix_)));
+  const std::size_t sx = static_cast<std::size_t>(npx_);
+  const std::size_t np = sx * static_cast<std::size_t>(npy_);
+  require(np < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many pixels");
+  auto pix_of = [&](double v, double o, int na) {
+    return std::clamp(static_cast<int>((v - o) * inv_pix_), 0, na - 1);
+  };
+  // L per pixel: the lowest entry height, over the pixel (grown by eps against the rounding of a
+  // ray's pixel index), of the highest sphere covering it; −inf where none covers it. The margin
+  // (≫ the rounding of L and of the entry distances) makes both uses below conservative.
+  const double eps = 1.0e-9 * pix, margin = 1.0e-7 * cell_;
+  std::vector<double> L(np, -inf);
+  auto range = [&](std::size_t s, int& i0, int& i1, int& j0, int& j1) {
+    const Record& q = rec_[s];
+    const double r = radii_[slot_id_[s]];
+    i0 = pix_of(q.x - r, origin_.x, npx_);
+    i1 = pix_of(q.x + r, origin_.x, npx_);
+    j0 = pix_of(q.y - r, origin_.y, npy_);
+    j1 = pix_of(q.y + r, origin_.y, npy_);
+  };
+  // The spheres in column order (by the grid column of their centre, slot order within), so
+  // that the passes below touch a few rows of pixels at a time instead of sweeping the whole map
+  // once per layer of cells.
+  std::vector<std::uint32_t> order(n);
+  {
+    const std::size_t ncol = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
+    std::vector<std::uint32_t> col(n), start(ncol + 1, 0);
+    for (std::size_t s = 0; s < n; ++s) {
+      const Record& q = rec_[s];
+      const std::size_t c =
+          static_cast<std::size_t>(std::clamp(static_cast<int>((q.x - origin_.x) * inv_cell_), 0, nx_ - 1)) +
+          static_cast<std::size_t>(nx_) *
+              static_cast<std::size_t>(std::clamp(static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1));
+      col[s] = static_cast<std::uint32_t>(c);
+      ++start[c + 1];
+    }
+    for (std::size_t c = 0; c < ncol; ++c) start[c + 1] += start[c];
+    for (std::size_t s = 0; s < n; ++s) order[start[col[s]]++] = static_cast<std::uint32_t>(s);
+  }
+  // Every sphere visits a W × W block of pixels from (i0, j0) (its bounding box and, masked,
+  // beyond it): fixed trip counts, so the loops' branches predict.
+  double rmax = 0.0;
+  for (double r : radii_) rmax = std::max(rmax, r);
+  const int W = std::min(std::max(npx_, npy_), static_cast<int>(2.0 * rmax * inv_pix_) + 2);
+  int i0, i1, j0, j1;
+  for (const std::uint32_t s : order) {
+    const Record& q = rec_[s];
+    range(s, i0, i1, j0, j1);
+    for (int j = j0; j < j0 + W; ++j) {
+      const int jc = std::min(j, npy_ - 1);
+      const double y0 = origin_.y + jc * pix - eps, y1 = origin_.y + (jc + 1) * pix + eps;
+      const double dy = std::max(std::fabs(y0 - q.y), std::fabs(y1 - q.y));
+      const double dy2 = j <= j1 ? dy * dy : inf;
+      double* Lrow = L.data() + sx * static_cast<std::size_t>(jc);
+      for (int i = i0; i < i0 + W; ++i) {  // without branches (about half the pixels are covered)
+        const int ic = std::min(i, npx_ - 1);
+        const double x0 = origin_.x + ic * pix - eps, x1 = origin_.x + (ic + 1) * pix + eps;
+        const double dx = std::max(std::fabs(x0 - q.x), std::fabs(x1 - q.x));
+        const double d2 = i <= i1 ? dx * dx + dy2 : inf;
+        const double h = q.z + std::sqrt(std::max(q.r2 - d2, 0.0));
+        Lrow[ic] = std::max(Lrow[ic], d2 < q.r2 ? h : -inf);
+      }
+    }
+  }
+  // Lists: spheres whose top reaches L − 2·margin (every sphere a ray through the pixel from
+  // above can enter before the covering one); the query trusts a hit up to L − margin.
+  for (double& l : L) l -= 2.0 * margin;
+  std::vector<double> top(n);
+  std::vector<std::uint32_t> tcell(n);
+  std::vector<std::uint32_t> by_top(n);  // the slots in DDA order: top cell descending, then slot
+  {
+    std::vector<std::uint32_t> start(static_cast<std::size_t>(nz_) + 1, 0);
+    for (std::size_t s = 0; s < n; ++s) {
+      top[s] = rec_[s].z + radii_[slot_id_[s]];
+      const int tc = std::clamp(static_cast<int>((top[s] - origin_.z) * inv_cell_), 0, nz_ - 1);
+      tcell[s] = static_cast<std::uint32_t>(nz_ - 1 - tc);
+      ++start[tcell[s] + 1];
+    }
+    for (std::size_t c = 0; c < static_cast<std::size_t>(nz_); ++c) start[c + 1] += start[c];
+    for (std::size_t s = 0; s < n; ++s) by_top[start[tcell[s]]++] = static_cast<std::uint32_t>(s);
+  }
+  std::vector<std::uint32_t> count(np + 1, 0);
+  for (const std::uint32_t s : order) {
+    range(s, i0, i1, j0, j1);
+    const double ts = top[s];
+    for (int j = j0; j < j0 + W; ++j) {
+      const std::size_t row = sx * static_cast<std::size_t>(std::min(j, npy_ - 1));
+      for (int i = i0; i < i0 + W; ++i) {
+        const std::size_t k = row + static_cast<std::size_t>(std::min(i, npx_ - 1));
+        count[k + 1] += (j <= j1) & (i <= i1) & (ts >= L[k]);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < np; ++k) count[k + 1] += count[k];
+  pix_start_ = count;
+  pix_item_.resize(count[np] + 1);  // + a spare entry (written by unlisted spheres)
+  std::uint32_t* item = pix_item_.data();
+  const std::uint32_t spare = count[np];
+  // Filled in DDA order, so every list comes out in that order.
+  for (const std::uint32_t s : by_top) {
+    range(s, i0, i1, j0, j1);
+    const double ts = top[s];
+    for (int j = j0; j < j0 + W; ++j) {
+      const std::size_t row = sx * static_cast<std::size_t>(std::min(j, npy_ - 1));
+      for (int i = i0; i < i0 + W; ++i) {  // without branches: an unlisted sphere writes the spare entry
+        const std::size_t k = row + static_cast<std::size_t>(std::min(i, npx_ - 1));
+        const std::uint32_t in = (j <= j1) & (i <= i1) & (ts >= L[k]);
+        const std::uint32_t m = 0u - in;  // all ones where listed
+        item[(count[k] & m) | (spare & ~m)] = s;
+        count[k] += in;
+      }
+    }
+  }
+  pix_item_.pop_back();
+  for (double& l : L) l += margin;  // L − margin
+  pix_floor_ = std::move(L);
+}
+
+std::int64_t SphereGrid::first_hit_down(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
+                                        std::int64_t skip, double& t_hit, bool on_sphere) const {
+  if (pix_start_.empty()) return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
+  // The segment's end as first_hit_slot finds it (its clipping for a start outside the bounds).
+  double t1 = t_max;
+  if (!(on_sphere || bounds_.contains(p))) {
+    double t0;
+    if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
+    t0 = std::max(t0, 0.0);
+    t1 = std::min(t1, t_max);
+    if (t0 > t1) return -1;
+  }
+  const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
+  const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
+  const std::size_t k = static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j);
+  double best = inf;
+  std::int64_t best_slot = -1;
+  test_candidates_flat(pix_item_.data(), pix_start_[k], pix_start_[k + 1], rec_.data(), p, d, skip, best, best_slot);
+  // Nothing listed is entered above the covering sphere's floor (the ray started inside or below
+  // it, or skips it): a sphere not listed may be the first hit, so walk the grid.
+  if (best > p.z - pix_floor_[k]) [[unlikely]]
+    return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
   if (best_slot >= 0 && best <= t1 && best >= 0.0) {
     t_hit = best;
     return best_slot;

@@ -105,6 +105,24 @@ class SphereGrid {
   std::int64_t first_hit_slot(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
                               std::int64_t skip_slot, double& t_hit, bool on_sphere = false) const;
 
+  /// Top-down map for rays along −z (the usual beam): the bounds' (x, y) footprint cut into square
+  /// pixels, each listing the spheres whose bounding box overlaps it and whose top lies above the
+  /// lowest height L at which a sphere covering the whole pixel is entered (no first hit of a ray
+  /// through that pixel from above lies below L). Built on demand (build() discards it).
+  void build_down_map();
+  bool has_down_map() const { return !pix_start_.empty(); }
+  /// first_hit_slot for d = (0, 0, −1) exactly, through the down map (has_down_map()): the same
+  /// candidates' entry distances computed with the same operations, so the same result (the same
+  /// slot and t); when the nearest listed hit lies below L + margin (a ray that starts inside or
+  /// below the covering sphere, or skips it), it defers to first_hit_slot.
+  std::int64_t first_hit_down(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
+                              std::int64_t skip_slot, double& t_hit, bool on_sphere = false) const;
+  /// Mean number of candidates per pixel of the down map (diagnostics).
+  double down_map_mean_list() const {
+    return pix_start_.size() > 1 ? static_cast<double>(pix_item_.size()) / static_cast<double>(pix_start_.size() - 1)
+                                 : 0.0;
+  }
+
   /// Absorber index of a slot and slot of an absorber index.
   std::int64_t id_of(std::size_t slot) const { return slot_id_[slot]; }
   std::int64_t slot_of(std::size_t id) const { return id_slot_[id]; }
@@ -132,6 +150,12 @@ class SphereGrid {
   std::vector<Record> rec_;                // sphere records in slot order (sorted by centre cell)
   std::vector<std::uint32_t> slot_id_, id_slot_;
   std::vector<double> radii_;
+  // Down map (build_down_map): pixel (i, j) lists pix_item_[pix_start_[k] .. [k+1]), k = i + npx_·j,
+  // in the order a top-down DDA meets them (top cell descending, then slot); pix_floor_[k] = L − margin.
+  double pix_ = 1.0, inv_pix_ = 1.0;
+  int npx_ = 0, npy_ = 0;
+  std::vector<std::uint32_t> pix_start_, pix_item_;
+  std::vector<double> pix_floor_;
 };
 
 }  // namespace slmsim::laser
