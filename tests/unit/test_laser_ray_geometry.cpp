@@ -139,3 +139,43 @@ TEST(LaserRayGeometry, SeveralReflectionsInOneStep) {
   ASSERT_EQ(tracer.recorded_paths().size(), 1u);
   EXPECT_EQ(tracer.recorded_paths()[0].size(), tracer.ledger().hits + 2);  // start, hits, exit
 }
+
+// The down map (rays along −z) gives the DDA's answer, bit for bit: starts above the bed, on
+// its top face, inside it (the map then defers to the DDA), outside its footprint, with a
+// skipped sphere and a short segment; also with overlapping spheres (detection spheres).
+TEST(LaserRayGeometry, DownMapMatchesGridQuery) {
+  const Box box = bed_box(3000, 65e-6, 0.3, 0.4);
+  SphereBed bed = random_sphere_bed(3000, 60e-6, 70e-6, box, 11);
+  for (int overlap = 0; overlap < 2; ++overlap) {
+    if (overlap == 1)
+      for (double& r : bed.radii) r *= 1.6;
+    for (double cell : {0.0, 40e-6, 300e-6}) {
+      SphereGrid grid;
+      grid.build(bed.view(), cell);
+      grid.build_down_map();
+      ASSERT_TRUE(grid.has_down_map());
+      const Box& gb = grid.bounds();
+      const Vec3 d{0.0, 0.0, -1.0}, inv_d{1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
+      RandomStream rs(7, RngPurpose::misc, 2);
+      int hits = 0, inside = 0;
+      for (int k = 0; k < 20000; ++k) {
+        const double margin = k % 7 == 0 ? 2e-4 : 0.0;
+        const double z = k % 4 == 0 ? gb.hi.z : k % 4 == 1 ? gb.hi.z + 1e-4 : rs.uniform(gb.lo.z, gb.hi.z);
+        const Vec3 p{rs.uniform(gb.lo.x - margin, gb.hi.x + margin), rs.uniform(gb.lo.y - margin, gb.hi.y + margin), z};
+        const double t_max = k % 3 == 0 ? 1.5e-4 : std::numeric_limits<double>::infinity();
+        const std::int64_t skip = k % 5 == 0 ? static_cast<std::int64_t>(rs.uniform() * 3000.0) : -1;
+        double t0 = -1.0, t1 = -1.0;
+        const std::int64_t s0 = grid.first_hit_slot(p, d, inv_d, t_max, skip, t0);
+        const std::int64_t s1 = grid.first_hit_down(p, d, inv_d, t_max, skip, t1);
+        ASSERT_EQ(s1, s0) << "ray " << k << " cell " << cell << " overlap " << overlap;
+        if (s0 >= 0) {
+          ASSERT_EQ(t1, t0) << "ray " << k;
+          ++hits;
+          inside += z < gb.hi.z;
+        }
+      }
+      EXPECT_GT(hits, 5000);
+      EXPECT_GT(inside, 1000);
+    }
+  }
+}
