@@ -401,10 +401,11 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const Box domain = domain_;
   const bool fast_domain = domain_holds_grid_;  // every hit lies in the domain: test it only on a miss
   // A pending set along −z: its rays' first queries go through the grid's down map (the same
-  // results, fewer instructions), built once 8 such rays per absorber met these absorbers: the
-  // build costs about as much as the first queries of ~10 rays per absorber save, so it pays
-  // off when the absorbers stay for more than that, and if they change at once it adds at most
-  // ~25 % to the work done since they were set (less in multi-bounce mode).
+  // results, ~190 instructions and ~2 mispredicted branches less per ray), built once 8 such
+  // rays per absorber met these absorbers. The build (~3600 instructions per absorber) costs
+  // about what tracing 4–5 first-hit rays per absorber does and pays for itself after ~20 rays
+  // per absorber; if the absorbers change right after it, it has added at most ~55 % to the
+  // first-hit work done since they were set (~7 % in multi-bounce mode).
   const bool down = ps_is_down(pending_);
   if (down) {
     down_rays_ += pending_.count;
