@@ -424,7 +424,14 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
   }
 
   t0 = Clock::now();
-  rep.max_displacement = commit(dt, x, power);
+  try {
+    rep.max_displacement = commit(dt, x, power);
+  } catch (const Error& e) {
+    throw TmStateError(fmt::format("OTM thermo-mechanical step at t = {:g} s: the update after the converged "
+                                   "step failed: {}",
+                                   time_, e.what()),
+                       ErrorKind::physics);
+  }
   rep.update_seconds = seconds_since(t0);
   return rep;
 }
@@ -561,7 +568,13 @@ void ThermoMechanicalSolver::set_enlarge(double enlarge) {
     momentum[a] = mass_[a] * velocity_[a];
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
-  rebuild_and_remap(momentum, energy);
+  try {
+    rebuild_and_remap(momentum, energy);
+  } catch (const Error& e) {
+    throw TmStateError(fmt::format("OTM: the LME functions could not be rebuilt with enlarge factor {:g}: {}",
+                                   enlarge, e.what()),
+                       ErrorKind::physics);
+  }
   if (nd_ == 4) ledger_.stored = stored_heat() - initial_stored_;
 }
 

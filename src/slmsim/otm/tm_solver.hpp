@@ -23,6 +23,7 @@
 #include <span>
 #include <vector>
 
+#include "slmsim/core/error.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/lme.hpp"
@@ -81,6 +82,14 @@ struct TmLedger {
   double dirichlet = 0.0;   // heat in through Dirichlet temperature nodes
   double structural = 0.0;  // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
   double imbalance() const { return stored - (absorbed + dirichlet - structural); }
+};
+
+/// Thrown when the state update after a converged step (or a rebuild) fails, e.g. the LME functions
+/// cannot be rebuilt on the moved points: the solver state is then not that of a step start, so the
+/// caller must not retry the step (unlike a Newton failure, which leaves the state untouched).
+class TmStateError : public Error {
+ public:
+  using Error::Error;
 };
 
 class ThermoMechanicalSolver {

@@ -197,6 +197,8 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
         seconds_solve += rep.solve_seconds;
         seconds_update += rep.update_seconds;
         return;
+      } catch (const otm::TmStateError&) {
+        throw;  // the state was partly updated: no retry
       } catch (const Error& e) {
         if (e.kind() != ErrorKind::physics) throw;
         if (depth < f.max_halvings) {
@@ -226,6 +228,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   Progress progress("otm_fusion", o.end_time, opt.progress && sc.output.progress);
   // 5. Summary (Fig. 16 quantities, the energy ledger, where the time went); also written for a run
   // that failed (result.failed, result.failure_time), so that a sweep over the power can go on.
+  bool state_consistent = true;  // false after a failed update (TmStateError): the ledgers are partial
   const auto make_summary = [&](long long steps_done, double failure_time) {
     const auto& L = solver.ledger();
     std::size_t nm = 0, ne = 0, npart = 0, pm = 0;
@@ -240,6 +243,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     io::Summary s;
     s.set("result.failed", failure_time >= 0.0);
     s.set("result.failure_time", failure_time);
+    s.set("result.state_consistent", state_consistent);
     describe_run(s, sc, opt);
     s.set("discretisation.nodes", nn);
     s.set("discretisation.material_points", np);
@@ -346,6 +350,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       advance(advance, o.dt, 0);
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::physics) throw;
+      state_consistent = dynamic_cast<const otm::TmStateError*>(&e) == nullptr;
       row(t);
       series.flush();
       io::write_file_atomic(opt.out_dir / "diagnostic.vtu",
