@@ -161,7 +161,8 @@ TEST(LaserRayGeometry, DownMapMatchesGridQuery) {
       for (int k = 0; k < 20000; ++k) {
         const double margin = k % 7 == 0 ? 2e-4 : 0.0;
         const double z = k % 4 == 0 ? gb.hi.z : k % 4 == 1 ? gb.hi.z + 1e-4 : rs.uniform(gb.lo.z, gb.hi.z);
-        const Vec3 p{rs.uniform(gb.lo.x - margin, gb.hi.x + margin), rs.uniform(gb.lo.y - margin, gb.hi.y + margin), z};
+        const Vec3 p{rs.uniform(gb.lo.x - margin, gb.hi.x + margin),
+                     rs.uniform(gb.lo.y - margin, gb.hi.y + margin), z};
         const double t_max = k % 3 == 0 ? 1.5e-4 : std::numeric_limits<double>::infinity();
         const std::int64_t skip = k % 5 == 0 ? static_cast<std::int64_t>(rs.uniform() * 3000.0) : -1;
         double t0 = -1.0, t1 = -1.0;

@@ -46,7 +46,22 @@ double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count
 /// the plane's unit normal, the centre's distance to the plane, the sphere's radius, compliance
 /// and inverse mass, its velocity and angular velocity; outputs force and torque on the sphere.
 struct WallPack {
-  enum Input : int { nx, ny, nz, dist, radius, compliance, inverse_mass, vx, vy, vz, wx, wy, wz, input_count };
+  enum Input : int {
+    nx,
+    ny,
+    nz,
+    dist,
+    radius,
+    compliance,
+    inverse_mass,
+    vx,
+    vy,
+    vz,
+    wx,
+    wy,
+    wz,
+    input_count
+  };
   enum Output : int { fx = input_count, fy, fz, tx, ty, tz, field_count };
 };
 

@@ -72,7 +72,7 @@ inline void scatter_batch(const double* __restrict pack, std::size_t count, cons
 // (−F, T_j), each added to its slot with one 4-wide and one 2-wide add, still contact after
 // contact (a − b and a + (−b) are the same IEEE operation: identical results).
 __attribute__((target("avx2"))) inline void transpose4(__m256d a, __m256d b, __m256d c, __m256d d,
-                                                        __m256d* r) {
+                                                       __m256d* r) {
   const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
   const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
   r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
@@ -104,10 +104,10 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
     // Pairs [tiy tiz] and [tjy tjz]: contacts 0, 2 in ui0's halves, 1, 3 in ui1's.
     const __m256d ui0 = _mm256_unpacklo_pd(tiy, tiz), ui1 = _mm256_unpackhi_pd(tiy, tiz);
     const __m256d uj0 = _mm256_unpacklo_pd(tjy, tjz), uj1 = _mm256_unpackhi_pd(tjy, tjz);
-    const __m128d ti[4] = {_mm256_castpd256_pd128(ui0), _mm256_castpd256_pd128(ui1), _mm256_extractf128_pd(ui0, 1),
-                           _mm256_extractf128_pd(ui1, 1)};
-    const __m128d tj[4] = {_mm256_castpd256_pd128(uj0), _mm256_castpd256_pd128(uj1), _mm256_extractf128_pd(uj0, 1),
-                           _mm256_extractf128_pd(uj1, 1)};
+    const __m128d ti[4] = {_mm256_castpd256_pd128(ui0), _mm256_castpd256_pd128(ui1),
+                           _mm256_extractf128_pd(ui0, 1), _mm256_extractf128_pd(ui1, 1)};
+    const __m128d tj[4] = {_mm256_castpd256_pd128(uj0), _mm256_castpd256_pd128(uj1),
+                           _mm256_extractf128_pd(uj0, 1), _mm256_extractf128_pd(uj1, 1)};
     for (int k = 0; k < 4; ++k) {
       const auto i = static_cast<std::size_t>(li[m + static_cast<std::size_t>(k)]);
       const auto j = static_cast<std::size_t>(lj[m + static_cast<std::size_t>(k)]);
@@ -129,9 +129,8 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
 // branches (like the pairs) and evaluated kBatch at a time.
 std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::int32_t* __restrict candidates,
                             const std::int32_t* __restrict owners, const PlaneWall* __restrict walls,
-                            std::size_t i0, std::size_t i1, Particles& p,
-                            double wall_compliance, const ContactModel::Coefficients& coefficients,
-                            double& max_ratio) {
+                            std::size_t i0, std::size_t i1, Particles& p, double wall_compliance,
+                            const ContactModel::Coefficients& coefficients, double& max_ratio) {
   using W = WallPack;
   alignas(64) double pack[static_cast<std::size_t>(W::field_count) * kBatch];
   std::int32_t owner[kBatch];
@@ -259,7 +258,8 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
     const std::size_t padded = (count + 3) & ~std::size_t{3};
     for (std::size_t m = count; m < padded; ++m)
       for (int f = 0; f < P::input_count; ++f)
-        pack[static_cast<std::size_t>(f) * kBatch + m] = pack[static_cast<std::size_t>(f) * kBatch + count - 1];
+        pack[static_cast<std::size_t>(f) * kBatch + m] =
+            pack[static_cast<std::size_t>(f) * kBatch + count - 1];
     max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, padded, coefficients));
 #ifdef SLMSIM_DEM_AVX2_SCATTER
     if (has_avx2)
@@ -457,7 +457,6 @@ bool System::candidates_stale() const {
   return false;
 }
 
-
 // Called by every thread of an enclosing parallel region (orphaned worksharing), or serially.
 void System::force_loops(ForceStatistics& stats) {
   Particles& p = particles_;
@@ -473,11 +472,11 @@ void System::force_loops(ForceStatistics& stats) {
   for (std::size_t c = 0; c < chunks; ++c) {
     double* acc = accumulators_.data() + 6 * chunk_offset_[c];
     std::fill(acc, acc + 6 * (chunk_offset_[c + 1] - chunk_offset_[c]), 0.0);
-    detail::process_pair_chunk(candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
-                               candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
-                               p.velocity.data(), p.angular_velocity.data(),
-                               static_cast<std::size_t>(chunk_lo_[c]), static_cast<std::size_t>(chunk_window_[c]),
-                               nfree, acc, coefficients_, contacts, max_ratio);
+    detail::process_pair_chunk(
+        candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(), candidate_begin_[c],
+        candidate_begin_[c + 1], p.position.data(), p.velocity.data(), p.angular_velocity.data(),
+        static_cast<std::size_t>(chunk_lo_[c]), static_cast<std::size_t>(chunk_window_[c]), nfree, acc,
+        coefficients_, contacts, max_ratio);
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and then its wall
   //    contacts (in wall order), in fixed blocks of particles; the wall contacts of a block are
@@ -505,10 +504,9 @@ void System::force_loops(ForceStatistics& stats) {
       p.torque[i] = torque;
     }
     if (i0 < std::min(i1, nfree))
-      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(),
-                                               walls_.data(), i0,
-                                               std::min(i1, nfree), p, wall_compliance_, coefficients_,
-                                               max_ratio);
+      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(),
+                                               wall_owner_.data(), walls_.data(), i0, std::min(i1, nfree), p,
+                                               wall_compliance_, coefficients_, max_ratio);
   }
   // Integer sums and maxima are exact: the result does not depend on the thread count.
 #pragma omp critical(slmsim_force_statistics)

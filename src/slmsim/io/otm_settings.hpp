@@ -35,7 +35,7 @@ struct OtmThermalSettings {
   double beam_energy = 0.0;     // J emitted over [0, end]
   std::string source = "rays";  // rays | volumetric
   laser::RayTracerSettings rays;
-  double detection_radius = 0.0;  // r_det (m), eq. 55
+  double detection_radius = 0.0;   // r_det (m), eq. 55
   bool detection_scaling = false;  // r_det,p = r_det (V_p / h_p³)^{1/3} (h_p: point lattice spacing)
   // Which points detect rays (docs/otm.md): "detection" (every material point's detection sphere,
   // eq. 55, sphere normals) or "indicator" (only the surface points of otm/surface_indicator.hpp,

@@ -35,8 +35,7 @@ inline void test_candidates(const std::uint32_t* __restrict item, std::uint32_t 
     const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
     const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
     const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
-    const __m128d bb =
-        _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
+    const __m128d bb = _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
     const __m128d c2 =
         _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
     const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
@@ -84,8 +83,8 @@ inline void test_candidates(const std::uint32_t* __restrict item, std::uint32_t 
 /// (starting from best = +inf).
 template <class Record>
 inline void test_candidates_flat(const std::uint32_t* __restrict item, std::uint32_t b, std::uint32_t e,
-                                 const Record* __restrict rec, const Vec3& p, const Vec3& d, std::int64_t skip,
-                                 double& best, std::int64_t& best_slot) {
+                                 const Record* __restrict rec, const Vec3& p, const Vec3& d,
+                                 std::int64_t skip, double& best, std::int64_t& best_slot) {
 #if defined(__SSE2__)
   const __m128d vpx = _mm_set1_pd(p.x), vpy = _mm_set1_pd(p.y), vpz = _mm_set1_pd(p.z);
   const __m128d vdx = _mm_set1_pd(d.x), vdy = _mm_set1_pd(d.y), vdz = _mm_set1_pd(d.z);
@@ -102,8 +101,7 @@ inline void test_candidates_flat(const std::uint32_t* __restrict item, std::uint
     const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
     const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
     const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
-    const __m128d bb =
-        _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
+    const __m128d bb = _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
     const __m128d c2 =
         _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
     const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
@@ -362,8 +360,8 @@ void SphereGrid::build_down_map() {
       const Record& q = rec_[s];
       const std::size_t c =
           static_cast<std::size_t>(std::clamp(static_cast<int>((q.x - origin_.x) * inv_cell_), 0, nx_ - 1)) +
-          static_cast<std::size_t>(nx_) *
-              static_cast<std::size_t>(std::clamp(static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1));
+          static_cast<std::size_t>(nx_) * static_cast<std::size_t>(std::clamp(
+                                              static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1));
       col[s] = static_cast<std::uint32_t>(c);
       ++start[c + 1];
     }
@@ -463,10 +461,12 @@ std::int64_t SphereGrid::first_hit_down(const Vec3& p, const Vec3& d, const Vec3
   }
   const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
   const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-  const std::size_t k = static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j);
+  const std::size_t k =
+      static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j);
   double best = inf;
   std::int64_t best_slot = -1;
-  test_candidates_flat(pix_item_.data(), pix_start_[k], pix_start_[k + 1], rec_.data(), p, d, skip, best, best_slot);
+  test_candidates_flat(pix_item_.data(), pix_start_[k], pix_start_[k + 1], rec_.data(), p, d, skip, best,
+                       best_slot);
   // Nothing listed is entered above the covering sphere's floor (the ray started inside or below
   // it, or skips it): a sphere not listed may be the first hit, so walk the grid.
   if (best > p.z - pix_floor_[k]) [[unlikely]]

@@ -119,8 +119,9 @@ class SphereGrid {
                               std::int64_t skip_slot, double& t_hit, bool on_sphere = false) const;
   /// Mean number of candidates per pixel of the down map (diagnostics).
   double down_map_mean_list() const {
-    return pix_start_.size() > 1 ? static_cast<double>(pix_item_.size()) / static_cast<double>(pix_start_.size() - 1)
-                                 : 0.0;
+    return pix_start_.size() > 1
+               ? static_cast<double>(pix_item_.size()) / static_cast<double>(pix_start_.size() - 1)
+               : 0.0;
   }
 
   /// Absorber index of a slot and slot of an absorber index.
