@@ -146,8 +146,8 @@ int main(int argc, char** argv) {
                                  i.checkpoint, out_dir);
         return i.signal_number ? 128 + i.signal_number : 0;
       }
-      spdlog::info("outputs in {}/ (summary.json, series.csv, particles.pvd, scenario.resolved.toml)",
-                   out_dir);
+      // The files differ by kind (particles.pvd, points.pvd, sweep.csv, ...); summary.json lists them.
+      spdlog::info("outputs in {}/ (listed under output.* in summary.json)", out_dir);
       return 0;
     }
   } catch (const slmsim::Error& e) {

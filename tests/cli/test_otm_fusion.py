@@ -2,7 +2,7 @@
 """Thermo-mechanical OTM fusion scenario (kind = "otm_fusion", issue 6; thesis §4.5).
 
 - scenarios/otm_fusion.toml, one power, cut to 4 steps of 5 us: the run finishes; the thermal
-  ledger (stored = absorbed + Dirichlet - structural) closes to 1e-9 of the absorbed energy, the
+  ledger (stored = absorbed + Dirichlet - structural) closes to 1e-10 of the absorbed energy, the
   laser ledger to 1e-12; the bed is held (rigid and Dirichlet nodes), the particles absorb and
   expand; the VTU series opens with meshio and carries temperature, liquid fraction, displacement.
 - a sweep over newton.max_iterations = [1, 30] with no halvings and no enlarge widening: run 0
@@ -44,7 +44,7 @@ class OtmFusion(unittest.TestCase):
         self.assertFalse(r["failed"])
         self.assertEqual(r["steps"], 4)
         self.assertGreater(e["absorbed"], 0.0)
-        self.assertLess(abs(e["balance_error_relative"]), 1e-9)
+        self.assertLess(abs(e["balance_error_relative"]), 1e-10)  # measured 4.5e-12 (Newton tolerances)
         self.assertLess(abs(e["laser_ledger_relative_imbalance"]), 1e-12)
         # Emitted = absorbed + reflected out + in flight (rays traced to the end: nothing in flight).
         self.assertAlmostEqual(e["emitted"], e["absorbed"] + e["reflected_out"] + e["in_flight"],

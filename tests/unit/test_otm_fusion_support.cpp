@@ -4,7 +4,9 @@
 // of the laser power keeps the deposited power exact (the thermal ledger closes).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "slmsim/material/material.hpp"
@@ -52,9 +54,10 @@ TEST(OtmFusionSupport, LiquidFractionIsASmoothstep) {
 
 TEST(OtmFusionSupport, DepositWeightingKeepsTheThermalLedgerClosed) {
   // A heated sphere whose top points carry the power: with and without the weighting the absorbed
-  // energy is exactly Σ P Δt and stored + structural heat equals it (no Dirichlet nodes): the weighting
-  // changes where the power goes, not how much.
+  // energy is exactly Σ P Δt and the ledger (stored + structural = absorbed, no Dirichlet heat) closes:
+  // the weighting changes where the power goes, not how much; and it keeps the fringe nodes cooler.
   const auto mat = material::preset("iron");
+  double hottest_node[2];
   for (int weighted = 0; weighted < 2; ++weighted) {
     GeneratorSettings gs;
     gs.spacing = 8e-6;
@@ -73,6 +76,10 @@ TEST(OtmFusionSupport, DepositWeightingKeepsTheThermalLedgerClosed) {
     }
     EXPECT_NEAR(solver.ledger().absorbed, absorbed, 1e-12 * absorbed);
     EXPECT_LT(std::abs(solver.ledger().imbalance()), 1e-9 * absorbed);
-    EXPECT_NEAR(solver.ledger().stored + solver.ledger().structural, absorbed, 1e-6 * absorbed);
+    EXPECT_EQ(solver.ledger().dirichlet, 0.0);  // no Dirichlet or inactive nodes: the balance is all
+    hottest_node[weighted] = *std::max_element(d.nodes.temperature.begin(), d.nodes.temperature.end());
   }
+  // What the weighting is for: the lightly loaded fringe nodes no longer run hottest.
+  std::printf("hottest node: %.3f K plain, %.3f K weighted\n", hottest_node[0], hottest_node[1]);
+  EXPECT_LT(hottest_node[1], hottest_node[0]);
 }

@@ -47,6 +47,7 @@ class PvdSeries {
   void serialize(BinaryWriter& w) const;
   void restore(BinaryReader& r);
   const std::vector<std::string>& files() const { return files_; }
+  const std::string& basename() const { return base_; }
 
  private:
   std::filesystem::path dir_;

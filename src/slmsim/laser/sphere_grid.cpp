@@ -14,6 +14,29 @@ namespace slmsim::laser {
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
 
+#if defined(__SSE2__)
+/// Entry test quantities of the ray p + t d against two spheres (slots s0, s1 into rec), lane by
+/// lane: b = (c − p)·d, c = |c − p|² − r², disc = b² − c; the same operations in the same order as
+/// the scalar test, so both candidate loops below agree bit for bit with it.
+struct PairEntry {
+  __m128d b, c, disc;
+};
+template <class Record>
+inline PairEntry pair_entry(const Record* __restrict rec, std::uint32_t s0, std::uint32_t s1, __m128d vpx,
+                            __m128d vpy, __m128d vpz, __m128d vdx, __m128d vdy, __m128d vdz) {
+  const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
+  const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
+  const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
+  const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
+  const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
+  const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
+  const __m128d b = _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
+  const __m128d c =
+      _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
+  return {b, c, _mm_sub_pd(_mm_mul_pd(b, b), c)};
+}
+#endif
+
 /// Tests the candidates item[b, e) (slots into rec) against the ray p + t d and keeps the nearest
 /// entry distance in (best, best_slot), ignoring slot `skip`; ties keep the earlier candidate.
 template <class Record>
@@ -29,16 +52,8 @@ inline void test_candidates(const std::uint32_t* __restrict item, std::uint32_t 
   // candidates that pass the entry test leave the vector registers.
   for (; k + 1 < e; k += 2) {
     const std::uint32_t s0 = item[k], s1 = item[k + 1];
-    const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
-    const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
-    const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
-    const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
-    const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
-    const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
-    const __m128d bb = _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
-    const __m128d c2 =
-        _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
-    const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
+    const PairEntry q = pair_entry(rec, s0, s1, vpx, vpy, vpz, vdx, vdy, vdz);
+    const __m128d bb = q.b, c2 = q.c, disc = q.disc;
     const __m128d zero = _mm_setzero_pd();
     const int mask = _mm_movemask_pd(
         _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(c2, zero), _mm_cmpge_pd(disc, zero)), _mm_cmpgt_pd(bb, zero)));
@@ -95,16 +110,8 @@ inline void test_candidates_flat(const std::uint32_t* __restrict item, std::uint
   const __m128d two = _mm_set1_pd(2.0);
   for (std::uint32_t k = b; k < e; k += 2) {
     const std::uint32_t s0 = item[k], s1 = k + 1 < e ? item[k + 1] : s0;  // odd tail: s0 twice
-    const __m128d xy0 = _mm_load_pd(&rec[s0].x), zr0 = _mm_load_pd(&rec[s0].z);
-    const __m128d xy1 = _mm_load_pd(&rec[s1].x), zr1 = _mm_load_pd(&rec[s1].z);
-    const __m128d ox = _mm_sub_pd(_mm_unpacklo_pd(xy0, xy1), vpx);
-    const __m128d oy = _mm_sub_pd(_mm_unpackhi_pd(xy0, xy1), vpy);
-    const __m128d oz = _mm_sub_pd(_mm_unpacklo_pd(zr0, zr1), vpz);
-    const __m128d r2 = _mm_unpackhi_pd(zr0, zr1);
-    const __m128d bb = _mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, vdx), _mm_mul_pd(oy, vdy)), _mm_mul_pd(oz, vdz));
-    const __m128d c2 =
-        _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(ox, ox), _mm_mul_pd(oy, oy)), _mm_mul_pd(oz, oz)), r2);
-    const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), c2);
+    const PairEntry q = pair_entry(rec, s0, s1, vpx, vpy, vpz, vdx, vdy, vdz);
+    const __m128d bb = q.b, c2 = q.c, disc = q.disc;
     const __m128d slot = _mm_set_pd(static_cast<double>(s1), static_cast<double>(s0));
     const __m128d ok = _mm_andnot_pd(
         _mm_cmpeq_pd(slot, vskip),

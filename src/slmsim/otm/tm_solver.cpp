@@ -83,6 +83,7 @@ void ThermoMechanicalSolver::update_masses() {
       for (std::size_t a = 0; a < mass_.size(); ++a) w[a] = std::min(1.0, mass_[a] / (fraction * mean));
   };
   weights(settings_.deposit_mass_fraction, deposit_weight_);
+  if (settings_.deposit_mass_fraction <= 0.0) deposit_weight_.clear();  // plain N_a: no weights
   active_.assign(mass_.size(), 0);
   for (std::size_t a = 0; a < mass_.size(); ++a)
     active_[a] = mass_[a] > 0.0 && mass_[a] > settings_.inactive_mass_fraction * mean ? 1 : 0;
@@ -253,13 +254,17 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
       }
     }
     if (thermal && !power.empty() && power[p] != 0.0) {
-      double sum = 0.0;
-      for (std::size_t m = 0; m < n; ++m) sum += sf_.values[o + m] * deposit_weight_[sf_.nodes[o + m]];
-      const double scale = sum > 0.0 ? power[p] / sum : 0.0;
+      // Consistent load N_a P_p; with TmSettings::deposit_mass_fraction the weights N_a w_a / Σ N_b w_b.
+      double scale = power[p];
+      if (!deposit_weight_.empty()) {
+        double sum = 0.0;
+        for (std::size_t m = 0; m < n; ++m) sum += sf_.values[o + m] * deposit_weight_[sf_.nodes[o + m]];
+        scale = sum > 0.0 ? power[p] / sum : 0.0;
+      }
       for (std::size_t m = 0; m < n; ++m) {
         const std::size_t a = sf_.nodes[o + m];
-        r(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(a) + 3) -=
-            sum > 0.0 ? sf_.values[o + m] * deposit_weight_[a] * scale : sf_.values[o + m] * power[p];
+        const double w = deposit_weight_.empty() ? 1.0 : deposit_weight_[a];
+        r(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(a) + 3) -= sf_.values[o + m] * w * scale;
       }
     }
   }
@@ -415,7 +420,7 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
                     "nodal mass {:g} kg; last scaled residuals {:.3g}, line-search cuts {})",
                     time_, dt, settings_.max_newton_iterations, m, m0, a,
                     k < 3 ? fmt::format("u_{}", "xyz"[k]) : std::string("Θ"),
-                    x(nd_ * static_cast<Eigen::Index>(a) + 3 * (nd_ == 4)), mass_[a],
+                    nd_ == 4 ? x(nd_ * static_cast<Eigen::Index>(a) + 3) : d_.nodes.temperature[a], mass_[a],
                     fmt::join(rep.residual_history.end() -
                                   std::min<std::ptrdiff_t>(8, std::ssize(rep.residual_history)),
                               rep.residual_history.end(), ", "),

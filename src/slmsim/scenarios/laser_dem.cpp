@@ -295,12 +295,7 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   s.set("timing.per_step_thermal", seconds_thermal / static_cast<double>(std::max(steps, 1LL)));
   s.set("timing.per_step_mechanics", seconds_mechanics / static_cast<double>(std::max(steps, 1LL)));
   s.set("timing.total_seconds", std::chrono::duration<double>(clock() - wall_start).count());
-  s.set("output.frames", frames.frames());
-  if (sc.output.vtu) s.set("output.pvd", "particles.pvd");
-  s.set("output.series", "series.csv");
-  if (sc.output.plot &&
-      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "laser_dem: " + sc.title))
-    s.set("output.plot", "series.png");
+  describe_series_outputs(s, sc, opt, frames, "laser_dem: " + sc.title);
   s.write(opt.out_dir / "summary.json");
   spdlog::info(
       "laser_dem: emitted {:.4g} J, absorbed {:.4g} J ({:.1f} %), vaporised {} particles, T_max {:.0f} K, "

@@ -112,15 +112,17 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   Counters total, row_counts;
   int newton_max = 0, halvings_max = 0, enlarge_changes = 0;
   double seconds_laser = 0, seconds_assembly = 0, seconds_solve = 0, seconds_update = 0;
-  const auto particle_centroid_z = [&] {
+  // Mass centroid height of the particles' points (masses are constant).
+  const auto particle_centroid_z = [&](const std::vector<Vec3>& x) {
     double z = 0.0, m = 0.0;
     for (std::size_t p = 0; p < np; ++p)
       if (particle[p]) {
-        z += d.points.mass[p] * d.points.positions[p].z;
+        z += d.points.mass[p] * x[p].z;
         m += d.points.mass[p];
       }
     return m > 0 ? z / m : 0.0;
   };
+  const double initial_centroid_z = particle_centroid_z(initial_positions);
   const auto liquid_fraction = [&](std::size_t p) {
     return otm::liquid_fraction(f.mechanics, d.points.temperature[p]);
   };
@@ -144,7 +146,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     series.add_row({t, emitted, L.absorbed, L.stored, L.dirichlet, L.structural, L.imbalance(), tmax,
                     tmean / total_mass, static_cast<double>(liquid), static_cast<double>(nm),
                     static_cast<double>(ne), solver.kinetic_energy(), solver.surface_energy(),
-                    particle_centroid_z(), static_cast<double>(row_counts.newton),
+                    particle_centroid_z(d.points.positions), static_cast<double>(row_counts.newton),
                     static_cast<double>(row_counts.substeps), solver.enlarge()});
     row_counts = {};
   };
@@ -286,16 +288,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     // Fig. 16 (right): the enlarge factor the run ended with.
     s.set("result.enlarge_factor", solver.enlarge());
     s.set("result.enlarge_changes", enlarge_changes);
-    s.set(
-        "result.particle_centroid_z_change", particle_centroid_z() - [&] {
-          double z = 0.0, m = 0.0;
-          for (std::size_t p = 0; p < np; ++p)
-            if (particle[p]) {
-              z += d.points.mass[p] * initial_positions[p].z;
-              m += d.points.mass[p];
-            }
-          return m > 0 ? z / m : 0.0;
-        }());
+    s.set("result.particle_centroid_z_change", particle_centroid_z(d.points.positions) - initial_centroid_z);
     s.set("result.steps", static_cast<std::int64_t>(steps_done));
     s.set("result.substeps", total.substeps);
     s.set("result.max_halvings", halvings_max);
@@ -311,12 +304,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     s.set("timing.per_step", since(wall_start) / static_cast<double>(std::max(steps_done, 1LL)));
     s.set("timing.total_seconds", since(wall_start));
     s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
-    s.set("output.frames", frames.frames());
-    if (sc.output.vtu) s.set("output.pvd", "points.pvd");
-    s.set("output.series", "series.csv");
-    if (sc.output.plot &&
-        plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_fusion: " + sc.title))
-      s.set("output.plot", "series.png");
+    describe_series_outputs(s, sc, opt, frames, "otm_fusion: " + sc.title);
     return s;
   };
   for (long long s = 0; s < steps; ++s) {

@@ -456,12 +456,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   s.set("timing.per_step_thermal", seconds_thermal / static_cast<double>(std::max(steps, 1LL)));
   s.set("timing.total_seconds", since(wall_start));
   s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
-  s.set("output.frames", frames.frames());
-  if (sc.output.vtu) s.set("output.pvd", "points.pvd");
-  s.set("output.series", "series.csv");
-  if (sc.output.plot &&
-      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "otm_thermal: " + sc.title))
-    s.set("output.plot", "series.png");
+  describe_series_outputs(s, sc, opt, frames, "otm_thermal: " + sc.title);
   s.write(opt.out_dir / "summary.json");
   return s;
 }

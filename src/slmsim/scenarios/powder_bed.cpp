@@ -212,13 +212,8 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
   s.set(
       "timing.particle_steps_per_second",
       loop_seconds > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / loop_seconds : 0.0);
-  s.set("output.frames", frames.frames());
-  if (sc.output.vtu) s.set("output.pvd", "particles.pvd");
-  s.set("output.series", "series.csv");
   s.set("output.particles", "particles.csv");
-  if (sc.output.plot &&
-      plot_series(opt.out_dir / "series.csv", opt.out_dir / "series.png", "powder bed: " + sc.title))
-    s.set("output.plot", "series.png");
+  describe_series_outputs(s, sc, opt, frames, "powder bed: " + sc.title);
   s.write(opt.out_dir / "summary.json");
   spdlog::info(
       "{} after {:.4g} s simulated ({} steps, {:.1f} s wall); packing fraction bulk {:.3f}, overall {:.3f}; "

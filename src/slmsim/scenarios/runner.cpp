@@ -349,4 +349,14 @@ bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& 
   return run_plot_tool("plot_series.py", csv, png, title);
 }
 
+void describe_series_outputs(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
+                             const io::PvdSeries& frames, const std::string& plot_title) {
+  s.set("output.frames", frames.frames());
+  if (scenario.output.vtu) s.set("output.pvd", frames.basename() + ".pvd");
+  s.set("output.series", "series.csv");
+  if (scenario.output.plot &&
+      plot_series(options.out_dir / "series.csv", options.out_dir / "series.png", plot_title))
+    s.set("output.plot", "series.png");
+}
+
 }  // namespace slmsim::scenarios

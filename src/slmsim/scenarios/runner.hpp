@@ -107,5 +107,9 @@ bool run_plot_tool(const std::string& script_name, const std::filesystem::path& 
 /// Turns a CSV series into a PNG with tools/plot_series.py; returns false (and warns) if unavailable.
 bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& png,
                  const std::string& title);
+/// The output entries of a time-series run: output.frames, output.pvd (if VTU output is on),
+/// output.series = series.csv, and output.plot after plotting it (if plots are on).
+void describe_series_outputs(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
+                             const io::PvdSeries& frames, const std::string& plot_title);
 
 }  // namespace slmsim::scenarios
