@@ -83,3 +83,67 @@ TEST(OtmFusionSupport, DepositWeightingKeepsTheThermalLedgerClosed) {
   std::printf("hottest node: %.3f K plain, %.3f K weighted\n", hottest_node[0], hottest_node[1]);
   EXPECT_LT(hottest_node[1], hottest_node[0]);
 }
+
+TEST(OtmFusionSupport, VaporisedPointsLeaveWithTheirMassEnthalpyAndMomentum) {
+  // A sphere moving at a uniform velocity whose top nodes are driven beyond the boiling window (a
+  // prescribed step, commit()): the points that are now vapour leave the body. Exactly their mass
+  // leaves the nodes; the enthalpy booked as vaporised plus what stays equals the enthalpy of the
+  // prescribed state; the momentum left is that of the remaining mass; the points exposed by the
+  // removal become surface points; the next (Newton) step runs on the reduced body and the
+  // ledger stored = absorbed + Dirichlet − structural − vaporised closes.
+  const auto mat = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = 8e-6;
+  Discretisation d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
+  TmSettings s;
+  s.lme.gamma = 4.0;
+  s.remove_vaporised = true;
+  ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+  solver.detect_surface({}, 0.0);
+  const std::size_t np = d.points.size(), nn = d.nodes.size();
+  const Vec3 v0{0.01, -0.02, 0.005};
+  for (auto& v : solver.velocities()) v = v0;
+  const double dt = 1e-7;
+  Eigen::VectorXd x = solver.predictor(dt);
+  for (std::size_t a = 0; a < nn; ++a)
+    if (d.nodes.positions[a].z > 6e-6) x(4 * static_cast<Eigen::Index>(a) + 3) = 3400.0;
+  double prescribed = 0.0;
+  for (std::size_t a = 0; a < nn; ++a)
+    prescribed += solver.nodal_mass()[a] * mat.enthalpy(x(4 * static_cast<Eigen::Index>(a) + 3));
+  const std::vector<std::uint8_t> surface_before = solver.point_mechanics().surface;
+  const double total = d.points.total_mass();
+  solver.commit(dt, x);
+  const std::size_t gone = solver.removed_count();
+  ASSERT_GT(gone, 0u);
+  ASSERT_LT(gone, np);
+  double gone_mass = 0.0;
+  std::size_t exposed = 0;
+  for (std::size_t p = 0; p < np; ++p) {
+    if (solver.removed()[p]) {
+      gone_mass += d.points.mass[p];
+      EXPECT_EQ(solver.shape().neighbours(p), 0u);
+      EXPECT_EQ(solver.point_mechanics().surface[p], 0);
+      // It was vapour: its enthalpy at the end of the step had reached the vaporised enthalpy.
+      EXPECT_GE(mat.enthalpy(d.points.temperature[p]), mat.vaporised_enthalpy());
+    } else {
+      EXPECT_LT(mat.enthalpy(d.points.temperature[p]), mat.vaporised_enthalpy() + 1e-9);
+      exposed += solver.point_mechanics().surface[p] && !surface_before[p] ? 1 : 0;
+    }
+  }
+  std::size_t interior = 0;
+  for (const auto f : surface_before) interior += f ? 0 : 1;
+  std::printf("%zu of %zu points vaporised, %zu newly exposed surface points (%zu interior before)\n", gone, np,
+              exposed, interior);
+  EXPECT_GT(exposed, 0u);
+  EXPECT_NEAR(solver.ledger().vaporised_mass, gone_mass, 1e-15 * total);
+  double nodal = 0.0;
+  for (const double M : solver.nodal_mass()) nodal += M;
+  EXPECT_NEAR(nodal, total - gone_mass, 1e-12 * total);
+  EXPECT_NEAR(solver.stored_heat() + solver.ledger().vaporised, prescribed, 1e-12 * prescribed);
+  const Vec3 p1 = solver.momentum(), p_expected = (total - gone_mass) * v0;
+  EXPECT_LT(norm(p1 - p_expected), 1e-12 * norm(p_expected));
+  // The next step: Newton on the reduced body, no power; the ledger closes to rounding.
+  const double before = solver.ledger().imbalance();
+  solver.step(dt);
+  EXPECT_LT(std::abs(solver.ledger().imbalance() - before), 1e-10 * solver.ledger().vaporised);
+}

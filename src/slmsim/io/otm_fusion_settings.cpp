@@ -48,6 +48,13 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
         "(laser power to a node in proportion to min(1, M_a / (this × mean nodal mass)); 0: plain N_a)");
     f.fix_bottom_displacement = m.boolean("fix_bottom_displacement", true);
     f.tm.rebuild_shape_functions = m.boolean("rebuild_shape_functions", true);
+    // Vaporised points leave the body, as vaporised DEM particles do (docs/theory.md §8).
+    f.tm.remove_vaporised = m.boolean("remove_vaporised", true);
+    // Liquid points that leave their nodes' hull (detached spatter) are taken out (docs/theory.md §8).
+    f.tm.eject_detached = m.boolean("eject_detached", true);
+    if (f.tm.remove_vaporised && !f.tm.rebuild_shape_functions)
+      m.fail("remove_vaporised", "needs mechanics.rebuild_shape_functions = true (the removal rebuilds the LME "
+                                 "functions); set one of them to false/true accordingly");
     if (m.has("rigid_below_z"))
       f.rigid_below_z =
           m.number("rigid_below_z", 0.0, "m: nodes with z ≤ this get u = 0 (a rigid bed); absent: off");

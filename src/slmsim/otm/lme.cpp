@@ -137,8 +137,10 @@ using KdTree =
 }  // namespace
 
 ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions,
-                                     double spacing, const LmeParameters& parameters) {
+                                     double spacing, const LmeParameters& parameters,
+                                     std::span<const std::uint8_t> skip, std::vector<std::size_t>* failed_out) {
   const LmeParameters& prm = parameters;
+  require(skip.empty() || skip.size() == points.size(), "LME: one skip flag per point expected");
   require(spacing > 0.0, "LME: the nodal spacing must be positive");
   require(node_positions.size() < std::numeric_limits<std::uint32_t>::max(), "LME: too many nodes");
   ShapeFunctions sf;
@@ -156,6 +158,7 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
     std::vector<std::pair<unsigned int, double>> matches;
 #pragma omp for schedule(static)
     for (std::size_t q = 0; q < np; ++q) {
+      if (!skip.empty() && skip[q]) continue;
       const double query[3] = {points[q].x, points[q].y, points[q].z};
       matches.clear();
       tree.radiusSearch(query, r2, matches, nanoflann::SearchParams(32, 0.0, false));
@@ -179,6 +182,7 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
       const auto& l = lists[q];
       const std::size_t o = sf.offsets[q];
       std::copy(l.begin(), l.end(), sf.nodes.begin() + static_cast<std::ptrdiff_t>(o));
+      if (!skip.empty() && skip[q]) continue;
       if (l.size() < 4) {
         failed[q] = 1;
         continue;
@@ -192,7 +196,12 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
       if (!res.converged) failed[q] = 2;
     }
   }
+  if (failed_out) failed_out->clear();
   for (std::size_t q = 0; q < np; ++q) {
+    if (failed[q] != 0 && failed_out) {
+      failed_out->push_back(q);
+      continue;
+    }
     if (failed[q] == 1)
       throw Error(
           fmt::format("LME: point {} at ({:g}, {:g}, {:g}) m has {} nodes within the support radius {:g} m "

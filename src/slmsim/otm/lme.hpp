@@ -64,7 +64,13 @@ struct ShapeFunctions {
 /// Radius search (nanoflann k-d tree over the nodes) and LME at every point, in parallel over
 /// points (results independent of thread count). Throws slmsim::Error (physics) naming the
 /// point when it has fewer than 4 neighbours or Newton fails (point outside the nodes' hull).
+/// skip (empty, or one flag per point): flagged points get no neighbours (an empty row), e.g. the
+/// vaporised points that the thermo-mechanical solver has removed from the body.
+/// failed (non-null): the points whose LME data cannot be built are listed there instead of throwing
+/// (their rows are then not valid shape functions).
 ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions,
-                                     double spacing, const LmeParameters& parameters);
+                                     double spacing, const LmeParameters& parameters,
+                                     std::span<const std::uint8_t> skip = {},
+                                     std::vector<std::size_t>* failed = nullptr);
 
 }  // namespace slmsim::otm

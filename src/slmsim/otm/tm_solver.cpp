@@ -30,6 +30,7 @@ ThermoMechanicalSolver::ThermoMechanicalSolver(Discretisation& d, const material
   sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, d_.spacing, settings_.lme);
   const std::size_t np = d_.points.size(), nn = d_.nodes.size();
   pm_.resize(np);
+  removed_.assign(np, 0);
   for (std::size_t p = 0; p < np; ++p) pm_.initial_volume[p] = d_.points.volume[p];
   velocity_.assign(nn, Vec3{0, 0, 0});
   fixed_u_.assign(nn, 0);
@@ -62,6 +63,70 @@ void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exa
   pm_.surface = sp.surface;
   pm_.normal = sp.normal;
   pm_.area = sp.area;
+  surface_settings_ = s;
+  surface_spacing_ = hp;
+  surface_area_scale_ = exact_area > 0.0 && sp.raw_area > 0.0 ? exact_area / sp.raw_area : 1.0;
+}
+
+std::size_t ThermoMechanicalSolver::remove_vaporised_points(std::vector<Vec3>& momentum,
+                                                            std::vector<double>& energy) {
+  const double hv = material_.vaporised_enthalpy();
+  if (!std::isfinite(hv)) return 0;
+  std::size_t n = 0;
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    if (removed_[p] || material_.enthalpy(d_.points.temperature[p]) < hv) continue;
+    take_out(p, momentum, energy, ledger_.vaporised, ledger_.vaporised_mass);
+    ++n;
+  }
+  removed_count_ += n;
+  return n;
+}
+
+void ThermoMechanicalSolver::take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
+                                      double& booked_energy, double& booked_mass) {
+  removed_[p] = 1;
+  removed_now_.push_back(d_.points.positions[p]);
+  const double mp = d_.points.mass[p];
+  for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k) {
+    const std::size_t a = sf_.nodes[k];
+    const double dm = sf_.values[k] * mp;  // Σ_a N_a = 1: exactly m_p in all
+    const double e = dm * material_.enthalpy(d_.nodes.temperature[a]);
+    energy[a] -= e;
+    momentum[a] -= dm * velocity_[a];
+    booked_energy += e;
+  }
+  booked_mass += mp;
+  if (!pm_.surface.empty()) {
+    pm_.surface[p] = 0;
+    pm_.area[p] = 0.0;
+  }
+}
+
+void ThermoMechanicalSolver::extend_surface() {
+  if (pm_.surface.empty()) return;
+  std::vector<Vec3> x;
+  std::vector<double> v;
+  std::vector<std::size_t> id;
+  for (std::size_t p = 0; p < d_.points.size(); ++p)
+    if (!removed_[p]) {
+      x.push_back(d_.points.positions[p]);
+      v.push_back(d_.points.volume[p]);
+      id.push_back(p);
+    }
+  const SurfacePoints sp = otm::detect_surface(x, v, surface_spacing_, surface_settings_, 0.0);
+  // Only points next to a point removed in this step are newly exposed (elsewhere the detection on
+  // the deformed points could flag interior points that are not on the surface).
+  const double r = surface_settings_.radius_factor * surface_spacing_;
+  for (std::size_t k = 0; k < id.size(); ++k) {
+    const std::size_t p = id[k];
+    if (!sp.surface[k] || pm_.surface[p]) continue;
+    const bool near = std::any_of(removed_now_.begin(), removed_now_.end(),
+                                  [&](const Vec3& y) { return norm2(y - x[k]) <= r * r; });
+    if (!near) continue;
+    pm_.surface[p] = 1;
+    pm_.normal[p] = sp.normal[k];
+    pm_.area[p] = surface_area_scale_ * v[k] / surface_spacing_;
+  }
 }
 
 void ThermoMechanicalSolver::update_masses() {
@@ -129,6 +194,7 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
   Eigen::MatrixXd B, Kl, DB;
   Eigen::VectorXd rl;
   for (std::size_t p = 0; p < np; ++p) {
+    if (removed_[p]) continue;
     const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
     const auto nl = static_cast<Eigen::Index>(n) * nd_;
     Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
@@ -455,10 +521,12 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
       if (fixed_t_[a] || !active_[a])
         qd += ru(static_cast<Eigen::Index>(nd_ * a + 3));  // reaction = heat supplied
     ledger_.dirichlet += qd * dt;
-    for (const double P : power) ledger_.absorbed += P * dt;
+    for (std::size_t p = 0; p < power.size(); ++p)
+      if (!removed_[p]) ledger_.absorbed += power[p] * dt;  // removed points take no power (evaluate)
   }
   LocalVector w;
   for (std::size_t p = 0; p < np; ++p) {
+    if (removed_[p]) continue;
     const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
     Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
     Eigen::Vector3d du = Eigen::Vector3d::Zero(), G = Eigen::Vector3d::Zero();
@@ -511,7 +579,10 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     if (thermal) d_.nodes.temperature[a] = x(b + 3);
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
-  if (settings_.rebuild_shape_functions) rebuild_and_remap(momentum, energy);
+  removed_now_.clear();
+  if (settings_.remove_vaporised && settings_.rebuild_shape_functions) remove_vaporised_points(momentum, energy);
+  if (settings_.rebuild_shape_functions) rebuild_and_remap(momentum, energy);  // may eject points
+  if (!removed_now_.empty()) extend_surface();
   for (std::size_t a = 0; a < nn; ++a)
     if (fixed_u_[a]) velocity_[a] = Vec3{0, 0, 0};
   if (thermal) ledger_.stored = stored_heat() - initial_stored_;
@@ -519,12 +590,31 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   return umax;
 }
 
-void ThermoMechanicalSolver::rebuild_and_remap(const std::vector<Vec3>& momentum,
-                                               const std::vector<double>& energy) {
+void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::vector<double> energy) {
   const std::size_t nn = d_.nodes.size(), np = d_.points.size();
   const double h = d_.spacing;
   const bool thermal = nd_ == 4;
-  sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme);
+  std::vector<std::size_t> failed;
+  ShapeFunctions sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_,
+                                            settings_.eject_detached ? &failed : nullptr);
+  if (!failed.empty()) {
+    // Points outside the hull of their nodes (TmSettings::eject_detached): liquid ones, a few at a
+    // time, leave the body with their share of the nodes' mass, enthalpy and momentum (old N_a).
+    const std::size_t limit = std::max<std::size_t>(1, np / 100);
+    for (const std::size_t p : failed) {
+      const Vec3& x = d_.points.positions[p];
+      const double th = d_.points.temperature[p];
+      if (failed.size() > limit || liquid_fraction(mp_, th) <= 0.0)
+        throw Error(fmt::format("LME: point {} at ({:g}, {:g}, {:g}) m (Θ = {:g} K) is outside the convex hull of "
+                                "its nodes; {} point(s) at once (at most {} liquid ones are ejected)",
+                                p, x.x, x.y, x.z, th, failed.size(), limit),
+                    ErrorKind::physics);
+    }
+    for (const std::size_t p : failed) take_out(p, momentum, energy, ledger_.ejected, ledger_.ejected_mass);
+    ejected_count_ += failed.size();
+    sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_);
+  }
+  sf_ = std::move(sf);
   update_masses();
   // Nodal velocities and temperatures are kept; the total momentum and the total enthalpy of the
   // free nodes are restored by a uniform shift (bounded even where a node's mass drops sharply,
@@ -560,7 +650,8 @@ void ThermoMechanicalSolver::rebuild_and_remap(const std::vector<Vec3>& momentum
         d_.nodes.temperature[a] =
             material_.temperature_from_enthalpy(material_.enthalpy(d_.nodes.temperature[a]) + dh);
   }
-  for (std::size_t p = 0; p < np; ++p) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
+  for (std::size_t p = 0; p < np; ++p)
+    if (!removed_[p]) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
 }
 
 void ThermoMechanicalSolver::set_enlarge(double enlarge) {
@@ -573,8 +664,10 @@ void ThermoMechanicalSolver::set_enlarge(double enlarge) {
     momentum[a] = mass_[a] * velocity_[a];
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
+  removed_now_.clear();
   try {
     rebuild_and_remap(momentum, energy);
+    if (!removed_now_.empty()) extend_surface();
   } catch (const Error& e) {
     throw TmStateError(fmt::format("OTM: the LME functions could not be rebuilt with enlarge factor {:g}: {}",
                                    enlarge, e.what()),
@@ -611,6 +704,7 @@ double ThermoMechanicalSolver::stored_heat() const {
 double ThermoMechanicalSolver::mean_pressure() const {
   double s = 0.0, v = 0.0;
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    if (removed_[p]) continue;
     s += d_.points.volume[p] * (-pm_.cauchy[p].trace() / 3.0);
     v += d_.points.volume[p];
   }

@@ -64,6 +64,17 @@ struct TmSettings {
   // secant [H(Θ_a) − H(Θ_a^n)]/(Θ_a − Θ_a^n), which converges (linearly) even when nodes cross the
   // edges of the latent-heat windows, where c_app jumps by L/ΔΘ and exact Newton can cycle.
   bool secant_capacity = false;
+  // Vaporised points leave the body (as vaporised DEM particles do, thesis §3.4): a point whose
+  // specific enthalpy H(Θ_p) at the end of a step has reached the material's vaporised enthalpy (end
+  // of the boiling window) is removed together with its share N_a m_p of each node's mass, enthalpy
+  // and momentum (ledger `vaporised`); the points around it become surface points. Needs
+  // rebuild_shape_functions. false: points stay whatever their temperature.
+  bool remove_vaporised = false;
+  // A liquid point that has left the convex hull of the nodes around it (its LME functions cannot be
+  // rebuilt: it has separated from the body, a spatter droplet that one point cannot represent) is
+  // taken out like a vaporised one (ledger `ejected`). A solid one, or more than 1 % of the points
+  // at once, is still an error. false: any such point is an error.
+  bool eject_detached = false;
 };
 
 struct TmStepReport {
@@ -81,7 +92,11 @@ struct TmLedger {
   double absorbed = 0.0;    // Σ P_p Δt
   double dirichlet = 0.0;   // heat in through Dirichlet temperature nodes
   double structural = 0.0;  // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
-  double imbalance() const { return stored - (absorbed + dirichlet - structural); }
+  double vaporised = 0.0;   // enthalpy carried away by removed (vaporised) points
+  double vaporised_mass = 0.0;  // kg removed
+  double ejected = 0.0;         // enthalpy carried away by ejected (detached liquid) points
+  double ejected_mass = 0.0;    // kg
+  double imbalance() const { return stored - (absorbed + dirichlet - structural - vaporised - ejected); }
 };
 
 /// Thrown when the state update after a converged step (or a rebuild) fails, e.g. the LME functions
@@ -130,6 +145,14 @@ class ThermoMechanicalSolver {
   void set_enlarge(double enlarge);
   double enlarge() const { return settings_.lme.enlarge; }
 
+  /// Points removed as vaporised (TmSettings::remove_vaporised) or ejected (eject_detached): one flag
+  /// per point; a removed
+  /// point keeps its last state but no longer belongs to the body (no neighbours, no mass).
+  const std::vector<std::uint8_t>& removed() const { return removed_; }
+  std::size_t removed_count() const { return removed_count_ + ejected_count_; }
+  std::size_t vaporised_count() const { return removed_count_; }
+  std::size_t ejected_count() const { return ejected_count_; }
+
   const ShapeFunctions& shape() const { return sf_; }
   const PointMechanics& point_mechanics() const { return pm_; }
   PointMechanics& point_mechanics() { return pm_; }
@@ -148,8 +171,19 @@ class ThermoMechanicalSolver {
  private:
   /// New LME functions on the current nodes and points; nodal velocities and temperatures kept, the
   /// total momentum and enthalpy (given per node before the rebuild) restored by a uniform shift.
-  void rebuild_and_remap(const std::vector<Vec3>& momentum, const std::vector<double>& energy);
+  /// With TmSettings::eject_detached, liquid points outside their nodes' hull are taken out first.
+  void rebuild_and_remap(std::vector<Vec3> momentum, std::vector<double> energy);
+  /// Flags point p as removed and takes its share N_a m_p of each node's mass, enthalpy (added to
+  /// booked_energy) and momentum out of the per-node `momentum` and `energy`.
+  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy, double& booked_energy,
+                double& booked_mass);
   void update_masses();
+  /// Flags the points that have just vaporised and takes their mass, enthalpy and momentum out of
+  /// the nodal `momentum` and `energy` (before the rebuild); returns the number removed.
+  std::size_t remove_vaporised_points(std::vector<Vec3>& momentum, std::vector<double>& energy);
+  /// Surface points for the points exposed by a removal (areas V_p/h times the calibration factor of
+  /// detect_surface); points already on the surface keep their Nanson-updated areas.
+  void extend_surface();
   Discretisation& d_;
   const material::Material& material_;
   MechanicsParameters mp_;
@@ -165,6 +199,11 @@ class ThermoMechanicalSolver {
   std::vector<std::uint8_t> fixed_u_, fixed_t_;
   std::vector<double> fixed_value_t_;
   TmLedger ledger_;
+  std::vector<std::uint8_t> removed_;  // per point: vaporised and taken out of the body
+  std::size_t removed_count_ = 0, ejected_count_ = 0;
+  std::vector<Vec3> removed_now_;      // positions of the points removed in the current commit
+  SurfaceSettings surface_settings_;   // of detect_surface, reused by extend_surface
+  double surface_spacing_ = 0.0, surface_area_scale_ = 1.0;
   double initial_stored_ = 0.0;
   double time_ = 0.0;
 };

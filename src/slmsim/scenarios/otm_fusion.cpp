@@ -46,6 +46,16 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   otm::Discretisation d = otm::generate(o.body, o.generator);
   const std::size_t np = d.points.size(), nn = d.nodes.size();
   otm::ThermoMechanicalSolver solver(d, o.material, f.mechanics, f.tm);
+  // Points removed as vaporised (TmSettings::remove_vaporised) are left out of the statistics, the
+  // absorbers and the output frames.
+  const auto gone = [&](std::size_t p) { return solver.removed()[p] != 0; };
+  const auto alive_points = [&] {
+    std::vector<std::size_t> ids;
+    ids.reserve(np);
+    for (std::size_t p = 0; p < np; ++p)
+      if (!gone(p)) ids.push_back(p);
+    return ids;
+  };
   std::size_t fixed = 0;
   if (o.dirichlet)
     for (std::size_t a = 0; a < nn; ++a)
@@ -112,11 +122,11 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   Counters total, row_counts;
   int newton_max = 0, halvings_max = 0, enlarge_changes = 0;
   double seconds_laser = 0, seconds_assembly = 0, seconds_solve = 0, seconds_update = 0;
-  // Mass centroid height of the particles' points (masses are constant).
+  // Mass centroid height of the particles' points still in the body (masses are constant).
   const auto particle_centroid_z = [&](const std::vector<Vec3>& x) {
     double z = 0.0, m = 0.0;
     for (std::size_t p = 0; p < np; ++p)
-      if (particle[p]) {
+      if (particle[p] && !gone(p)) {
         z += d.points.mass[p] * x[p].z;
         m += d.points.mass[p];
       }
@@ -128,24 +138,30 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   };
   io::PvdSeries frames(opt.out_dir, "points");
   io::CsvSeries series(opt.out_dir / "series.csv",
-                       {"time", "emitted", "absorbed", "stored_change", "dirichlet", "structural",
-                        "imbalance", "max_temperature", "mean_temperature", "liquid_points", "melted_points",
-                        "evaporated_points", "kinetic_energy", "surface_energy", "particle_centroid_z",
+                       {"time", "emitted", "absorbed", "stored_change", "dirichlet", "structural", "vaporised",
+                        "ejected", "imbalance", "max_temperature", "mean_temperature", "liquid_points", "melted_points",
+                        "evaporated_points", "removed_points", "kinetic_energy", "surface_energy",
+                        "particle_centroid_z",
                         "newton_iterations", "substeps", "enlarge"});
   const auto row = [&](double t) {
     double tmax = -1e300, tmean = 0.0;
+    double mass = 0.0;
     std::size_t liquid = 0, nm = 0, ne = 0;
     for (std::size_t p = 0; p < np; ++p) {
-      tmax = std::max(tmax, d.points.temperature[p]);
-      tmean += d.points.mass[p] * d.points.temperature[p];
-      liquid += liquid_fraction(p) > 0.0 ? 1 : 0;
       nm += melted[p];
       ne += evaporated[p];
+      if (gone(p)) continue;
+      tmax = std::max(tmax, d.points.temperature[p]);
+      tmean += d.points.mass[p] * d.points.temperature[p];
+      mass += d.points.mass[p];
+      liquid += liquid_fraction(p) > 0.0 ? 1 : 0;
     }
     const auto& L = solver.ledger();
-    series.add_row({t, emitted, L.absorbed, L.stored, L.dirichlet, L.structural, L.imbalance(), tmax,
-                    tmean / total_mass, static_cast<double>(liquid), static_cast<double>(nm),
-                    static_cast<double>(ne), solver.kinetic_energy(), solver.surface_energy(),
+    series.add_row({t, emitted, L.absorbed, L.stored, L.dirichlet, L.structural, L.vaporised, L.ejected,
+                    L.imbalance(),
+                    tmax, mass > 0.0 ? tmean / mass : 0.0, static_cast<double>(liquid), static_cast<double>(nm),
+                    static_cast<double>(ne), static_cast<double>(solver.removed_count()),
+                    solver.kinetic_energy(), solver.surface_energy(),
                     particle_centroid_z(d.points.positions), static_cast<double>(row_counts.newton),
                     static_cast<double>(row_counts.substeps), solver.enlarge()});
     row_counts = {};
@@ -174,8 +190,33 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     fields.push_back({"absorbed_energy", 1, false, absorbed_per_point});
     return fields;
   };
+  // Frames show the points still in the body (vaporised ones are gone).
+  const auto compact = [&](std::vector<Vec3>& x, std::vector<io::Field>& fields) {
+    if (solver.removed_count() == 0) return;
+    const auto alive = alive_points();
+    std::vector<Vec3> xa(alive.size());
+    for (std::size_t k = 0; k < alive.size(); ++k) xa[k] = x[alive[k]];
+    x.swap(xa);
+    for (auto& fl : fields) {
+      std::vector<double> v(alive.size() * static_cast<std::size_t>(fl.components));
+      for (std::size_t k = 0; k < alive.size(); ++k)
+        for (int c = 0; c < fl.components; ++c)
+          v[k * static_cast<std::size_t>(fl.components) + static_cast<std::size_t>(c)] =
+              fl.values[alive[k] * static_cast<std::size_t>(fl.components) + static_cast<std::size_t>(c)];
+      fl.values = std::move(v);
+    }
+  };
+  const auto point_frame = [&](std::vector<Vec3>& x, std::vector<io::Field>& fields) {
+    x = d.points.positions;
+    fields = point_fields();
+    compact(x, fields);
+  };
   const auto write_frame = [&](double t) {
-    if (sc.output.vtu) frames.write_frame(t, d.points.positions, point_fields());
+    if (!sc.output.vtu) return;
+    std::vector<Vec3> x;
+    std::vector<io::Field> fields;
+    point_frame(x, fields);
+    frames.write_frame(t, x, fields);
   };
   write_frame(0.0);
   row(0.0);
@@ -233,15 +274,21 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   bool state_consistent = true;  // false after a failed update (TmStateError): the ledgers are partial
   const auto make_summary = [&](long long steps_done, double failure_time) {
     const auto& L = solver.ledger();
-    std::size_t nm = 0, ne = 0, npart = 0, pm = 0;
-    double tmax_end = -1e300;
+    std::size_t nm = 0, ne = 0, npart = 0, pm = 0, pv = 0;
+    double tmax_end = -1e300, particle_mass = 0.0, particle_gone = 0.0;
     for (std::size_t p = 0; p < np; ++p) {
       nm += melted[p];
       ne += evaporated[p];
       npart += particle[p];
       pm += particle[p] && melted[p] ? 1 : 0;
-      tmax_end = std::max(tmax_end, d.points.temperature[p]);
+      pv += particle[p] && gone(p) ? 1 : 0;
+      if (particle[p]) {
+        particle_mass += d.points.mass[p];
+        if (gone(p)) particle_gone += d.points.mass[p];
+      }
+      if (!gone(p)) tmax_end = std::max(tmax_end, d.points.temperature[p]);
     }
+    if (tmax_end < -1e299) tmax_end = 0.0;  // everything vaporised
     io::Summary s;
     s.set("result.failed", failure_time >= 0.0);
     s.set("result.failure_time", failure_time);
@@ -265,6 +312,8 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     s.set("energy.stored_change", L.stored);
     s.set("energy.dirichlet", L.dirichlet);
     s.set("energy.structural", L.structural);
+    s.set("energy.vaporised", L.vaporised);
+    s.set("energy.ejected", L.ejected);
     s.set("energy.balance_error", L.imbalance());
     s.set("energy.balance_error_relative", L.absorbed > 0 ? L.imbalance() / L.absorbed : 0.0);
     s.set("energy.kinetic_end", solver.kinetic_energy());
@@ -279,6 +328,13 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     s.set("result.particle_melted_fraction",
           npart ? static_cast<double>(pm) / static_cast<double>(npart) : 0.0);
     s.set("result.evaporated_fraction", static_cast<double>(ne) / static_cast<double>(np));
+    // Removed as vaporised (mechanics.remove_vaporised): points, mass fraction, particles' share.
+    s.set("result.vaporised_points", solver.vaporised_count());
+    s.set("result.vaporised_mass_fraction", L.vaporised_mass / total_mass);
+    s.set("result.ejected_points", solver.ejected_count());
+    s.set("result.ejected_mass_fraction", L.ejected_mass / total_mass);
+    s.set("result.particle_vaporised_points", pv);
+    s.set("result.particle_vaporised_mass_fraction", particle_mass > 0.0 ? particle_gone / particle_mass : 0.0);
     const bool consolidated = tmax_end < solidus;
     s.set("result.consolidated", consolidated);
     // Fig. 16 (left): until the last material point is below the solidus; 0 if nothing melted,
@@ -312,17 +368,35 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     auto t0 = clock();
     const double step_energy = o.beam.energy(t, t + o.dt);
     if (tracer) {
-      // Rays see the points where they are now (the surface moves, Fig. 15).
+      // Rays see the points where they are now (the surface moves, Fig. 15); vaporised points are
+      // gone (the absorbers are the points still in the body).
       update_radii();
-      tracer->set_absorbers({d.points.positions, radii, d.points.volume});
-      tracer->advance(o.beam, t, o.dt, energy);
+      if (solver.removed_count() == 0) {
+        tracer->set_absorbers({d.points.positions, radii, d.points.volume});
+        tracer->advance(o.beam, t, o.dt, energy);
+        for (std::size_t p = 0; p < np; ++p) power[p] = energy[p] / o.dt;
+      } else {
+        const auto alive = alive_points();
+        std::vector<Vec3> xa(alive.size());
+        std::vector<double> ra(alive.size()), va(alive.size()), ea(alive.size());
+        for (std::size_t k = 0; k < alive.size(); ++k) {
+          xa[k] = d.points.positions[alive[k]];
+          ra[k] = radii[alive[k]];
+          va[k] = d.points.volume[alive[k]];
+        }
+        tracer->set_absorbers({xa, ra, va});
+        tracer->advance(o.beam, t, o.dt, ea);
+        std::fill(power.begin(), power.end(), 0.0);
+        for (std::size_t k = 0; k < alive.size(); ++k) power[alive[k]] = ea[k] / o.dt;
+      }
       emitted = tracer->ledger().emitted;
-      for (std::size_t p = 0; p < np; ++p) power[p] = energy[p] / o.dt;
     } else {
       std::fill(power.begin(), power.end(), 0.0);
       if (step_energy > 0) {
+        // (Vaporised points keep a zero radius: no power; the surface height ignores them.)
         for (std::size_t p = 0; p < np; ++p)
-          equivalent[p] = std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
+          equivalent[p] =
+              gone(p) ? 0.0 : std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
         const laser::AbsorberView view{d.points.positions, equivalent, d.points.volume};
         const auto surface = laser::SurfaceHeight::from_absorbers(view);
         laser::BeamState state = o.beam.state(t + 0.5 * o.dt);
@@ -341,8 +415,10 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       state_consistent = dynamic_cast<const otm::TmStateError*>(&e) == nullptr;
       row(t);
       series.flush();
-      io::write_file_atomic(opt.out_dir / "diagnostic.vtu",
-                            io::vtu_points(d.points.positions, point_fields()));
+      std::vector<Vec3> x;
+      std::vector<io::Field> fields;
+      point_frame(x, fields);
+      io::write_file_atomic(opt.out_dir / "diagnostic.vtu", io::vtu_points(x, fields));
       make_summary(s, t).write(opt.out_dir / "summary.json");
       throw Error(fmt::format("otm_fusion: step {} (t = {:g} s … {:g} s) failed with {} halvings and enlarge "
                               "factor {:g} (newton.max_enlarge {:g}): {}; the state at the start of the "
@@ -355,9 +431,9 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     double tmax = -1e300;
     for (std::size_t p = 0; p < np; ++p) {
       const double th = d.points.temperature[p];
-      tmax = std::max(tmax, th);
       if (th >= solidus) melted[p] = 1;
       if (th >= boiling) evaporated[p] = 1;
+      if (!gone(p)) tmax = std::max(tmax, th);
     }
     max_temperature_ever = std::max(max_temperature_ever, tmax);
     if (tmax >= solidus) last_above_solidus = t1;
