@@ -9,7 +9,9 @@
   fails (result.failed = 1 in its summary and in sweep.csv, a diagnostic.vtu), run 1 succeeds;
   the sweep finishes both and exits with status 3.
 - bad input: rays.surface = "indicator", rays.spread_radius, an unknown [mechanics] key, a
-  max_enlarge below lme.enlarge: exit 2, key named, no summary.
+  max_enlarge below lme.enlarge, remove_vaporised without LME rebuilds: exit 2, key named, no summary.
+  (The removal of vaporised and ejected points is tested in tests/unit/test_otm_fusion_support.cpp;
+  the sweep's high powers exercise it, docs/otm_mechanics.md.)
 """
 import csv
 import json
@@ -55,6 +57,9 @@ class OtmFusion(unittest.TestCase):
         # 5 us × 6 W per step at most: nothing melts in 20 us; the heated particles expand upwards.
         self.assertFalse(r["melted"])
         self.assertGreater(r["particle_centroid_z_change"], 0.0)
+        # Nothing is near boiling: no point removed, no vapour or spatter energy in the ledger.
+        self.assertEqual((r["vaporised_points"], r["ejected_points"]), (0, 0))
+        self.assertEqual((e["vaporised"], e["ejected"]), (0.0, 0.0))
         import meshio
         with open(os.path.join(out, "run_000", "points.pvd")) as f:
             frames = [line.split('file="')[1].split('"')[0] for line in f if 'file="' in line]
@@ -88,6 +93,7 @@ class OtmFusion(unittest.TestCase):
             (["--set", "rays.spread_radius=1e-5"], "spread_radius"),
             (["--set", "mechanics.youngs=1"], "mechanics.youngs"),
             (["--set", "newton.max_enlarge=1.0"], "newton.max_enlarge"),
+            (["--set", "mechanics.rebuild_shape_functions=false"], "mechanics.remove_vaporised"),
         ]
         for i, (args, key) in enumerate(cases):
             out = work_path(f"fusion_bad_{i}")
