@@ -69,6 +69,34 @@ TEST(ApparentHeatCapacity, InverseIsExact) {
   }
 }
 
+TEST(ApparentHeatCapacity, RampedWindowsKeepTheEnthalpyOutsideAndMakeCContinuous) {
+  // latent_ramp_fraction = 0.25 on 100 K windows: c rises over 25 K from c_p(lo) to c̄ + L/(ΔΘ − 25 K).
+  Material box = preset("iron");
+  box.melting_interval = box.boiling_interval = 100.0;
+  box.finalise();
+  Material ramp = box;
+  ramp.latent_ramp_fraction = 0.25;
+  ramp.finalise();
+  const auto& c = ramp.apparent_heat_capacity();
+  for (const double centre : {ramp.melting_temperature, ramp.boiling_temperature}) {
+    const double lo = centre - 50.0, hi = centre + 50.0, e = 1e-7;
+    // Same enthalpy at and beyond the window edges (to rounding of the segment sums).
+    for (const double t : {lo - 10.0, lo, hi, hi + 10.0, 4000.0})
+      EXPECT_NEAR(ramp.enthalpy(t), box.enthalpy(t), 1e-9 * box.enthalpy(t)) << t;
+    // c continuous at the edges (the box jumps by L/ΔΘ there).
+    EXPECT_NEAR(c(lo + e), c(lo - e), 1e-3);
+    EXPECT_NEAR(c(hi - e), c(hi + e), 1e-3);
+    EXPECT_GT(std::abs(box.apparent_heat_capacity()(lo + e) - box.apparent_heat_capacity()(lo - e)), 100.0);
+    // Plateau: c̄ + L/(ΔΘ − w).
+    const double cbar = 0.5 * (ramp.specific_heat(lo) + ramp.specific_heat(hi));
+    const double L = centre == ramp.melting_temperature ? ramp.latent_heat_fusion : ramp.latent_heat_vaporisation;
+    EXPECT_NEAR(c(centre), cbar + L / 75.0, 1e-9 * c(centre));
+  }
+  // Inverse exact across the ramps and plateaus.
+  for (double t = 1700.0; t < 3300.0; t += 1.37) EXPECT_NEAR(ramp.temperature_from_enthalpy(ramp.enthalpy(t)), t, 1e-9 * t);
+  EXPECT_THROW(ApparentHeatCapacity(box.specific_heat, {1800.0}, {100.0}, {2.5e5}, 0.6), Error);
+}
+
 TEST(MaterialPhase, FromEnthalpy) {
   const Material fe = preset("iron");
   EXPECT_EQ(fe.phase_from_enthalpy(fe.enthalpy(1000)), Phase::solid);

@@ -22,6 +22,12 @@ void read_otm_geometry(TomlReader& root, OtmThermalSettings& o) {
         m.positive("melting_interval", o.material.melting_interval, "K (width ΔΘ of the melting window)");
     o.material.boiling_interval =
         m.positive("boiling_interval", o.material.boiling_interval, "K (width ΔΘ of the boiling window)");
+    o.material.latent_ramp_fraction = m.non_negative(
+        "latent_ramp_fraction", o.material.latent_ramp_fraction,
+        "(fraction of each latent window over which c_app ramps up and down at its edges; 0: the thesis's "
+        "box, at most 0.5)");
+    if (o.material.latent_ramp_fraction > 0.5)
+      m.fail("latent_ramp_fraction", "must be at most 0.5 (0.5: triangular windows)");
     o.material.finalise();
     m.finish();
   }

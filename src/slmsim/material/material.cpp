@@ -10,11 +10,22 @@ namespace slmsim::material {
 
 ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<double>& centres,
                                            const std::vector<double>& widths,
-                                           const std::vector<double>& latent_heats) {
+                                           const std::vector<double>& latent_heats, double ramp_fraction) {
   require(centres.size() == widths.size() && centres.size() == latent_heats.size(),
           "apparent heat capacity: one width and one latent heat per window");
+  require(ramp_fraction >= 0.0 && ramp_fraction <= 0.5,
+          "apparent heat capacity: the ramp fraction of the latent windows must lie in [0, 0.5]");
+  // A window's c(Θ): the thesis's box c = c̄ + L/ΔΘ (ramp 0), or with ramps of width w = ramp·ΔΘ at both
+  // edges, linear from c_p(lo) up to c̄ + L/(ΔΘ − w), constant, and down to c_p(hi): the same enthalpy
+  // c̄ ΔΘ + L across the window (H outside the windows unchanged) but a continuous c, i.e. a C¹ H(Θ).
   struct Window {
-    double lo, hi, c;
+    double lo, hi, c, ramp, c_lo, c_hi;
+    double at(double t) const {
+      if (ramp <= 0.0) return c;
+      if (t < lo + ramp) return c_lo + (c - c_lo) * (t - lo) / ramp;
+      if (t > hi - ramp) return c_hi + (c - c_hi) * (hi - t) / ramp;
+      return c;
+    }
   };
   std::vector<Window> windows;
   std::vector<double> breaks{0.0};
@@ -25,10 +36,16 @@ ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<do
     require(latent_heats[w] >= 0.0, "apparent heat capacity: latent heats must not be negative");
     const double lo = centres[w] - 0.5 * widths[w], hi = centres[w] + 0.5 * widths[w];
     require(lo > 0.0, "apparent heat capacity: the latent-heat interval must lie above 0 K");
-    // Thesis §1.3: average of the adjacent heat capacities plus L/ΔΘ.
-    windows.push_back({lo, hi, 0.5 * (cp(lo) + cp(hi)) + latent_heats[w] / widths[w]});
+    // Thesis §1.3: average of the adjacent heat capacities plus L/ΔΘ (ramps: plus L/(ΔΘ − w)).
+    const double ramp = ramp_fraction * widths[w];
+    windows.push_back({lo, hi, 0.5 * (cp(lo) + cp(hi)) + latent_heats[w] / (widths[w] - ramp), ramp, cp(lo),
+                       cp(hi)});
     breaks.push_back(lo);
     breaks.push_back(hi);
+    if (ramp > 0.0) {
+      breaks.push_back(lo + ramp);
+      breaks.push_back(hi - ramp);
+    }
   }
   std::sort(windows.begin(), windows.end(), [](const Window& a, const Window& b) { return a.lo < b.lo; });
   for (std::size_t w = 1; w < windows.size(); ++w)
@@ -44,8 +61,8 @@ ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<do
     Segment s{a, b, cp(a), (cp(b) - cp(a)) / (b - a), h};
     for (const Window& w : windows)
       if (a >= w.lo && b <= w.hi) {
-        s.c0 = w.c;
-        s.slope = 0.0;
+        s.c0 = w.at(a);
+        s.slope = (w.at(b) - w.at(a)) / (b - a);
       }
     h += s.c0 * (b - a) + 0.5 * s.slope * (b - a) * (b - a);
     segments_.push_back(s);
@@ -108,7 +125,7 @@ void Material::finalise() {
           "material '" + name + "': need 0 < melting temperature < boiling temperature");
   apparent_ = ApparentHeatCapacity(specific_heat, {melting_temperature, boiling_temperature},
                                    {melting_interval, boiling_interval},
-                                   {latent_heat_fusion, latent_heat_vaporisation});
+                                   {latent_heat_fusion, latent_heat_vaporisation}, latent_ramp_fraction);
 }
 
 Phase Material::phase_from_enthalpy(double h) const {

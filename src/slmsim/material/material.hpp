@@ -22,8 +22,10 @@ class ApparentHeatCapacity {
  public:
   ApparentHeatCapacity() = default;
   /// latent windows: centres, widths and latent heats (J/kg); windows must not overlap.
+  /// ramp_fraction in [0, 0.5]: 0 the thesis's box; otherwise c rises and falls linearly over this
+  /// fraction of each window's width at its edges (continuous c, same enthalpy across the window).
   ApparentHeatCapacity(const Table& cp, const std::vector<double>& centres, const std::vector<double>& widths,
-                       const std::vector<double>& latent_heats);
+                       const std::vector<double>& latent_heats, double ramp_fraction = 0.0);
 
   double operator()(double temperature) const;  // J/(kg K)
   double enthalpy(double temperature) const;    // J/kg, H(0 K) = 0
@@ -55,6 +57,7 @@ struct Material {
   double latent_heat_vaporisation = 0.0;  // J/kg
   double melting_interval = 10.0;         // K, width ΔΘ of the latent-heat window at melting
   double boiling_interval = 10.0;         // K, width at boiling
+  double latent_ramp_fraction = 0.0;      // 0: box windows (thesis); else linear edges (ApparentHeatCapacity)
   double thermal_expansion = 0.0;         // 1/K (linear)
   double liquid_viscosity = 0.0;          // Pa s near melting
   double surface_tension = 0.0;           // N/m near melting
