@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <vector>
 
@@ -185,4 +186,91 @@ TEST(OtmSurfaceTension, TwoDropsStartToCoalesceWithVolumeConserved) {
   EXPECT_GT(m(2), merged);       // but is not yet one sphere
   EXPECT_GT(m(0), m0(0));        // and widens
   EXPECT_NEAR(dr.d.points.total_volume() / v0, 1.0, 0.01);
+}
+
+namespace {
+
+// ⟨z² − (x² + y²)/2⟩ about the centroid (mass-weighted): the l = 2 shape measure of a drop whose
+// symmetry axis is z (∝ ε a² P₂ amplitude).
+double l2_measure(const MaterialPoints& p) {
+  const Vec3 c = centroid(p);
+  double s = 0.0, m = 0.0;
+  for (std::size_t q = 0; q < p.size(); ++q) {
+    const Vec3 r = p.positions[q] - c;
+    s += p.mass[q] * (r.z * r.z - 0.5 * (r.x * r.x + r.y * r.y));
+    m += p.mass[q];
+  }
+  return s / m;
+}
+
+struct Oscillation {
+  double period = 0.0;     // from the first two zero crossings of the l = 2 measure after t = 0
+  double surface_drift = 0.0;  // max |E_s/E_s(0) − 1| over the run
+  double volume_change = 0.0;
+  std::size_t points = 0;
+};
+
+// Free l = 2 oscillation of a drop a = 1 started from the potential flow v = ε (x, y, −2z) on a
+// sphere, Oh = 0.02, Δt = T_R/steps_per_period, 8 points per cell (docs/otm_mechanics.md).
+Oscillation oscillate(double h, MassMatrix mass, int steps_per_period, double periods) {
+  const auto mat = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = h;
+  gs.points_per_edge = 2;
+  gs.density = 1.0;
+  gs.initial_temperature = 2000.0;
+  const Body body = sphere_body({0, 0, 0}, 1.0);
+  Discretisation d = generate(body, gs);
+  TmSettings ts = drop_settings();
+  ts.mass = mass;
+  ThermoMechanicalSolver solver(d, mat, drop_parameters(0.02), ts);
+  solver.detect_surface({}, body_surface_area(body), h / 2);
+  const double eps = 0.03;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+    const Vec3 x = d.nodes.positions[a];
+    solver.velocities()[a] = eps * Vec3{x.x, x.y, -2.0 * x.z};
+  }
+  if (std::getenv("RAYLEIGH_TRACE")) std::printf("[trace] KE0 %.6e\n", solver.kinetic_energy());
+  const double rayleigh = 2.0 * pi / std::sqrt(8.0);
+  const double dt = rayleigh / steps_per_period;
+  const double v0 = d.points.total_volume(), e0 = solver.surface_energy();
+  Oscillation out;
+  out.points = d.points.size();
+  std::vector<double> crossings;
+  double s_prev = l2_measure(d.points), t = 0.0;
+  const int steps = static_cast<int>(std::ceil(periods * steps_per_period));
+  for (int k = 0; k < steps && (crossings.size() < 2 || std::getenv("RAYLEIGH_TRACE")); ++k) {
+    solver.step(dt);
+    t += dt;
+    const double s = l2_measure(d.points);
+    if (std::getenv("RAYLEIGH_TRACE"))
+    {
+      double vmax = 0;
+      for (const auto& v : solver.velocities()) vmax = std::max(vmax, norm(v));
+      std::printf("[trace] %.4f %.6e %.6e %.6e vmax %.3e\n", t, s, solver.surface_energy() / e0 - 1.0, solver.kinetic_energy(), vmax);
+    }
+    if (k > 0 && (s > 0) != (s_prev > 0)) crossings.push_back(t - dt * s / (s - s_prev));
+    s_prev = s;
+    out.surface_drift = std::max(out.surface_drift, std::abs(solver.surface_energy() / e0 - 1.0));
+  }
+  if (crossings.size() >= 2) out.period = crossings[1];  // zero crossings at T/2 and T
+  out.volume_change = d.points.total_volume() / v0 - 1.0;
+  std::printf("[rayleigh] h = a/%.2g, %zu points, mass matrix %.0f, dt = T/%d: crossings %s, period %.4f "
+              "(Rayleigh %.4f, %+.2f %%), surface energy drift %.2e, volume change %.2e\n",
+              1.0 / h, out.points, static_cast<double>(mass), steps_per_period,
+              crossings.size() == 2 ? "2" : "<2", out.period, rayleigh, 100 * (out.period / rayleigh - 1.0),
+              out.surface_drift, out.volume_change);
+  if (crossings.size() == 2)
+    std::printf("[rayleigh] half periods %.4f %.4f\n", crossings[0], crossings[1] - crossings[0]);
+  return out;
+}
+
+}  // namespace
+
+TEST(OtmSurfaceTension, RayleighL2PeriodExperiment) {
+  const double h = std::getenv("RAYLEIGH_H") ? std::atof(std::getenv("RAYLEIGH_H")) : 0.5;
+  const auto c = static_cast<MassMatrix>(std::getenv("RAYLEIGH_C") ? std::atoi(std::getenv("RAYLEIGH_C")) : 2);
+  const int spp = std::getenv("RAYLEIGH_SPP") ? std::atoi(std::getenv("RAYLEIGH_SPP")) : 40;
+  const Oscillation o = oscillate(h, c, spp, 1.3);
+  EXPECT_GT(o.period, 0.0);
 }

@@ -424,6 +424,8 @@ Scenario read(const toml::table& table, const std::string& file) {
     read_otm_thermal(root, sc);
   else if (sc.kind == "otm_fusion")
     read_otm_fusion(root, sc);
+  else if (sc.kind == "otm_droplet")
+    read_otm_droplet(root, sc);
   root.finish();
   std::ostringstream ss;
   ss << "# resolved scenario (all defaults filled in), from " << file << "\n"
@@ -435,7 +437,7 @@ Scenario read(const toml::table& table, const std::string& file) {
 }  // namespace
 
 std::vector<std::string> scenario_kinds() {
-  return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal", "otm_fusion"};
+  return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal", "otm_fusion", "otm_droplet"};
 }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }

@@ -11,6 +11,7 @@
 #include "slmsim/dem/powder.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/laser_settings.hpp"
+#include "slmsim/io/otm_droplet_settings.hpp"
 #include "slmsim/io/otm_fusion_settings.hpp"
 #include "slmsim/io/otm_settings.hpp"
 #include "slmsim/io/particle_file.hpp"
@@ -87,6 +88,7 @@ struct Scenario {
   LaserDemSettings laser_dem;         // kind = "laser_dem"
   OtmThermalSettings otm_thermal;     // kind = "otm_thermal"
   OtmFusionSettings otm_fusion;       // kind = "otm_fusion"
+  OtmDropletSettings otm_droplet;     // kind = "otm_droplet"
   SweepSettings sweep;                // the base scenario above runs once per sweep value
   std::string resolved_toml;
 };

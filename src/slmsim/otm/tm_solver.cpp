@@ -126,7 +126,7 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
   LocalVector w;
   LocalMatrix D;
   std::vector<Vec3> xl;
-  Eigen::MatrixXd B, Kl, DB;
+  Eigen::MatrixXd B, Kl, DB, S;
   Eigen::VectorXd rl;
   for (std::size_t p = 0; p < np; ++p) {
     const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
@@ -191,11 +191,11 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     // Hourglass stabilisation (coefficients frozen at the step-start temperature of the point).
     const bool stab_u = settings_.stabilisation > 0.0;
     const bool stab_t = thermal && settings_.thermal_stabilisation > 0.0;
+    S.resize(0, 0);
     if (stab_u || stab_t) {
       xl.resize(n);
       for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
-      const Eigen::MatrixXd S =
-          hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
+      S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
                               std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
       const double thn = d_.points.temperature[p];
       const double V = d_.points.volume[p];
@@ -234,6 +234,37 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
                   ct * S(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(l2));
       }
     }
+    // Consistent (and affine) inertia m_p N_a Σ_b N_b (u_b/Δt − v_b)/Δt (+ m_p S_p (u/Δt − v)/Δt).
+    if (settings_.mass != MassMatrix::lumped) {
+      const double cm = d_.points.mass[p];
+      Eigen::MatrixXd A(static_cast<Eigen::Index>(n), 3);  // (u/Δt − v)/Δt of the neighbours
+      for (std::size_t m = 0; m < n; ++m) {
+        const std::size_t a = sf_.nodes[o + m];
+        A.row(static_cast<Eigen::Index>(m)) =
+            ((x.segment<3>(static_cast<Eigen::Index>(nd_ * a)) / dt - to_eigen(velocity_[a])) / dt).transpose();
+      }
+      const Eigen::Map<const Eigen::VectorXd> Nv(sf_.values.data() + o, static_cast<Eigen::Index>(n));
+      Eigen::MatrixXd Mp = cm * Nv * Nv.transpose();
+      if (settings_.mass == MassMatrix::affine) {
+        if (S.rows() != static_cast<Eigen::Index>(n)) {
+          xl.resize(n);
+          for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
+          S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
+                                  std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
+        }
+        Mp += cm * S;
+      }
+      const Eigen::MatrixXd F = Mp * A;
+      for (std::size_t m = 0; m < n; ++m)
+        for (int i = 0; i < 3; ++i)
+          rl(static_cast<Eigen::Index>(m) * nd_ + i) += F(static_cast<Eigen::Index>(m), i);
+      if (K)
+        for (std::size_t m = 0; m < n; ++m)
+          for (std::size_t m2 = 0; m2 < n; ++m2)
+            for (int i = 0; i < 3; ++i)
+              Kl(static_cast<Eigen::Index>(m) * nd_ + i, static_cast<Eigen::Index>(m2) * nd_ + i) +=
+                  Mp(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m2)) / (dt * dt);
+    }
     for (std::size_t m = 0; m < n; ++m) {
       const std::size_t a = sf_.nodes[o + m];
       for (int k = 0; k < nd_; ++k) {
@@ -271,12 +302,12 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
   // Nodal terms: inertia, gravity, heat capacity (lumped).
   const auto& capp = material_.apparent_heat_capacity();
   for (std::size_t a = 0; a < nn; ++a) {
-    const double M = mass_[a];
+    const double M = mass_[a], Ml = settings_.mass == MassMatrix::lumped ? M : 0.0;  // lumped inertia
     const auto b = static_cast<Eigen::Index>(nd_ * a);
     for (int i = 0; i < 3; ++i) {
-      r(b + i) += M * (x(b + i) / dt - velocity_[a][i]) / dt - M * settings_.gravity[i];
+      r(b + i) += Ml * (x(b + i) / dt - velocity_[a][i]) / dt - M * settings_.gravity[i];
       if (K && !(constrained && is_fixed(a, i)))
-        trip.emplace_back(static_cast<int>(b + i), static_cast<int>(b + i), M / (dt * dt));
+        trip.emplace_back(static_cast<int>(b + i), static_cast<int>(b + i), Ml / (dt * dt));
     }
     if (thermal) {
       const double tha = x(b + 3);
@@ -591,7 +622,33 @@ Vec3 ThermoMechanicalSolver::momentum() const {
 
 double ThermoMechanicalSolver::kinetic_energy() const {
   double e = 0.0;
-  for (std::size_t a = 0; a < mass_.size(); ++a) e += 0.5 * mass_[a] * norm2(velocity_[a]);
+  if (settings_.mass == MassMatrix::lumped) {
+    for (std::size_t a = 0; a < mass_.size(); ++a) e += 0.5 * mass_[a] * norm2(velocity_[a]);
+    return e;
+  }
+  std::vector<Vec3> xl, vl;
+  for (std::size_t p = 0; p < sf_.size(); ++p) {
+    const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
+    Vec3 v{0, 0, 0};
+    for (std::size_t k = o; k < o + n; ++k) v += sf_.values[k] * velocity_[sf_.nodes[k]];
+    e += 0.5 * d_.points.mass[p] * norm2(v);
+    if (settings_.mass == MassMatrix::affine) {
+      xl.resize(n);
+      vl.resize(n);
+      for (std::size_t m = 0; m < n; ++m) {
+        xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
+        vl[m] = velocity_[sf_.nodes[o + m]];
+      }
+      const Eigen::MatrixXd S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
+                                                    std::span<const Vec3>(sf_.gradients.data() + o, n), xl,
+                                                    d_.points.positions[p]);
+      for (int i = 0; i < 3; ++i) {
+        Eigen::VectorXd c(static_cast<Eigen::Index>(n));
+        for (std::size_t m = 0; m < n; ++m) c(static_cast<Eigen::Index>(m)) = vl[m][i];
+        e += 0.5 * d_.points.mass[p] * c.dot(S * c);
+      }
+    }
+  }
   return e;
 }
 

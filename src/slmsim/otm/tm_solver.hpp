@@ -33,6 +33,7 @@
 namespace slmsim::otm {
 
 enum class TmLinearSolver { sparse_lu, bicgstab_ilut };
+enum class MassMatrix { lumped, consistent, affine };
 
 struct TmSettings {
   bool thermal = true;  // temperature unknowns; false: isothermal at the current Θ
@@ -64,6 +65,13 @@ struct TmSettings {
   // secant [H(Θ_a) − H(Θ_a^n)]/(Θ_a − Θ_a^n), which converges (linearly) even when nodes cross the
   // edges of the latent-heat windows, where c_app jumps by L/ΔΘ and exact Newton can cycle.
   bool secant_capacity = false;
+  // Inertia (docs/otm_mechanics.md, "Rayleigh l = 2"): lumped M_a = Σ_p m_p N_a; consistent
+  // M_ab = Σ_p m_p N_a N_b; affine: consistent + Σ_p m_p S_p with the hourglass matrix S_p of
+  // stabilisation.hpp (Σ_m N_m |v_m − affine prediction of p|²), i.e. the lumped masses' inertia for the
+  // non-affine part of the nodal velocities and the points' exact kinetic energy for affine fields.
+  // All three have the same total mass and momentum. The lumped masses add m_p Σ_a N_a |x_a − x_p|² of
+  // second moment per point (≈ h²/6 per axis for γ = 4), which slows every non-uniform motion.
+  MassMatrix mass = MassMatrix::lumped;
 };
 
 struct TmStepReport {
@@ -137,7 +145,7 @@ class ThermoMechanicalSolver {
   const TmLedger& ledger() const { return ledger_; }
   double time() const { return time_; }
   Vec3 momentum() const;          // Σ M_a v_a (kg m/s)
-  double kinetic_energy() const;  // Σ ½ M_a |v_a|² (J)
+  double kinetic_energy() const;  // ½ vᵀ M v with TmSettings::mass (J)
   double surface_energy() const;  // Σ γ(Θ_p) a_p (J)
   double stored_heat() const;     // Σ M_a H(Θ_a) (J)
   /// Volume-weighted mean pressure −tr σ/3 over the points (Pa).

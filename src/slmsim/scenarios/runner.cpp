@@ -43,6 +43,7 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   if (scenario.kind == "laser_dem") return run_laser_dem(scenario, options);
   if (scenario.kind == "otm_thermal") return run_otm_thermal(scenario, options);
   if (scenario.kind == "otm_fusion") return run_otm_fusion(scenario, options);
+  if (scenario.kind == "otm_droplet") return run_otm_droplet(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
 }
 
