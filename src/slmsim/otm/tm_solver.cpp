@@ -346,8 +346,15 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
   auto t0 = Clock::now();
   evaluate(dt, x, r, &K, power, true);
   rep.assembly_seconds += seconds_since(t0);
+  // Merit: the Jacobi-scaled residual r_i/K_ii (the correction a row asks for, in m or K) divided by
+  // the Newton tolerance of its unknown (displacement_tolerance·h or temperature_tolerance), so that
+  // displacement and temperature rows are compared in one dimensionless measure. Unscaled, a
+  // temperature row converged to 1e-4 K weighed as much as a 1e-4 m (= 25 h at h = 4 µm) displacement
+  // row: the line search then rejected the full Newton steps of a physical-unit drop and Newton stalled.
   Eigen::VectorXd scale = K.diagonal().cwiseAbs();
-  for (Eigen::Index i = 0; i < scale.size(); ++i) scale(i) = scale(i) > 0.0 ? 1.0 / scale(i) : 1.0;
+  const double tol_u = settings_.displacement_tolerance * h, tol_t = settings_.temperature_tolerance;
+  for (Eigen::Index i = 0; i < scale.size(); ++i)
+    scale(i) = (scale(i) > 0.0 ? 1.0 / scale(i) : 1.0) / (i % nd_ < 3 ? tol_u : tol_t);
   auto merit = [&](const Eigen::VectorXd& v) { return v.cwiseProduct(scale).norm(); };
   double m0 = merit(r), m = m0;
   rep.residual_history.push_back(m);

@@ -11,7 +11,8 @@
 // conduction on the current configuration) and the hourglass stabilisation of stabilisation.hpp.
 // Newton–Raphson on the full coupled system with the exact Jacobian (the local tangents by
 // automatic differentiation, eq. 54 with all four blocks), a backtracking line search on the
-// Jacobi-scaled residual norm, Dirichlet dofs eliminated (identity rows).
+// Jacobi-scaled residual norm (each row in units of its Newton tolerance), Dirichlet dofs eliminated
+// (identity rows).
 // After convergence: points move with the shape functions, F ← ΔF F, V ← det ΔF V, ρ = m/V, surface
 // areas and normals by Nanson, nodes move by u; the LME functions are rebuilt on the moved nodes.
 // Across the rebuild the nodes keep their velocities and temperatures; a uniform shift of the
@@ -40,7 +41,7 @@ struct TmSettings {
   int max_newton_iterations = 30;
   double displacement_tolerance = 1e-10;  // Newton stops when max|δu| ≤ this × h ...
   double temperature_tolerance = 1e-8;    // ... and max|δΘ| ≤ this (K)
-  double residual_tolerance = 1e-13;      // or when the scaled residual ≤ this × the first one
+  double residual_tolerance = 1e-13;      // or when the scaled residual (r_i/K_ii per tolerance) ≤ this × the first
   int line_search_steps = 10;
   TmLinearSolver linear_solver = TmLinearSolver::sparse_lu;
   double stabilisation = 0.05;         // β of the mechanical hourglass control (0: off)
