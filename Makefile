@@ -19,9 +19,9 @@ DEB_PACKAGES := build-essential cmake git pkg-config libtomlplusplus-dev libcli1
 FUZZ_PACKAGES := clang-14 libfuzzer-14-dev libclang-rt-14-dev libomp-14-dev
 LINT_PACKAGES := clang-tidy-14 cppcheck
 FUZZ_SECONDS ?= 60
-# Tests left out of the sanitizer run: none take long under ASan at the reduced sizes; extend with
-# a ctest regex (e.g. ASAN_EXCLUDE='Verification\.Slow') when one does.
-ASAN_EXCLUDE ?=
+# Tests left out of the sanitizer run (a ctest regex): the l = 2 drop oscillation (≈ 20 s in Release,
+# 41 implicit steps of 408 points; its code paths are covered by the other surface-tension tests).
+ASAN_EXCLUDE ?= OtmSurfaceTension\.RayleighL2PeriodOfADrop
 
 .PHONY: all deps fuzz-deps lint-deps build run test bench asan asan-test fuzz lint clean
 

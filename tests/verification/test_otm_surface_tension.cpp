@@ -1,8 +1,9 @@
 // Surface tension of liquid OTM bodies (otm/surface.hpp, otm/tm_solver.hpp; physics.md §4.4, §5.5),
-// Nanson surface-energy model: Laplace pressure of a drop, a liquid cube relaxing toward a sphere and
-// the early coalescence of two overlapping drops (volume conserved). Resolutions are coarse (h = a/3,
-// a/2.5) so that each test runs in a few seconds; docs/otm_mechanics.md lists what these coarse
-// bodies do at later times (a spurious slow loss of surface energy) and the oracles not yet met.
+// Nanson surface-energy model: Laplace pressure of a drop, a liquid cube relaxing toward a sphere,
+// the early coalescence of two overlapping drops (volume conserved), the l = 2 oscillation period
+// against Rayleigh's (with the affine mass matrix; the lumped masses' extra inertia is measured). Resolutions
+// are coarse (h = a/3, a/2.5) so that each test runs in a few seconds; docs/otm_mechanics.md lists what these
+// coarse bodies do at later times (a spurious slow loss of surface energy) and the oracles not yet met.
 //
 // Scaled units: lengths in a (drop radius), γ = 1, ρ = 1, so pressures are in γ/a and times in the
 // capillary time √(ρa³/γ). The dynamics of an isothermal Newtonian drop depend only on the Ohnesorge
@@ -14,7 +15,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <numbers>
 #include <vector>
 
@@ -204,7 +204,7 @@ double l2_measure(const MaterialPoints& p) {
 }
 
 struct Oscillation {
-  double period = 0.0;     // from the first two zero crossings of the l = 2 measure after t = 0
+  double period = 0.0;         // from the first two zero crossings of the l = 2 measure after t = 0
   double surface_drift = 0.0;  // max |E_s/E_s(0) − 1| over the run
   double volume_change = 0.0;
   std::size_t points = 0;
@@ -230,7 +230,6 @@ Oscillation oscillate(double h, MassMatrix mass, int steps_per_period, double pe
     const Vec3 x = d.nodes.positions[a];
     solver.velocities()[a] = eps * Vec3{x.x, x.y, -2.0 * x.z};
   }
-  if (std::getenv("RAYLEIGH_TRACE")) std::printf("[trace] KE0 %.6e\n", solver.kinetic_energy());
   const double rayleigh = 2.0 * pi / std::sqrt(8.0);
   const double dt = rayleigh / steps_per_period;
   const double v0 = d.points.total_volume(), e0 = solver.surface_energy();
@@ -239,27 +238,21 @@ Oscillation oscillate(double h, MassMatrix mass, int steps_per_period, double pe
   std::vector<double> crossings;
   double s_prev = l2_measure(d.points), t = 0.0;
   const int steps = static_cast<int>(std::ceil(periods * steps_per_period));
-  for (int k = 0; k < steps && (crossings.size() < 2 || std::getenv("RAYLEIGH_TRACE")); ++k) {
+  for (int k = 0; k < steps && crossings.size() < 2; ++k) {
     solver.step(dt);
     t += dt;
     const double s = l2_measure(d.points);
-    if (std::getenv("RAYLEIGH_TRACE"))
-    {
-      double vmax = 0;
-      for (const auto& v : solver.velocities()) vmax = std::max(vmax, norm(v));
-      std::printf("[trace] %.4f %.6e %.6e %.6e vmax %.3e\n", t, s, solver.surface_energy() / e0 - 1.0, solver.kinetic_energy(), vmax);
-    }
     if (k > 0 && (s > 0) != (s_prev > 0)) crossings.push_back(t - dt * s / (s - s_prev));
     s_prev = s;
     out.surface_drift = std::max(out.surface_drift, std::abs(solver.surface_energy() / e0 - 1.0));
   }
   if (crossings.size() >= 2) out.period = crossings[1];  // zero crossings at T/2 and T
   out.volume_change = d.points.total_volume() / v0 - 1.0;
-  std::printf("[rayleigh] h = a/%.2g, %zu points, mass matrix %.0f, dt = T/%d: crossings %s, period %.4f "
-              "(Rayleigh %.4f, %+.2f %%), surface energy drift %.2e, volume change %.2e\n",
-              1.0 / h, out.points, static_cast<double>(mass), steps_per_period,
-              crossings.size() == 2 ? "2" : "<2", out.period, rayleigh, 100 * (out.period / rayleigh - 1.0),
-              out.surface_drift, out.volume_change);
+  std::printf(
+      "[rayleigh] h = a/%.2g, %zu points, mass matrix %.0f, dt = T/%d: crossings %s, period %.4f "
+      "(Rayleigh %.4f, %+.2f %%), surface energy drift %.2e, volume change %.2e\n",
+      1.0 / h, out.points, static_cast<double>(mass), steps_per_period, crossings.size() == 2 ? "2" : "<2",
+      out.period, rayleigh, 100 * (out.period / rayleigh - 1.0), out.surface_drift, out.volume_change);
   if (crossings.size() == 2)
     std::printf("[rayleigh] half periods %.4f %.4f\n", crossings[0], crossings[1] - crossings[0]);
   return out;
@@ -267,10 +260,53 @@ Oscillation oscillate(double h, MassMatrix mass, int steps_per_period, double pe
 
 }  // namespace
 
-TEST(OtmSurfaceTension, RayleighL2PeriodExperiment) {
-  const double h = std::getenv("RAYLEIGH_H") ? std::atof(std::getenv("RAYLEIGH_H")) : 0.5;
-  const auto c = static_cast<MassMatrix>(std::getenv("RAYLEIGH_C") ? std::atoi(std::getenv("RAYLEIGH_C")) : 2);
-  const int spp = std::getenv("RAYLEIGH_SPP") ? std::atoi(std::getenv("RAYLEIGH_SPP")) : 40;
-  const Oscillation o = oscillate(h, c, spp, 1.3);
-  EXPECT_GT(o.period, 0.0);
+TEST(OtmSurfaceTension, MassMatricesAndTheKineticEnergyOfALinearFlow) {
+  // The cause of the long l = 2 period with lumped masses: for the linear field v = L x (the l = 2
+  // potential flow), ½ Σ_a M_a |v_a|² = ½ Σ_p m_p [|L x_p|² + Σ_a N_a |L (x_a − x_p)|²]: the spread of the
+  // LME functions adds inertia. The consistent and the affine mass give the points' ½ Σ_p m_p |L x_p|².
+  const auto mat = material::preset("iron");
+  const Body body = sphere_body({0, 0, 0}, 1.0);
+  double exact = 0.0, ke[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    GeneratorSettings gs;
+    gs.spacing = 0.5;
+    gs.points_per_edge = 2;
+    gs.density = 1.0;
+    gs.initial_temperature = 2000.0;
+    Discretisation d = generate(body, gs);
+    TmSettings ts = drop_settings();
+    ts.mass = static_cast<MassMatrix>(k);
+    ThermoMechanicalSolver solver(d, mat, drop_parameters(0.02), ts);
+    for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+      const Vec3 x = d.nodes.positions[a];
+      solver.velocities()[a] = Vec3{x.x, x.y, -2.0 * x.z};
+    }
+    ke[k] = solver.kinetic_energy();
+    if (k == 0) {
+      exact = 0.0;
+      for (std::size_t p = 0; p < d.points.size(); ++p) {
+        const Vec3 x = d.points.positions[p];
+        exact += 0.5 * d.points.mass[p] * norm2(Vec3{x.x, x.y, -2.0 * x.z});
+      }
+    }
+  }
+  std::printf(
+      "[mass] kinetic energy of v = (x, y, -2z): points %.6f, lumped %.6f (%+.1f %%), consistent %.6f, "
+      "affine %.6f\n",
+      exact, ke[0], 100 * (ke[0] / exact - 1.0), ke[1], ke[2]);
+  EXPECT_GT(ke[0] / exact - 1.0, 0.1);  // measured +21 % at h = a/2: the period is ~10 % long
+  EXPECT_NEAR(ke[1] / exact, 1.0, 1e-12);
+  EXPECT_NEAR(ke[2] / exact, 1.0, 1e-12);
+}
+
+TEST(OtmSurfaceTension, RayleighL2PeriodOfADrop) {
+  // Rayleigh: ω² = l(l − 1)(l + 2) γ/(ρa³) = 8 for l = 2, T = 2π/√8 = 2.2214 (the viscous shift is
+  // 0.06 % at Oh = 0.02). h = a/2, 8 points per cell (408 points), Δt = T/40 (backward Euler lengthens
+  // the period by ≈ (ωΔt)²/3 = 0.8 %). Measured: affine mass 2.2263 (+0.22 %), consistent 2.2800
+  // (+2.6 %, with spurious fringe-node motion), lumped 2.4826 (+11.8 %); h = a/2.5: +1.4 % (affine).
+  const Oscillation o = oscillate(0.5, MassMatrix::affine, 40, 1.3);
+  const double rayleigh = 2.0 * pi / std::sqrt(8.0);
+  EXPECT_NEAR(o.period / rayleigh, 1.0, 0.02);
+  EXPECT_LT(o.surface_drift, 0.02);           // measured 4.5e-3
+  EXPECT_NEAR(o.volume_change, -2e-3, 1e-3);  // Laplace compression 2γ/(κ_l a)
 }

@@ -32,8 +32,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
                                         o.material_name, o.mechanics.liquidus));
     o.l2_velocity = d.number("l2_velocity", 0.0,
                              "(ε of the initial potential flow v = ε (x, y, −2z)/t_c, t_c = √(ρa³/γ))");
-    if (o.l2_velocity != 0.0 && o.shape != "sphere")
-      d.fail("l2_velocity", "only for shape = \"sphere\"");
+    if (o.l2_velocity != 0.0 && o.shape != "sphere") d.fail("l2_velocity", "only for shape = \"sphere\"");
     o.generator.spacing = d.positive("spacing", o.radius / 2.5, "m (nodal lattice spacing h; default a/2.5)");
     if (o.generator.spacing > o.radius) d.fail("spacing", "must not exceed the radius");
     if (o.radius / o.generator.spacing > 12.0)
@@ -62,13 +61,14 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
     p.viscosity = m.positive("viscosity", 5.85e-3, "Pa s (liquid iron, Assael 2006)");
     p.liquid_bulk_modulus = m.positive("liquid_bulk_modulus", 1e8,
                                        "Pa (weakly compressible liquid; Laplace compression 2γ/(κ_l a))");
-    p.surface_tension = m.positive("surface_tension", p.surface_tension,
-                                   "N/m (γ₀ at 1811 K; Brillo & Egry for iron)");
+    p.surface_tension =
+        m.positive("surface_tension", p.surface_tension, "N/m (γ₀ at 1811 K; Brillo & Egry for iron)");
     p.surface_tension_slope = m.number("surface_tension_slope", p.surface_tension_slope, "N/(m K) (dγ/dΘ)");
     p.shear_modulus = 0.0;  // fully liquid (φ = 1): the solid's moduli are not used
     p.expansion = 0.0;      // isothermal
-    o.surface.threshold = m.positive("surface_threshold", o.surface.threshold,
-                                     "(|centroid offset| / point spacing above which a point is on the surface)");
+    o.surface.threshold =
+        m.positive("surface_threshold", o.surface.threshold,
+                   "(|centroid offset| / point spacing above which a point is on the surface)");
     o.tm.stabilisation = m.non_negative("stabilisation", 2.0, "(β of the hourglass control; 0: off)");
     const std::string mass = m.choice("mass", "affine", {"lumped", "consistent", "affine"});
     o.tm.mass = mass == "lumped"       ? otm::MassMatrix::lumped

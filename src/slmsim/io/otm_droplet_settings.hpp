@@ -31,9 +31,9 @@ struct OtmDropletSettings {
   otm::MechanicsParameters mechanics;
   otm::TmSettings tm;
   otm::SurfaceSettings surface;
-  double dt = 0.0;        // s
-  double end_time = 0.0;  // s
-  double density = 0.0;   // kg/m³ at the temperature
+  double dt = 0.0;               // s
+  double end_time = 0.0;         // s
+  double density = 0.0;          // kg/m³ at the temperature
   double capillary_time = 0.0;   // t_c = √(ρ a³/γ) (s)
   double rayleigh_period = 0.0;  // 2π t_c/√8 (s), inviscid l = 2
 };

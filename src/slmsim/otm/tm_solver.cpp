@@ -241,7 +241,8 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
       for (std::size_t m = 0; m < n; ++m) {
         const std::size_t a = sf_.nodes[o + m];
         A.row(static_cast<Eigen::Index>(m)) =
-            ((x.segment<3>(static_cast<Eigen::Index>(nd_ * a)) / dt - to_eigen(velocity_[a])) / dt).transpose();
+            ((x.segment<3>(static_cast<Eigen::Index>(nd_ * a)) / dt - to_eigen(velocity_[a])) / dt)
+                .transpose();
       }
       const Eigen::Map<const Eigen::VectorXd> Nv(sf_.values.data() + o, static_cast<Eigen::Index>(n));
       Eigen::MatrixXd Mp = cm * Nv * Nv.transpose();
@@ -250,7 +251,8 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
           xl.resize(n);
           for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
           S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
-                                  std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
+                                  std::span<const Vec3>(sf_.gradients.data() + o, n), xl,
+                                  d_.points.positions[p]);
         }
         Mp += cm * S;
       }
@@ -344,13 +346,21 @@ TmStepReport ThermoMechanicalSolver::step(double dt, std::span<const double> pow
   Eigen::VectorXd x = predictor(dt), r, r_try, x_try;
   Eigen::SparseMatrix<double> K;
   auto t0 = Clock::now();
-  evaluate(dt, x, r, &K, power, true);
+  try {
+    evaluate(dt, x, r, &K, power, true);
+  } catch (const Error&) {
+    // The predictor u = Δt v^n inverts a point (fast flow near a sharp neck): start from u = 0.
+    for (std::size_t a = 0; a < nn; ++a)
+      for (int i = 0; i < 3; ++i) x(static_cast<Eigen::Index>(nd_ * a) + i) = 0.0;
+    evaluate(dt, x, r, &K, power, true);
+  }
   rep.assembly_seconds += seconds_since(t0);
   // Merit: the Jacobi-scaled residual r_i/K_ii (the correction a row asks for, in m or K) divided by
   // the Newton tolerance of its unknown (displacement_tolerance·h or temperature_tolerance), so that
-  // displacement and temperature rows are compared in one dimensionless measure. Unscaled, a
-  // temperature row converged to 1e-4 K weighed as much as a 1e-4 m (= 25 h at h = 4 µm) displacement
-  // row: the line search then rejected the full Newton steps of a physical-unit drop and Newton stalled.
+  // displacement and temperature rows are compared in one dimensionless measure (the tolerances say
+  // which errors are equivalent). Unscaled, a temperature row converged to 1e-4 K weighed as much as a
+  // 1e-4 m (= 25 h at h = 4 µm) displacement error: the line search then rejected the full Newton steps
+  // of a physical-unit drop (their small quadratic heating error) and Newton stalled.
   Eigen::VectorXd scale = K.diagonal().cwiseAbs();
   const double tol_u = settings_.displacement_tolerance * h, tol_t = settings_.temperature_tolerance;
   for (Eigen::Index i = 0; i < scale.size(); ++i)
@@ -646,9 +656,9 @@ double ThermoMechanicalSolver::kinetic_energy() const {
         xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
         vl[m] = velocity_[sf_.nodes[o + m]];
       }
-      const Eigen::MatrixXd S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
-                                                    std::span<const Vec3>(sf_.gradients.data() + o, n), xl,
-                                                    d_.points.positions[p]);
+      const Eigen::MatrixXd S =
+          hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
+                              std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
       for (int i = 0; i < 3; ++i) {
         Eigen::VectorXd c(static_cast<Eigen::Index>(n));
         for (std::size_t m = 0; m < n; ++m) c(static_cast<Eigen::Index>(m)) = vl[m][i];

@@ -41,7 +41,8 @@ struct TmSettings {
   int max_newton_iterations = 30;
   double displacement_tolerance = 1e-10;  // Newton stops when max|δu| ≤ this × h ...
   double temperature_tolerance = 1e-8;    // ... and max|δΘ| ≤ this (K)
-  double residual_tolerance = 1e-13;      // or when the scaled residual (r_i/K_ii per tolerance) ≤ this × the first
+  double residual_tolerance =
+      1e-13;  // or when the scaled residual (r_i/K_ii per tolerance) ≤ this × the first
   int line_search_steps = 10;
   TmLinearSolver linear_solver = TmLinearSolver::sparse_lu;
   double stabilisation = 0.05;         // β of the mechanical hourglass control (0: off)

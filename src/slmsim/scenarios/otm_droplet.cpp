@@ -94,10 +94,10 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
 
   // 2. Outputs.
   io::PvdSeries frames(opt.out_dir, "points");
-  io::CsvSeries series(opt.out_dir / "series.csv",
-                       {"time", "kinetic_energy", "surface_energy", "total_energy", "volume", "moment_1",
-                        "moment_2", "moment_3", "radius_moments", "radius_volume", "l2_measure",
-                        "mean_pressure", "newton_iterations"});
+  io::CsvSeries series(
+      opt.out_dir / "series.csv",
+      {"time", "kinetic_energy", "surface_energy", "total_energy", "volume", "moment_1", "moment_2",
+       "moment_3", "radius_moments", "radius_volume", "l2_measure", "mean_pressure", "newton_iterations"});
   int newton_row = 0;
   const auto row = [&](double t) {
     const Shape s = shape_of(d.points, axis);
@@ -194,7 +194,8 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
     sum.set("energy.kinetic_end", solver.kinetic_energy());
     sum.set("result.steps", static_cast<std::int64_t>(steps_done));
     sum.set("result.newton_iterations", newton_total);
-    sum.set("result.newton_per_step", static_cast<double>(newton_total) / static_cast<double>(std::max(1LL, steps_done)));
+    sum.set("result.newton_per_step",
+            static_cast<double>(newton_total) / static_cast<double>(std::max(1LL, steps_done)));
     sum.set("result.max_newton_iterations", newton_max);
     sum.set("result.line_search_cuts", cuts);
     sum.set("timing.assembly_seconds", seconds_assembly);
@@ -229,7 +230,8 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
       if (e.kind() != ErrorKind::physics) throw;
       row(t);
       series.flush();
-      io::write_file_atomic(opt.out_dir / "diagnostic.vtu", io::vtu_points(d.points.positions, point_fields()));
+      io::write_file_atomic(opt.out_dir / "diagnostic.vtu",
+                            io::vtu_points(d.points.positions, point_fields()));
       make_summary(s, t).write(opt.out_dir / "summary.json");
       throw Error(fmt::format("otm_droplet: step {} (t = {:g} s) failed: {}; the state at its start is in {}",
                               s + 1, t, e.what(), (opt.out_dir / "diagnostic.vtu").string()),
