@@ -48,9 +48,9 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
         "(laser power to a node in proportion to min(1, M_a / (this × mean nodal mass)); 0: plain N_a)");
     f.fix_bottom_displacement = m.boolean("fix_bottom_displacement", true);
     f.tm.rebuild_shape_functions = m.boolean("rebuild_shape_functions", true);
-    // Vaporised points leave the body, as vaporised DEM particles do (docs/theory.md §8).
+    // Vaporised points leave the body, as vaporised DEM particles do (docs/theory.md §7).
     f.tm.remove_vaporised = m.boolean("remove_vaporised", true);
-    // Liquid points that leave their nodes' hull (detached spatter) are taken out (docs/theory.md §8).
+    // Liquid points that leave their nodes' hull (detached spatter) are taken out (docs/theory.md §7).
     f.tm.eject_detached = m.boolean("eject_detached", true);
     if (f.tm.remove_vaporised && !f.tm.rebuild_shape_functions)
       m.fail("remove_vaporised", "needs mechanics.rebuild_shape_functions = true (the removal rebuilds the LME "

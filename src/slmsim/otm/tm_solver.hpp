@@ -11,7 +11,8 @@
 // conduction on the current configuration) and the hourglass stabilisation of stabilisation.hpp.
 // Newton–Raphson on the full coupled system with the exact Jacobian (the local tangents by
 // automatic differentiation, eq. 54 with all four blocks), a backtracking line search on the
-// Jacobi-scaled residual norm, Dirichlet dofs eliminated (identity rows).
+// Jacobi-scaled residual norm (each row in units of its Newton tolerance), Dirichlet dofs eliminated
+// (identity rows).
 // After convergence: points move with the shape functions, F ← ΔF F, V ← det ΔF V, ρ = m/V, surface
 // areas and normals by Nanson, nodes move by u; the LME functions are rebuilt on the moved nodes.
 // Across the rebuild the nodes keep their velocities and temperatures; a uniform shift of the
@@ -33,13 +34,15 @@
 namespace slmsim::otm {
 
 enum class TmLinearSolver { sparse_lu, bicgstab_ilut };
+enum class MassMatrix { lumped, consistent, affine };
 
 struct TmSettings {
   bool thermal = true;  // temperature unknowns; false: isothermal at the current Θ
   int max_newton_iterations = 30;
   double displacement_tolerance = 1e-10;  // Newton stops when max|δu| ≤ this × h ...
   double temperature_tolerance = 1e-8;    // ... and max|δΘ| ≤ this (K)
-  double residual_tolerance = 1e-13;      // or when the scaled residual ≤ this × the first one
+  double residual_tolerance =
+      1e-13;  // or when the scaled residual (r_i/K_ii per tolerance) ≤ this × the first
   int line_search_steps = 10;
   TmLinearSolver linear_solver = TmLinearSolver::sparse_lu;
   double stabilisation = 0.05;         // β of the mechanical hourglass control (0: off)
@@ -75,6 +78,13 @@ struct TmSettings {
   // taken out like a vaporised one (ledger `ejected`). A solid one, or more than 1 % of the points
   // at once, is still an error. false: any such point is an error.
   bool eject_detached = false;
+  // Inertia (docs/otm_mechanics.md, "Rayleigh l = 2"): lumped M_a = Σ_p m_p N_a; consistent
+  // M_ab = Σ_p m_p N_a N_b; affine: consistent + Σ_p m_p S_p with the hourglass matrix S_p of
+  // stabilisation.hpp (Σ_m N_m |v_m − affine prediction of p|²), i.e. the lumped masses' inertia for the
+  // non-affine part of the nodal velocities and the points' exact kinetic energy for affine fields.
+  // All three have the same total mass and momentum. The lumped masses add m_p Σ_a N_a |x_a − x_p|² of
+  // second moment per point (≈ h²/6 per axis for γ = 4), which slows every non-uniform motion.
+  MassMatrix mass = MassMatrix::lumped;
 };
 
 struct TmStepReport {
@@ -160,7 +170,7 @@ class ThermoMechanicalSolver {
   const TmLedger& ledger() const { return ledger_; }
   double time() const { return time_; }
   Vec3 momentum() const;          // Σ M_a v_a (kg m/s)
-  double kinetic_energy() const;  // Σ ½ M_a |v_a|² (J)
+  double kinetic_energy() const;  // ½ vᵀ M v with TmSettings::mass (J)
   double surface_energy() const;  // Σ γ(Θ_p) a_p (J)
   double stored_heat() const;     // Σ M_a H(Θ_a) (J)
   /// Volume-weighted mean pressure −tr σ/3 over the points (Pa).
