@@ -1,7 +1,8 @@
 // Ray-tracing throughput (rays per second) on random beds of non-overlapping spheres with
 // radii 60–70 µm (packing 0.3), for: the raw grid query (first hit, no physics), first hits
 // with reflectance/deposition/ledger, full multi-bounce traces (Zohdi n̂ = 2, cut-off 1e-6),
-// and reduced-speed stepping (eq. 11, ~20 steps to cross the bed); and the grid build.
+// and reduced-speed stepping (eq. 11, ~20 steps to cross the bed); and the builds of the grid and
+// of its down map (both done outside the timed loops of the tracer benchmarks).
 //
 //   ./build/release/bench/slmsim_bench_laser --benchmark_counters_tabular=true
 //   ./build/release/bench/slmsim_bench_laser --benchmark_filter='/1000000/'   # 10^6 spheres
@@ -113,12 +114,32 @@ void BM_GridBuild(benchmark::State& state) {
       benchmark::Counter::kIsRate);
 }
 
+// Building the down map for vertical rays (SphereGrid::build_down_map; the tracer builds it
+// once enough vertical rays met the same absorbers, or when asked): its own cost, as the grid's.
+void BM_DownMapBuild(benchmark::State& state) {
+  const Bed& b = bed(static_cast<std::size_t>(state.range(0)));
+  SphereGrid grid;
+  grid.build(b.spheres.view());
+  for (auto _ : state) {
+    grid.build_down_map();
+    benchmark::DoNotOptimize(grid.down_map_mean_list());
+  }
+  state.counters["spheres/s"] = benchmark::Counter(
+      static_cast<double>(b.spheres.centres.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["list"] = grid.down_map_mean_list();
+}
+
+// The acceleration structures (grid and down map) are built in the set-up, outside the timed
+// loop, as a BVH build is kept out of a query benchmark: their costs are BM_GridBuild and
+// BM_DownMapBuild.
 void run_tracer(benchmark::State& state, RayTracerSettings s, int steps_to_cross) {
   set_threads(state);
   const Bed& b = bed(static_cast<std::size_t>(state.range(0)));
   s.rays_per_set = rays_per_iteration;
   RayTracer tracer(s);
   tracer.set_absorbers(b.spheres.view());
+  tracer.build_down_map();
   std::vector<double> energy(b.spheres.centres.size(), 0.0);
   const BeamState beam = beam_over(b);
   const double step = tracer.domain().size().z / steps_to_cross;
@@ -173,6 +194,12 @@ void args(benchmark::internal::Benchmark* b) {
 }  // namespace
 
 BENCHMARK(BM_GridBuild)
+    ->Args({1000})
+    ->Args({100000})
+    ->Args({1000000})
+    ->ArgNames({"spheres"})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DownMapBuild)
     ->Args({1000})
     ->Args({100000})
     ->Args({1000000})

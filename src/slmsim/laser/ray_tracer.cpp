@@ -170,6 +170,7 @@ RayTracer::RayTracer(const RayTracerSettings& settings) : settings_(settings) {
           "minimum ray energy fraction must lie in [0, 1)");
   require(settings_.max_hits_per_ray >= 1, "max hits per ray must be >= 1");
   require(settings_.domain_margin >= 0.0, "domain margin must be >= 0");
+  require(settings_.down_map_rays_per_absorber >= 0.0, "down-map threshold must be >= 0 rays per absorber");
   validate(settings_.reflectance);
   domain_given_ = !settings_.domain.empty();
   domain_ = settings_.domain;
@@ -409,7 +410,9 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const bool down = ps_is_down(pending_);
   if (down) {
     down_rays_ += pending_.count;
-    if (!grid_.has_down_map() && down_rays_ >= 8 * static_cast<std::uint64_t>(grid_.sphere_count()))
+    if (!grid_.has_down_map() &&
+        static_cast<double>(down_rays_) >=
+            settings_.down_map_rays_per_absorber * static_cast<double>(grid_.sphere_count()))
       grid_.build_down_map();
   }
   const bool use_down = down && grid_.has_down_map();

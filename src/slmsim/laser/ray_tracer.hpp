@@ -70,6 +70,10 @@ struct RayTracerSettings {
   double domain_margin = 0.0;             // margin for the automatic domain (0: 2 × max radius)
   double cell_size = 0.0;                 // grid cell (m); 0: 2 × mean radius
   std::size_t max_hits_per_ray = 100000;  // safety stop; remaining energy booked as cut off
+  /// The grid's down map (first queries of rays along −z) is built once this many such rays per
+  /// absorber have been traced since set_absorbers(): 0 builds it for the first vertical set
+  /// (absorbers that stay put under many sets), +inf never. Results are the same either way.
+  double down_map_rays_per_absorber = 8.0;
 };
 
 /// Cumulative energies (J) since construction; in_flight is the energy of the rays alive now.
@@ -118,6 +122,10 @@ class RayTracer {
   /// has them). Call again whenever the absorbers moved or changed; the view is copied, it need
   /// not outlive the call.
   void set_absorbers(const AbsorberView& absorbers);
+  /// Builds the grid's down map now (instead of when down_map_rays_per_absorber says), for a
+  /// caller that knows the absorbers stay put under a vertical beam; the next set_absorbers()
+  /// discards it. Changes no result, only the cost of the first queries of vertical rays.
+  void build_down_map() { grid_.build_down_map(); }
 
   /// Advances the rays over [t, t + dt): creates the sets with t_k in that interval, moves
   /// every ray, and writes the energy deposited in each absorber during the step (J) into
