@@ -416,6 +416,7 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
       grid_.build_down_map();
   }
   const bool use_down = down && grid_.has_down_map();
+  const bool use_vertical = use_down && grid_.has_vertical_kernel();  // d is (0, 0, −1): ps_is_down
   const SphereGrid& grid = grid_;
   Ray* rays = rays_.data();
   std::vector<std::vector<Vec3>>& paths = paths_;
@@ -503,9 +504,12 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           t_max = std::min(remaining, te1);
         }
         double t;
-        const std::int64_t slot = use_down && r >= stored && nhits == 0 && !on_sphere
-                                      ? grid.first_hit_down(p, d, inv_d, t_max, last, t, on_sphere)
-                                      : grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
+        // A new ray of the pending set (no sphere to skip, not on a sphere): the down map.
+        const bool first_down = use_down && r >= stored && nhits == 0 && !on_sphere;
+        const std::int64_t slot = first_down && use_vertical
+                                      ? grid.first_hit_down_vertical(p, d, inv_d, t_max, t)
+                                  : first_down ? grid.first_hit_down(p, d, inv_d, t_max, last, t, on_sphere)
+                                               : grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
         if (slot < 0) {
           // No absorber within reach: leave the domain or travel the rest of the step.
           if (fast_domain && !(clip_to_box_inv(domain, p, inv_d, te0, te1) && te1 >= 0.0)) {

@@ -6,6 +6,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 #include "slmsim/core/error.hpp"
 
@@ -147,9 +150,9 @@ void SphereGrid::build(const AbsorberView& absorbers, double cell_size) {
   slot_id_.clear();
   id_slot_.clear();
   radii_.assign(absorbers.radii.begin(), absorbers.radii.end());
-  pix_start_.clear();
+  pix_.clear();
   pix_item_.clear();
-  pix_floor_.clear();
+  pix_listed_ = 0;
   npx_ = npy_ = 0;
   bounds_ = Box{};
   nx_ = ny_ = nz_ = 0;
@@ -319,13 +322,13 @@ std::int64_t SphereGrid::first_hit_slot(const Vec3& p, const Vec3& d, const Vec3
 }
 
 void SphereGrid::build_down_map() {
-  pix_start_.clear();
+  pix_.clear();
   pix_item_.clear();
-  pix_floor_.clear();
+  pix_listed_ = 0;
   npx_ = npy_ = 0;
   const std::size_t n = rec_.size();
   if (n == 0) return;
-  // Pixels of a quarter cell (half the mean radius): lists of ~2 candidates; bounded count.
+  // Pixels of a quarter cell (half the mean radius): lists of ~4 candidates; bounded count.
   double pix = 0.25 * cell_;
   const Vec3 size = bounds_.size();
   for (;;) {
@@ -333,7 +336,7 @@ void SphereGrid::build_down_map() {
     if (cx * cy <= 64.0 * static_cast<double>(n) + 64.0) break;
     pix *= 1.25;
   }
-  pix_ = pix;
+  pix_size_ = pix;
   inv_pix_ = 1.0 / pix;
   npx_ = std::max(1, static_cast<int>(std::ceil(size.x * inv_pix_)));
   npy_ = std::max(1, static_cast<int>(std::ceil(size.y * inv_pix_)));
@@ -347,15 +350,27 @@ void SphereGrid::build_down_map() {
   // ray's pixel index), of the highest sphere covering it; −inf where none covers it. The margin
   // (≫ the rounding of L and of the entry distances) makes both uses below conservative.
   const double eps = 1.0e-9 * pix, margin = 1.0e-7 * cell_;
-  std::vector<double> L(np, -inf);
-  auto range = [&](std::size_t s, int& i0, int& i1, int& j0, int& j1) {
+  // The grown pixels' edges, once per column and row.
+  std::vector<double> x0(sx), x1(sx), y0(static_cast<std::size_t>(npy_)), y1(static_cast<std::size_t>(npy_));
+  for (int i = 0; i < npx_; ++i) {
+    x0[static_cast<std::size_t>(i)] = origin_.x + i * pix - eps;
+    x1[static_cast<std::size_t>(i)] = origin_.x + (i + 1) * pix + eps;
+  }
+  for (int j = 0; j < npy_; ++j) {
+    y0[static_cast<std::size_t>(j)] = origin_.y + j * pix - eps;
+    y1[static_cast<std::size_t>(j)] = origin_.y + (j + 1) * pix + eps;
+  }
+  // Every sphere's pixel range (its bounding box), once.
+  struct Range {
+    std::int32_t i0, i1, j0, j1;
+  };
+  std::vector<Range> range(n);
+  for (std::size_t s = 0; s < n; ++s) {
     const Record& q = rec_[s];
     const double r = radii_[slot_id_[s]];
-    i0 = pix_of(q.x - r, origin_.x, npx_);
-    i1 = pix_of(q.x + r, origin_.x, npx_);
-    j0 = pix_of(q.y - r, origin_.y, npy_);
-    j1 = pix_of(q.y + r, origin_.y, npy_);
-  };
+    range[s] = {pix_of(q.x - r, origin_.x, npx_), pix_of(q.x + r, origin_.x, npx_),
+                pix_of(q.y - r, origin_.y, npy_), pix_of(q.y + r, origin_.y, npy_)};
+  }
   // The spheres in column order (by the grid column of their centre, slot order within), so
   // that the passes below touch a few rows of pixels at a time instead of sweeping the whole map
   // once per layer of cells.
@@ -375,28 +390,21 @@ void SphereGrid::build_down_map() {
     for (std::size_t c = 0; c < ncol; ++c) start[c + 1] += start[c];
     for (std::size_t s = 0; s < n; ++s) order[start[col[s]]++] = static_cast<std::uint32_t>(s);
   }
-  // Every sphere visits a W × W block of pixels from (i0, j0) (its bounding box and, masked,
-  // beyond it): fixed trip counts, so the loops' branches predict.
-  double rmax = 0.0;
-  for (double r : radii_) rmax = std::max(rmax, r);
-  const int W = std::min(std::max(npx_, npy_), static_cast<int>(2.0 * rmax * inv_pix_) + 2);
-  int i0, i1, j0, j1;
+  std::vector<double> L(np, -inf);
   for (const std::uint32_t s : order) {
     const Record& q = rec_[s];
-    range(s, i0, i1, j0, j1);
-    for (int j = j0; j < j0 + W; ++j) {
-      const int jc = std::min(j, npy_ - 1);
-      const double y0 = origin_.y + jc * pix - eps, y1 = origin_.y + (jc + 1) * pix + eps;
-      const double dy = std::max(std::fabs(y0 - q.y), std::fabs(y1 - q.y));
-      const double dy2 = j <= j1 ? dy * dy : inf;
-      double* Lrow = L.data() + sx * static_cast<std::size_t>(jc);
-      for (int i = i0; i < i0 + W; ++i) {  // without branches (about half the pixels are covered)
-        const int ic = std::min(i, npx_ - 1);
-        const double x0 = origin_.x + ic * pix - eps, x1 = origin_.x + (ic + 1) * pix + eps;
-        const double dx = std::max(std::fabs(x0 - q.x), std::fabs(x1 - q.x));
-        const double d2 = i <= i1 ? dx * dx + dy2 : inf;
+    const Range& g = range[s];
+    for (int j = g.j0; j <= g.j1; ++j) {
+      const std::size_t jj = static_cast<std::size_t>(j);
+      const double dy = std::max(std::fabs(y0[jj] - q.y), std::fabs(y1[jj] - q.y));
+      const double dy2 = dy * dy;
+      double* __restrict Lrow = L.data() + sx * jj;
+      for (int i = g.i0; i <= g.i1; ++i) {  // without branches (about half the pixels are covered)
+        const std::size_t ii = static_cast<std::size_t>(i);
+        const double dx = std::max(std::fabs(x0[ii] - q.x), std::fabs(x1[ii] - q.x));
+        const double d2 = dx * dx + dy2;
         const double h = q.z + std::sqrt(std::max(q.r2 - d2, 0.0));
-        Lrow[ic] = std::max(Lrow[ic], d2 < q.r2 ? h : -inf);
+        Lrow[ii] = std::max(Lrow[ii], d2 < q.r2 ? h : -inf);
       }
     }
   }
@@ -404,10 +412,9 @@ void SphereGrid::build_down_map() {
   // above can enter before the covering one); the query trusts a hit up to L − margin.
   for (double& l : L) l -= 2.0 * margin;
   std::vector<double> top(n);
-  std::vector<std::uint32_t> tcell(n);
   std::vector<std::uint32_t> by_top(n);  // the slots in DDA order: top cell descending, then slot
   {
-    std::vector<std::uint32_t> start(static_cast<std::size_t>(nz_) + 1, 0);
+    std::vector<std::uint32_t> tcell(n), start(static_cast<std::size_t>(nz_) + 1, 0);
     for (std::size_t s = 0; s < n; ++s) {
       top[s] = rec_[s].z + radii_[slot_id_[s]];
       const int tc = std::clamp(static_cast<int>((top[s] - origin_.z) * inv_cell_), 0, nz_ - 1);
@@ -419,44 +426,158 @@ void SphereGrid::build_down_map() {
   }
   std::vector<std::uint32_t> count(np + 1, 0);
   for (const std::uint32_t s : order) {
-    range(s, i0, i1, j0, j1);
+    const Range& g = range[s];
     const double ts = top[s];
-    for (int j = j0; j < j0 + W; ++j) {
-      const std::size_t row = sx * static_cast<std::size_t>(std::min(j, npy_ - 1));
-      for (int i = i0; i < i0 + W; ++i) {
-        const std::size_t k = row + static_cast<std::size_t>(std::min(i, npx_ - 1));
-        count[k + 1] += (j <= j1) & (i <= i1) & (ts >= L[k]);
+    for (int j = g.j0; j <= g.j1; ++j) {
+      const std::size_t row = sx * static_cast<std::size_t>(j);
+      for (int i = g.i0; i <= g.i1; ++i) {
+        const std::size_t k = row + static_cast<std::size_t>(i);
+        count[k + 1] += ts >= L[k];
       }
     }
   }
-  for (std::size_t k = 0; k < np; ++k) count[k + 1] += count[k];
-  pix_start_ = count;
-  pix_item_.resize(count[np] + 1);  // + a spare entry (written by unlisted spheres)
+  // Padded to multiples of 4 (the AVX2 query takes four candidates at a time).
+  pix_listed_ = 0;
+  std::vector<std::uint32_t> fill(np);
+  pix_.resize(np);
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < np; ++k) {
+    const std::uint32_t c = count[k + 1];
+    pix_listed_ += c;
+    fill[k] = static_cast<std::uint32_t>(total);
+    pix_[k] = {L[k] + margin, static_cast<std::uint32_t>(total), static_cast<std::uint32_t>(total + c)};
+    total += (c + 3u) & ~std::size_t{3};
+  }
+  require(total < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many pixel entries");
+  pix_item_.resize(total + 1);  // + a spare entry (written by unlisted spheres)
   std::uint32_t* item = pix_item_.data();
-  const std::uint32_t spare = count[np];
+  const std::uint32_t spare = static_cast<std::uint32_t>(total);
   // Filled in DDA order, so every list comes out in that order.
   for (const std::uint32_t s : by_top) {
-    range(s, i0, i1, j0, j1);
+    const Range& g = range[s];
     const double ts = top[s];
-    for (int j = j0; j < j0 + W; ++j) {
-      const std::size_t row = sx * static_cast<std::size_t>(std::min(j, npy_ - 1));
-      for (int i = i0; i < i0 + W; ++i) {  // without branches: an unlisted sphere writes the spare entry
-        const std::size_t k = row + static_cast<std::size_t>(std::min(i, npx_ - 1));
-        const std::uint32_t in = (j <= j1) & (i <= i1) & (ts >= L[k]);
+    for (int j = g.j0; j <= g.j1; ++j) {
+      const std::size_t row = sx * static_cast<std::size_t>(j);
+      for (int i = g.i0; i <= g.i1; ++i) {  // without branches: an unlisted sphere writes the spare entry
+        const std::size_t k = row + static_cast<std::size_t>(i);
+        const std::uint32_t in = ts >= L[k];
         const std::uint32_t m = 0u - in;  // all ones where listed
-        item[(count[k] & m) | (spare & ~m)] = s;
-        count[k] += in;
+        item[(fill[k] & m) | (spare & ~m)] = s;
+        fill[k] += in;
       }
     }
   }
   pix_item_.pop_back();
-  for (double& l : L) l += margin;  // L − margin
-  pix_floor_ = std::move(L);
+  for (std::size_t k = 0; k < np; ++k) {  // the padding: copies of the first entry
+    PixelHead& h = pix_[k];
+    const std::uint32_t e = (h.end - h.begin + 3u) / 4u * 4u + h.begin;
+    for (std::uint32_t q = h.end; q < e; ++q) item[q] = item[h.begin];
+    h.end = e;
+  }
+#if defined(__x86_64__) && defined(__GNUC__)
+  down_avx2_ = __builtin_cpu_supports("avx2") != 0;
+#endif
 }
+
+#if defined(__x86_64__) && defined(__GNUC__)
+namespace {
+/// test_candidates_flat for d = (0, 0, −1) and no sphere skipped, four candidates per iteration
+/// (AVX2; the list's length is a multiple of 4). The same operations lane by lane: with d.x = d.y
+/// = 0 and d.z = −1, b = (ox·0 + oy·0) + oz·(−1) is −oz = p.z − q.z exactly wherever b > 0 can
+/// hold (a zero b fails the entry test either way, and b² = oz² then too), so slot and t agree
+/// bit for bit with it.
+template <class Record>
+__attribute__((target("avx2"))) void test_candidates_down_avx2(const std::uint32_t* __restrict item,
+                                                               std::uint32_t b, std::uint32_t e,
+                                                               const Record* __restrict rec, const Vec3& p,
+                                                               double& best, std::int64_t& best_slot) {
+  const __m256d vpx = _mm256_set1_pd(p.x), vpy = _mm256_set1_pd(p.y), vpz = _mm256_set1_pd(p.z);
+  const __m256d zero = _mm256_setzero_pd(), vinf = _mm256_set1_pd(inf);
+  __m256d vbest = vinf, vpos = _mm256_set1_pd(-1.0);
+  const double b0 = static_cast<double>(b);
+  __m256d pos = _mm256_set_pd(b0 + 3.0, b0 + 2.0, b0 + 1.0, b0);
+  const __m256d four = _mm256_set1_pd(4.0);
+  for (std::uint32_t k = b; k < e; k += 4) {
+    const __m256d r0 = _mm256_load_pd(&rec[item[k]].x), r1 = _mm256_load_pd(&rec[item[k + 1]].x);
+    const __m256d r2 = _mm256_load_pd(&rec[item[k + 2]].x), r3 = _mm256_load_pd(&rec[item[k + 3]].x);
+    const __m256d t0 = _mm256_unpacklo_pd(r0, r1),
+                  t1 = _mm256_unpackhi_pd(r0, r1);  // x0 x1 z0 z1, y0 y1 q0 q1
+    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+    const __m256d qx = _mm256_permute2f128_pd(t0, t2, 0x20), qz = _mm256_permute2f128_pd(t0, t2, 0x31);
+    const __m256d qy = _mm256_permute2f128_pd(t1, t3, 0x20), rr = _mm256_permute2f128_pd(t1, t3, 0x31);
+    const __m256d ox = _mm256_sub_pd(qx, vpx), oy = _mm256_sub_pd(qy, vpy), oz = _mm256_sub_pd(qz, vpz);
+    const __m256d bb = _mm256_sub_pd(vpz, qz);  // (c − p)·(0, 0, −1)
+    const __m256d c2 = _mm256_sub_pd(
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ox, ox), _mm256_mul_pd(oy, oy)), _mm256_mul_pd(oz, oz)),
+        rr);
+    const __m256d disc = _mm256_sub_pd(_mm256_mul_pd(bb, bb), c2);
+    const __m256d ok = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(c2, zero, _CMP_GT_OQ), _mm256_cmp_pd(disc, zero, _CMP_GE_OQ)),
+        _mm256_cmp_pd(bb, zero, _CMP_GT_OQ));
+    const __m256d t = _mm256_div_pd(c2, _mm256_add_pd(bb, _mm256_sqrt_pd(disc)));  // smaller root
+    const __m256d tm = _mm256_blendv_pd(vinf, t, ok);
+    const __m256d lt = _mm256_cmp_pd(tm, vbest, _CMP_LT_OQ);
+    vbest = _mm256_blendv_pd(vbest, tm, lt);
+    vpos = _mm256_blendv_pd(vpos, pos, lt);
+    pos = _mm256_add_pd(pos, four);
+  }
+  // The nearest lane, ties to the earlier position (as the two-lane loop): without branches.
+  const __m256d m1 = _mm256_min_pd(vbest, _mm256_permute_pd(vbest, 0x5));
+  const __m256d m = _mm256_min_pd(m1, _mm256_permute2f128_pd(m1, m1, 0x1));
+  const __m256d big = _mm256_set1_pd(4.0e9);
+  const __m256d pp = _mm256_blendv_pd(big, vpos, _mm256_cmp_pd(vbest, m, _CMP_EQ_OQ));
+  const __m256d p1 = _mm256_min_pd(pp, _mm256_permute_pd(pp, 0x5));
+  const __m256d pm = _mm256_min_pd(p1, _mm256_permute2f128_pd(p1, p1, 0x1));
+  const double at = _mm256_cvtsd_f64(pm);
+  if (at >= 0.0) {
+    best = _mm256_cvtsd_f64(m);
+    best_slot = item[static_cast<std::size_t>(at)];
+  }
+}
+}  // namespace
+#endif
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) std::int64_t SphereGrid::first_hit_down_vertical(const Vec3& p, const Vec3& d,
+                                                                                 const Vec3& inv_d,
+                                                                                 double t_max,
+                                                                                 double& t_hit) const {
+  // first_hit_down with skip = −1, on_sphere = false and the AVX2 candidate test, in one function.
+  double t1 = t_max;
+  if (!bounds_.contains(p)) {
+    double t0;
+    if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
+    t0 = std::max(t0, 0.0);
+    t1 = std::min(t1, t_max);
+    if (t0 > t1) return -1;
+  }
+  const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
+  const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
+  const PixelHead& h =
+      pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
+  double best = inf;
+  std::int64_t best_slot = -1;
+  test_candidates_down_avx2(pix_item_.data(), h.begin, h.end, rec_.data(), p, best, best_slot);
+  if (best > p.z - h.floor) [[unlikely]]
+    return first_hit_slot(p, d, inv_d, t_max, -1, t_hit, false);
+  if (best_slot >= 0 && best <= t1 && best >= 0.0) {
+    t_hit = best;
+    return best_slot;
+  }
+  return -1;
+}
+#else
+std::int64_t SphereGrid::first_hit_down_vertical(const Vec3& p, const Vec3& d, const Vec3& inv_d,
+                                                 double t_max, double& t_hit) const {
+  return first_hit_down(p, d, inv_d, t_max, -1, t_hit, false);
+}
+#endif
 
 std::int64_t SphereGrid::first_hit_down(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
                                         std::int64_t skip, double& t_hit, bool on_sphere) const {
-  if (pix_start_.empty()) return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
+  if (pix_.empty()) return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
+  if (down_avx2_ && skip < 0 && !on_sphere && d.x == 0.0 && d.y == 0.0 && d.z == -1.0)
+    return first_hit_down_vertical(p, d, inv_d, t_max, t_hit);
   // The segment's end as first_hit_slot finds it (its clipping for a start outside the bounds).
   double t1 = t_max;
   if (!(on_sphere || bounds_.contains(p))) {
@@ -468,15 +589,14 @@ std::int64_t SphereGrid::first_hit_down(const Vec3& p, const Vec3& d, const Vec3
   }
   const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
   const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-  const std::size_t k =
-      static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j);
+  const PixelHead& h =
+      pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
   double best = inf;
   std::int64_t best_slot = -1;
-  test_candidates_flat(pix_item_.data(), pix_start_[k], pix_start_[k + 1], rec_.data(), p, d, skip, best,
-                       best_slot);
+  test_candidates_flat(pix_item_.data(), h.begin, h.end, rec_.data(), p, d, skip, best, best_slot);
   // Nothing listed is entered above the covering sphere's floor (the ray started inside or below
   // it, or skips it): a sphere not listed may be the first hit, so walk the grid.
-  if (best > p.z - pix_floor_[k]) [[unlikely]]
+  if (best > p.z - h.floor) [[unlikely]]
     return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
   if (best_slot >= 0 && best <= t1 && best >= 0.0) {
     t_hit = best;

@@ -110,18 +110,23 @@ class SphereGrid {
   /// lowest height L at which a sphere covering the whole pixel is entered (no first hit of a ray
   /// through that pixel from above lies below L). Built on demand (build() discards it).
   void build_down_map();
-  bool has_down_map() const { return !pix_start_.empty(); }
+  bool has_down_map() const { return !pix_.empty(); }
   /// first_hit_slot for d = (0, 0, −1) exactly, through the down map (has_down_map()): the same
   /// candidates' entry distances computed with the same operations, so the same result (the same
   /// slot and t); when the nearest listed hit lies below L + margin (a ray that starts inside or
   /// below the covering sphere, or skips it), it defers to first_hit_slot.
   std::int64_t first_hit_down(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
                               std::int64_t skip_slot, double& t_hit, bool on_sphere = false) const;
+  /// The down map is built and the CPU has AVX2: first_hit_down_vertical may be called.
+  bool has_vertical_kernel() const { return down_avx2_ && has_down_map(); }
+  /// first_hit_down for a ray along −z (d = (0, 0, −1), signed zeros allowed) that skips no sphere
+  /// and does not start on one (a new ray of a vertical beam), four candidates at a time with AVX2
+  /// (has_vertical_kernel()). The same slot and t as first_hit_slot.
+  std::int64_t first_hit_down_vertical(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
+                                       double& t_hit) const;
   /// Mean number of candidates per pixel of the down map (diagnostics).
   double down_map_mean_list() const {
-    return pix_start_.size() > 1
-               ? static_cast<double>(pix_item_.size()) / static_cast<double>(pix_start_.size() - 1)
-               : 0.0;
+    return pix_.empty() ? 0.0 : static_cast<double>(pix_listed_) / static_cast<double>(pix_.size());
   }
 
   /// Absorber index of a slot and slot of an absorber index.
@@ -151,12 +156,20 @@ class SphereGrid {
   std::vector<Record> rec_;                // sphere records in slot order (sorted by centre cell)
   std::vector<std::uint32_t> slot_id_, id_slot_;
   std::vector<double> radii_;
-  // Down map (build_down_map): pixel (i, j) lists pix_item_[pix_start_[k] .. [k+1]), k = i + npx_·j,
-  // in the order a top-down DDA meets them (top cell descending, then slot); pix_floor_[k] = L − margin.
-  double pix_ = 1.0, inv_pix_ = 1.0;
+  // Down map (build_down_map): pixel k = i + npx_·j lists pix_item_[pix_[k].begin .. end), in the
+  // order a top-down DDA meets them (top cell descending, then slot), padded to a multiple of 4
+  // entries with copies of its first entry (a copy never wins: ties go to the earlier entry);
+  // pix_[k].floor = L − margin. One 16-byte head per pixel: floor and list in one cache line.
+  struct PixelHead {
+    double floor;
+    std::uint32_t begin, end;
+  };
+  double pix_size_ = 1.0, inv_pix_ = 1.0;
   int npx_ = 0, npy_ = 0;
-  std::vector<std::uint32_t> pix_start_, pix_item_;
-  std::vector<double> pix_floor_;
+  std::vector<PixelHead> pix_;
+  std::vector<std::uint32_t> pix_item_;
+  std::size_t pix_listed_ = 0;  // entries before padding
+  bool down_avx2_ = false;      // the CPU has AVX2: four candidates per instruction
 };
 
 }  // namespace slmsim::laser
