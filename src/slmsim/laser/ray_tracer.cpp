@@ -26,6 +26,9 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr std::size_t block_size =
     256;  // rays per work block (fixed: keeps results thread-count independent)
 constexpr std::size_t sum_block = 4096;  // values per partial sum in the deterministic blocked sums
+// New vertical rays: the down-map block of the ray this many rays on is prefetched (at 10⁵ spheres
+// the block is not in cache, and its load held ~45 % of the query's time).
+constexpr std::size_t down_prefetch = 8;
 
 bool box_holds(const Box& outer, const Box& inner) {
   return !outer.empty() && !inner.empty() && outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
@@ -477,6 +480,10 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         path = ray.path;
       } else {  // a new ray of the pending set, built here (the beam's 1/d is shared)
         const StartPoint& sp = start_points[r - stored];
+        if (use_down && r + down_prefetch < nr) {  // the down-map block of a ray a few rays on
+          const StartPoint& sq = start_points[r + down_prefetch - stored];
+          __builtin_prefetch(grid.down_block(start_focal + ps.e1 * sq.u + ps.e2 * sq.v));
+        }
         p = start_focal + ps.e1 * sp.u + ps.e2 * sp.v;
         d = ps.d;
         inv_d = ps.inv_d;

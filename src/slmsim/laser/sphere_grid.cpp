@@ -438,19 +438,18 @@ void SphereGrid::build_down_map() {
   }
   // Padded to multiples of 4 (the AVX2 query takes four candidates at a time).
   pix_listed_ = 0;
-  std::vector<std::uint32_t> fill(np);
-  pix_.resize(np);
+  std::vector<std::uint32_t> fill(np), begin(np + 1);
   std::size_t total = 0;
   for (std::size_t k = 0; k < np; ++k) {
     const std::uint32_t c = count[k + 1];
     pix_listed_ += c;
-    fill[k] = static_cast<std::uint32_t>(total);
-    pix_[k] = {L[k] + margin, static_cast<std::uint32_t>(total), static_cast<std::uint32_t>(total + c)};
+    fill[k] = begin[k] = static_cast<std::uint32_t>(total);
     total += (c + 3u) & ~std::size_t{3};
   }
   require(total < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many pixel entries");
-  pix_item_.resize(total + 1);  // + a spare entry (written by unlisted spheres)
-  std::uint32_t* item = pix_item_.data();
+  begin[np] = static_cast<std::uint32_t>(total);
+  std::vector<std::uint32_t> items(total + 1);  // + a spare entry (written by unlisted spheres)
+  std::uint32_t* item = items.data();
   const std::uint32_t spare = static_cast<std::uint32_t>(total);
   // Filled in DDA order, so every list comes out in that order.
   for (const std::uint32_t s : by_top) {
@@ -467,12 +466,24 @@ void SphereGrid::build_down_map() {
       }
     }
   }
-  pix_item_.pop_back();
-  for (std::size_t k = 0; k < np; ++k) {  // the padding: copies of the first entry
-    PixelHead& h = pix_[k];
-    const std::uint32_t e = (h.end - h.begin + 3u) / 4u * 4u + h.begin;
-    for (std::uint32_t q = h.end; q < e; ++q) item[q] = item[h.begin];
-    h.end = e;
+  // The blocks: padding (copies of the first entry), short lists inline, long ones in pix_item_.
+  pix_.resize(np);
+  std::size_t overflow = 0;
+  for (std::size_t k = 0; k < np; ++k)
+    if (begin[k + 1] - begin[k] > inline_items) overflow += begin[k + 1] - begin[k];
+  pix_item_.resize(overflow);
+  overflow = 0;
+  for (std::size_t k = 0; k < np; ++k) {
+    const std::uint32_t b = begin[k], e = begin[k + 1];
+    for (std::uint32_t q = fill[k]; q < e; ++q) item[q] = item[b];
+    PixelBlock& blk = pix_[k];
+    blk.floor = L[k] + margin;
+    blk.count = e - b;
+    blk.begin = static_cast<std::uint32_t>(overflow);
+    std::uint32_t* dst = blk.count <= inline_items ? blk.item : pix_item_.data() + overflow;
+    if (blk.count > inline_items) overflow += blk.count;
+    for (std::uint32_t q = b; q < e; ++q) dst[q - b] = item[q];
+    for (std::uint32_t q = blk.count; q < inline_items; ++q) blk.item[q] = 0;
   }
 #if defined(__x86_64__) && defined(__GNUC__)
   down_avx2_ = __builtin_cpu_supports("avx2") != 0;
@@ -553,11 +564,11 @@ __attribute__((target("avx2"))) std::int64_t SphereGrid::first_hit_down_vertical
   }
   const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
   const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-  const PixelHead& h =
+  const PixelBlock& h =
       pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
   double best = inf;
   std::int64_t best_slot = -1;
-  test_candidates_down_avx2(pix_item_.data(), h.begin, h.end, rec_.data(), p, best, best_slot);
+  test_candidates_down_avx2(pixel_list(h), 0, h.count, rec_.data(), p, best, best_slot);
   if (best > p.z - h.floor) [[unlikely]]
     return first_hit_slot(p, d, inv_d, t_max, -1, t_hit, false);
   if (best_slot >= 0 && best <= t1 && best >= 0.0) {
@@ -589,11 +600,11 @@ std::int64_t SphereGrid::first_hit_down(const Vec3& p, const Vec3& d, const Vec3
   }
   const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
   const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-  const PixelHead& h =
+  const PixelBlock& h =
       pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
   double best = inf;
   std::int64_t best_slot = -1;
-  test_candidates_flat(pix_item_.data(), h.begin, h.end, rec_.data(), p, d, skip, best, best_slot);
+  test_candidates_flat(pixel_list(h), 0, h.count, rec_.data(), p, d, skip, best, best_slot);
   // Nothing listed is entered above the covering sphere's floor (the ray started inside or below
   // it, or skips it): a sphere not listed may be the first hit, so walk the grid.
   if (best > p.z - h.floor) [[unlikely]]

@@ -124,6 +124,15 @@ class SphereGrid {
   /// (has_vertical_kernel()). The same slot and t as first_hit_slot.
   std::int64_t first_hit_down_vertical(const Vec3& p, const Vec3& d, const Vec3& inv_d, double t_max,
                                        double& t_hit) const;
+  /// The address of the down-map block a vertical ray starting at p reads (has_down_map()), for
+  /// the tracer to prefetch a few rays ahead (__builtin_prefetch at the call site: in a function
+  /// of its own GCC takes the prefetch for a call without effect and drops it).
+  const void* down_block(const Vec3& p) const {
+    const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
+    const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
+    return pix_.data() +
+           (static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j));
+  }
   /// Mean number of candidates per pixel of the down map (diagnostics).
   double down_map_mean_list() const {
     return pix_.empty() ? 0.0 : static_cast<double>(pix_listed_) / static_cast<double>(pix_.size());
@@ -156,20 +165,26 @@ class SphereGrid {
   std::vector<Record> rec_;                // sphere records in slot order (sorted by centre cell)
   std::vector<std::uint32_t> slot_id_, id_slot_;
   std::vector<double> radii_;
-  // Down map (build_down_map): pixel k = i + npx_·j lists pix_item_[pix_[k].begin .. end), in the
-  // order a top-down DDA meets them (top cell descending, then slot), padded to a multiple of 4
-  // entries with copies of its first entry (a copy never wins: ties go to the earlier entry);
-  // pix_[k].floor = L − margin. One 16-byte head per pixel: floor and list in one cache line.
-  struct PixelHead {
+  // Down map (build_down_map): pixel k = i + npx_·j has one 64-byte block (one cache line): L − margin
+  // and its list, in the order a top-down DDA meets them (top cell descending, then slot), padded
+  // to a multiple of 4 entries with copies of its first entry (a copy never wins: ties go to the
+  // earlier entry); up to 12 entries lie in the block itself, a longer list in pix_item_.
+  static constexpr std::uint32_t inline_items = 12;
+  struct alignas(64) PixelBlock {
     double floor;
-    std::uint32_t begin, end;
+    std::uint32_t count;  // entries, padded
+    std::uint32_t begin;  // the list in pix_item_ when count > inline_items
+    std::uint32_t item[inline_items];
   };
+  const std::uint32_t* pixel_list(const PixelBlock& b) const {
+    return b.count <= inline_items ? b.item : pix_item_.data() + b.begin;
+  }
   double pix_size_ = 1.0, inv_pix_ = 1.0;
   int npx_ = 0, npy_ = 0;
-  std::vector<PixelHead> pix_;
-  std::vector<std::uint32_t> pix_item_;
-  std::size_t pix_listed_ = 0;  // entries before padding
-  bool down_avx2_ = false;      // the CPU has AVX2: four candidates per instruction
+  std::vector<PixelBlock> pix_;
+  std::vector<std::uint32_t> pix_item_;  // lists longer than inline_items
+  std::size_t pix_listed_ = 0;           // entries before padding
+  bool down_avx2_ = false;               // the CPU has AVX2: four candidates per instruction
 };
 
 }  // namespace slmsim::laser
