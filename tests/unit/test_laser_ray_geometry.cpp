@@ -169,6 +169,13 @@ TEST(LaserRayGeometry, DownMapMatchesGridQuery) {
         const std::int64_t s0 = grid.first_hit_slot(p, d, inv_d, t_max, skip, t0);
         const std::int64_t s1 = grid.first_hit_down(p, d, inv_d, t_max, skip, t1);
         ASSERT_EQ(s1, s0) << "ray " << k << " cell " << cell << " overlap " << overlap;
+        if (skip < 0 && grid.has_vertical_kernel()) {  // the AVX2 path, called directly
+          double t2 = -1.0;
+          ASSERT_EQ(grid.first_hit_down_vertical(p, d, inv_d, t_max, t2), s0) << "ray " << k;
+          if (s0 >= 0) {
+            ASSERT_EQ(t2, t0) << "ray " << k;
+          }
+        }
         if (s0 >= 0) {
           ASSERT_EQ(t1, t0) << "ray " << k;
           ++hits;
@@ -177,6 +184,45 @@ TEST(LaserRayGeometry, DownMapMatchesGridQuery) {
       }
       EXPECT_GT(hits, 5000);
       EXPECT_GT(inside, 1000);
+    }
+  }
+}
+
+// When the down map is built (at once, lazily, never) changes no result: the ledger and the
+// deposits are the same bit for bit, in first-hit and multi-bounce mode.
+TEST(LaserRayGeometry, DownMapBuildTimeChangesNothing) {
+  const Box box = bed_box(1500, 65e-6, 0.3, 0.4);
+  const SphereBed bed = random_sphere_bed(1500, 60e-6, 70e-6, box, 5);
+  BeamState beam;
+  beam.focal_point = {0.0, 0.0, box.hi.z};
+  beam.radius = 0.4 * box.size().x;
+  beam.power = 1.0;
+  for (const bool first_only : {true, false}) {
+    std::vector<std::vector<double>> energy;
+    std::vector<EnergyLedger> ledgers;
+    for (const double threshold : {0.0, 8.0, std::numeric_limits<double>::infinity()}) {
+      RayTracerSettings s;
+      s.rays_per_set = 4000;
+      s.absorb_first_hit_only = first_only;
+      s.down_map_rays_per_absorber = threshold;
+      RayTracer tracer(s);
+      tracer.set_absorbers(bed.view());
+      std::vector<double> e(1500, 0.0), sum(1500, 0.0);
+      for (std::uint64_t k = 0; k < 6; ++k) {
+        tracer.emit_set(beam, 1e-6, k);
+        tracer.propagate(std::numeric_limits<double>::infinity(), e);
+        for (std::size_t i = 0; i < e.size(); ++i) sum[i] += e[i];
+      }
+      EXPECT_EQ(tracer.grid().has_down_map(), threshold < 10.0);
+      energy.push_back(sum);
+      ledgers.push_back(tracer.ledger());
+    }
+    for (std::size_t m = 1; m < energy.size(); ++m) {
+      EXPECT_EQ(energy[m], energy[0]);
+      EXPECT_EQ(ledgers[m].absorbed, ledgers[0].absorbed);
+      EXPECT_EQ(ledgers[m].escaped, ledgers[0].escaped);
+      EXPECT_EQ(ledgers[m].cut_off, ledgers[0].cut_off);
+      EXPECT_EQ(ledgers[m].hits, ledgers[0].hits);
     }
   }
 }

@@ -436,22 +436,30 @@ void SphereGrid::build_down_map() {
       }
     }
   }
-  // Padded to multiples of 4 (the AVX2 query takes four candidates at a time).
+  // The blocks (zero-initialised): lists padded to multiples of 4 (the AVX2 query takes four
+  // candidates at a time), up to inline_items in the block, longer ones in pix_item_.
+  pix_.resize(np);
+  std::vector<std::uint32_t*> dst(np);
+  std::size_t overflow = 0;
   pix_listed_ = 0;
-  std::vector<std::uint32_t> fill(np), begin(np + 1);
-  std::size_t total = 0;
   for (std::size_t k = 0; k < np; ++k) {
-    const std::uint32_t c = count[k + 1];
+    const std::uint32_t c = count[k + 1], padded = (c + 3u) & ~3u;
     pix_listed_ += c;
-    fill[k] = begin[k] = static_cast<std::uint32_t>(total);
-    total += (c + 3u) & ~std::size_t{3};
+    PixelBlock& blk = pix_[k];
+    blk.floor = L[k] + margin;
+    blk.count = padded;
+    if (padded > inline_items) {
+      blk.begin = static_cast<std::uint32_t>(overflow);
+      overflow += padded;
+    }
   }
-  require(total < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many pixel entries");
-  begin[np] = static_cast<std::uint32_t>(total);
-  std::vector<std::uint32_t> items(total + 1);  // + a spare entry (written by unlisted spheres)
-  std::uint32_t* item = items.data();
-  const std::uint32_t spare = static_cast<std::uint32_t>(total);
+  require(overflow < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many pixel entries");
+  pix_item_.resize(overflow);
+  for (std::size_t k = 0; k < np; ++k)
+    dst[k] = pix_[k].count <= inline_items ? pix_[k].item : pix_item_.data() + pix_[k].begin;
   // Filled in DDA order, so every list comes out in that order.
+  std::fill(count.begin(), count.end(), 0u);  // entries written per pixel
+  std::uint32_t spare = 0;                    // written by unlisted spheres
   for (const std::uint32_t s : by_top) {
     const Range& g = range[s];
     const double ts = top[s];
@@ -459,32 +467,15 @@ void SphereGrid::build_down_map() {
       const std::size_t row = sx * static_cast<std::size_t>(j);
       for (int i = g.i0; i <= g.i1; ++i) {  // without branches: an unlisted sphere writes the spare entry
         const std::size_t k = row + static_cast<std::size_t>(i);
-        const std::uint32_t in = ts >= L[k];
-        const std::uint32_t m = 0u - in;  // all ones where listed
-        item[(fill[k] & m) | (spare & ~m)] = s;
-        fill[k] += in;
+        const bool in = ts >= L[k];
+        std::uint32_t* at = in ? dst[k] + count[k] : &spare;
+        *at = s;
+        count[k] += in;
       }
     }
   }
-  // The blocks: padding (copies of the first entry), short lists inline, long ones in pix_item_.
-  pix_.resize(np);
-  std::size_t overflow = 0;
-  for (std::size_t k = 0; k < np; ++k)
-    if (begin[k + 1] - begin[k] > inline_items) overflow += begin[k + 1] - begin[k];
-  pix_item_.resize(overflow);
-  overflow = 0;
-  for (std::size_t k = 0; k < np; ++k) {
-    const std::uint32_t b = begin[k], e = begin[k + 1];
-    for (std::uint32_t q = fill[k]; q < e; ++q) item[q] = item[b];
-    PixelBlock& blk = pix_[k];
-    blk.floor = L[k] + margin;
-    blk.count = e - b;
-    blk.begin = static_cast<std::uint32_t>(overflow);
-    std::uint32_t* dst = blk.count <= inline_items ? blk.item : pix_item_.data() + overflow;
-    if (blk.count > inline_items) overflow += blk.count;
-    for (std::uint32_t q = b; q < e; ++q) dst[q - b] = item[q];
-    for (std::uint32_t q = blk.count; q < inline_items; ++q) blk.item[q] = 0;
-  }
+  for (std::size_t k = 0; k < np; ++k)  // the padding: copies of the first entry
+    for (std::uint32_t q = count[k]; q < pix_[k].count; ++q) dst[k][q] = dst[k][0];
 #if defined(__x86_64__) && defined(__GNUC__)
   down_avx2_ = __builtin_cpu_supports("avx2") != 0;
 #endif
