@@ -29,6 +29,7 @@ constexpr std::size_t sum_block = 4096;  // values per partial sum in the determ
 // New vertical rays: the down-map block of the ray this many rays on is prefetched (at 10⁵ spheres
 // the block is not in cache, and its load held ~45 % of the query's time).
 constexpr std::size_t down_prefetch = 8;
+constexpr std::size_t down_prefetch_bytes = std::size_t{1} << 20;  // maps larger than this
 
 bool box_holds(const Box& outer, const Box& inner) {
   return !outer.empty() && !inner.empty() && outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
@@ -405,11 +406,11 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const Box domain = domain_;
   const bool fast_domain = domain_holds_grid_;  // every hit lies in the domain: test it only on a miss
   // A pending set along −z: its rays' first queries go through the grid's down map (the same
-  // results, ~190 instructions and ~2 mispredicted branches less per ray), built once 8 such
-  // rays per absorber met these absorbers. The build (~3600 instructions per absorber) costs
-  // about what tracing 4–5 first-hit rays per absorber does and pays for itself after ~20 rays
-  // per absorber; if the absorbers change right after it, it has added at most ~55 % to the
-  // first-hit work done since they were set (~7 % in multi-bounce mode).
+  // results, about half the instructions of the DDA query and ~2 mispredicted branches less per
+  // ray), built once down_map_rays_per_absorber (default 8) such rays per absorber met these
+  // absorbers, or at once by build_down_map(). The build (~1500 instructions, ~0.3 µs per absorber
+  // at 10⁵) costs about what tracing 3 first-hit rays per absorber does; if the absorbers change
+  // right after it, it has added at most ~35 % to the first-hit work done since they were set.
   const bool down = ps_is_down(pending_);
   if (down) {
     down_rays_ += pending_.count;
@@ -420,6 +421,16 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   }
   const bool use_down = down && grid_.has_down_map();
   const bool use_vertical = use_down && grid_.has_vertical_kernel();  // d is (0, 0, −1): ps_is_down
+  // Prefetching pays only for a map that does not stay in cache (at 10³ spheres it is 0.23 MB and
+  // the prefetch's ~40 instructions per ray are pure cost).
+  bool prefetch_down = false;
+  if (use_down) {  // the map's size: 64 bytes per pixel of a quarter cell (the pixel count is bounded)
+    const Vec3 gs = grid_.bounds().size();
+    const double pix = 0.25 * grid_.cell_size();
+    const double pixels = std::min((gs.x / pix + 1.0) * (gs.y / pix + 1.0),
+                                   64.0 * static_cast<double>(grid_.sphere_count()) + 64.0);
+    prefetch_down = 64.0 * pixels > static_cast<double>(down_prefetch_bytes);
+  }
   const SphereGrid& grid = grid_;
   Ray* rays = rays_.data();
   std::vector<std::vector<Vec3>>& paths = paths_;
@@ -480,7 +491,7 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         path = ray.path;
       } else {  // a new ray of the pending set, built here (the beam's 1/d is shared)
         const StartPoint& sp = start_points[r - stored];
-        if (use_down && r + down_prefetch < nr) {  // the down-map block of a ray a few rays on
+        if (prefetch_down && r + down_prefetch < nr) {  // the down-map block of a ray a few rays on
           const StartPoint& sq = start_points[r + down_prefetch - stored];
           __builtin_prefetch(grid.down_block(start_focal + ps.e1 * sq.u + ps.e2 * sq.v));
         }
