@@ -124,6 +124,38 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
 }
 #endif
 
+// Neighbour-list displacement test of free particles [i0, i1): bit 0 where some particle moved more
+// than sqrt(limit2) from `reference`, bit 1 more than sqrt(candidate_limit2) from
+// `candidate_reference`. A vectorised prefilter first takes the largest squared component
+// displacement m of the block: a particle's computed |d|² = (dx² + dy²) + dz² is at most
+// 3 m (1 + 2⁻⁵¹), so where 3.0001 m is within a limit no particle of the block exceeds it and the
+// exact per-particle test (the same expression as before) is skipped: identical flags.
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+int displacement_flags(const Vec3* __restrict x, const Vec3* __restrict reference,
+                       const Vec3* __restrict candidate_reference, std::size_t i0, std::size_t i1, double limit2,
+                       double candidate_limit2) {
+  const double* __restrict xs = &x[i0].x;
+  const double* __restrict rs = &reference[i0].x;
+  const double* __restrict cs = &candidate_reference[i0].x;
+  const std::size_t n = 3 * (i1 - i0);
+  double m_list = 0.0, m_candidate = 0.0;
+#pragma omp simd reduction(max : m_list, m_candidate)
+  for (std::size_t d = 0; d < n; ++d) {
+    const double a = xs[d] - rs[d], b = xs[d] - cs[d];
+    const double a2 = a * a, b2 = b * b;
+    m_list = a2 > m_list ? a2 : m_list;
+    m_candidate = b2 > m_candidate ? b2 : m_candidate;
+  }
+  if (3.0001 * m_list <= limit2 && 3.0001 * m_candidate <= candidate_limit2) return 0;
+  int flags = 0;
+  for (std::size_t i = i0; i < i1; ++i)
+    flags |= (norm2(x[i] - reference[i]) > limit2 ? 1 : 0) |
+             (norm2(x[i] - candidate_reference[i]) > candidate_limit2 ? 2 : 0);
+  return flags;
+}
+
 // Adds the wall contacts of free particles [i0, i1) to their forces and torques, particle after
 // particle, each in wall order; returns their number. Candidates are screened and packed without
 // branches (like the pairs) and evaluated kBatch at a time.
@@ -396,13 +428,13 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
          i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
       ++particle_chunk_offset_[i + 1];
   for (std::size_t i = 0; i < p.size(); ++i) particle_chunk_offset_[i + 1] += particle_chunk_offset_[i];
-  particle_chunks_.assign(particle_chunk_offset_[p.size()], 0);
+  particle_slots_.assign(particle_chunk_offset_[p.size()], 0);
   {
     std::vector<std::size_t> fill(particle_chunk_offset_.begin(), particle_chunk_offset_.end() - 1);
     for (std::size_t c = 0; c < chunks; ++c)
       for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
            i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
-        particle_chunks_[fill[i]++] = static_cast<std::int32_t>(c);
+        particle_slots_[fill[i]++] = 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
   }
   candidate_skin_ = kCandidateSkinFraction * skin_;
   filter_candidates();
@@ -471,7 +503,9 @@ void System::force_loops(ForceStatistics& stats) {
 #pragma omp for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
     double* acc = accumulators_.data() + 6 * chunk_offset_[c];
-    std::fill(acc, acc + 6 * (chunk_offset_[c + 1] - chunk_offset_[c]), 0.0);
+    // Loop 2 of the last evaluation cleared the particles' slots as it read them; the static slot
+    // (never read) is cleared here.
+    std::fill_n(acc + 6 * static_cast<std::size_t>(chunk_window_[c]), 6, 0.0);
     detail::process_pair_chunk(
         candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(), candidate_begin_[c],
         candidate_begin_[c + 1], p.position.data(), p.velocity.data(), p.angular_velocity.data(),
@@ -494,11 +528,10 @@ void System::force_loops(ForceStatistics& stats) {
       Vec3 force = p.mass[i] * gravity_;
       Vec3 torque{};
       for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
-        const std::size_t c = static_cast<std::size_t>(particle_chunks_[e]);
-        const double* a =
-            accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
+        double* a = accumulators_.data() + particle_slots_[e];
         force += Vec3{a[0], a[1], a[2]};
         torque += Vec3{a[3], a[4], a[5]};
+        std::fill_n(a, 6, 0.0);  // ready for the next evaluation (each slot is read once)
       }
       p.force[i] = force;
       p.torque[i] = torque;
@@ -559,10 +592,12 @@ void System::step() {
       // Bit 0: some particle moved more than half the skin (rebuild the list); bit 1: more than
       // half the candidate skin (refilter the contact candidates).
       int local = 0;
+      const std::size_t blocks = (nfree + kBatch - 1) / kBatch;
 #pragma omp for schedule(static)
-      for (std::size_t i = 0; i < nfree; ++i)
-        local |= (norm2(p.position[i] - reference[i]) > limit2 ? 1 : 0) |
-                 (norm2(p.position[i] - candidate_reference[i]) > candidate_limit2 ? 2 : 0);
+      for (std::size_t b = 0; b < blocks; ++b)
+        local |= detail::displacement_flags(p.position.data(), reference.data(), candidate_reference.data(),
+                                            b * kBatch, std::min(nfree, (b + 1) * kBatch), limit2,
+                                            candidate_limit2);
       if (local) {
 #pragma omp atomic update
         moved |= local;
