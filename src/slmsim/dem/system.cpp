@@ -122,6 +122,80 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
   // The last count % 4 contacts: the scalar loop on the fields shifted by `full`.
   if (full < count) scatter_batch(pack + full, count - full, li + full, lj + full, lo, window, nfree, acc);
 }
+
+// Compaction tables: for a 4-bit mask of touching lanes, the lanes in order (as pairs of 32-bit
+// indices for doubles, and as 32-bit indices for ints), the rest don't-care.
+struct CompactionTables {
+  alignas(32) std::int32_t doubles[16][8];
+  alignas(32) std::int32_t ints[16][8];
+};
+constexpr CompactionTables make_compaction_tables() {
+  CompactionTables t{};
+  for (int mask = 0; mask < 16; ++mask) {
+    int k = 0;
+    for (int lane = 0; lane < 4; ++lane)
+      if (mask & (1 << lane)) {
+        t.doubles[mask][2 * k] = 2 * lane;
+        t.doubles[mask][2 * k + 1] = 2 * lane + 1;
+        t.ints[mask][k] = lane;
+        ++k;
+      }
+  }
+  return t;
+}
+constexpr CompactionTables kCompaction = make_compaction_tables();
+
+__attribute__((target("avx2"))) inline __m256d compact(__m256d v, __m256i permutation) {
+  return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), permutation));
+}
+__attribute__((target("avx2"))) inline __m128i compact_ints(__m128i v, __m256i permutation) {
+  return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(v), permutation));
+}
+
+// Pass 1 of process_pair_chunk (screening) four candidates at a time, while q + 4 <= end and the
+// batch has room for four more: the separations of four pairs are loaded as rows (x, y, z, -),
+// transposed to columns, and |d|² = (dx² + dy²) + dz² < cut² is evaluated as in the scalar loop
+// (identical results); the touching pairs' separations and indices are compacted to slot
+// `count` with a permutation. Returns the new count; advances q.
+__attribute__((target("avx2"))) std::size_t screen_avx2(
+    const std::int32_t* __restrict first, const std::int32_t* __restrict second,
+    const double* __restrict cut2, std::size_t& q, std::size_t end, const Vec3* __restrict x,
+    double* __restrict pack, std::int32_t* __restrict list, std::int32_t* __restrict list_i,
+    std::int32_t* __restrict list_j) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);  // a Vec3 without reading past it
+  std::size_t count = 0;
+  std::size_t k = q;
+  for (; k + 4 <= end && count + 4 <= kBatch; k += 4) {
+    __m256d d[4];
+    for (int l = 0; l < 4; ++l) {
+      const double* xi = &x[first[k + static_cast<std::size_t>(l)]].x;
+      const double* xj = &x[second[k + static_cast<std::size_t>(l)]].x;
+      d[l] = _mm256_sub_pd(_mm256_maskload_pd(xi, xyz), _mm256_maskload_pd(xj, xyz));
+    }
+    __m256d c[4];
+    transpose4(d[0], d[1], d[2], d[3], c);
+    const __m256d n2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(c[0], c[0]), _mm256_mul_pd(c[1], c[1])),
+                                     _mm256_mul_pd(c[2], c[2]));
+    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(n2, _mm256_loadu_pd(cut2 + k), _CMP_LT_OQ));
+    const __m256i pd = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompaction.doubles[mask]));
+    const __m256i pi = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompaction.ints[mask]));
+
+    _mm256_storeu_pd(pack + P::dx * kBatch + count, compact(c[0], pd));
+    _mm256_storeu_pd(pack + P::dy * kBatch + count, compact(c[1], pd));
+    _mm256_storeu_pd(pack + P::dz * kBatch + count, compact(c[2], pd));
+
+    const auto index = static_cast<std::int32_t>(k);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(list + count),
+                     compact_ints(_mm_setr_epi32(index, index + 1, index + 2, index + 3), pi));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(list_i + count),
+                     compact_ints(_mm_loadu_si128(reinterpret_cast<const __m128i*>(first + k)), pi));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(list_j + count),
+                     compact_ints(_mm_loadu_si128(reinterpret_cast<const __m128i*>(second + k)), pi));
+    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+  }
+  q = k;
+  return count;
+}
 #endif
 
 // Neighbour-list displacement test of free particles [i0, i1): bit 0 where some particle moved more
@@ -230,7 +304,8 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
 __attribute__((target_clones("avx2", "default")))
 #endif
 void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-                        const ContactModel::PairConstants* __restrict constants, std::size_t begin,
+                        const ContactModel::PairConstants* __restrict constants,
+                        const double* __restrict cut2, std::size_t begin,
                         std::size_t end, const Vec3* __restrict x, const Vec3* __restrict v,
                         const Vec3* __restrict w, std::size_t lo, std::size_t window, std::size_t nfree,
                         double* __restrict acc, const ContactModel::Coefficients& coefficients,
@@ -245,12 +320,15 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
 #endif
   for (std::size_t q = begin; q < end;) {
     std::size_t count = 0;
-    // Pass 1: screen (positions only) up to kBatch pairs, keep the separation of every touching pair.
-    const std::size_t stop = std::min(end, q + kBatch);
+    // Pass 1: screen (positions only) up to kBatch pairs, keep the separation of every touching pair
+    // (four at a time with AVX2, the rest one at a time).
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+    if (has_avx2) count = screen_avx2(first, second, cut2, q, end, x, pack, list, list_i, list_j);
+#endif
+    const std::size_t stop = std::min(end, q + (kBatch - count));
     for (; q < stop; ++q) {
       const std::int32_t i = first[q], j = second[q];
       const Vec3 d = x[i] - x[j];
-      const double cut = constants[q].radius_sum;
       double* s = pack + count;
       s[P::dx * kBatch] = d.x;
       s[P::dy * kBatch] = d.y;
@@ -258,7 +336,7 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
       list[count] = static_cast<std::int32_t>(q);
       list_i[count] = i;
       list_j[count] = j;
-      count += norm2(d) < cut * cut ? 1 : 0;
+      count += norm2(d) < cut2[q] ? 1 : 0;
     }
     if (count == 0) continue;
     // Pass 2: pack the rest of the touching pairs' data.
@@ -464,6 +542,7 @@ void System::filter_candidates() {
   candidate_first_.clear();
   candidate_second_.clear();
   candidate_constants_.clear();
+  candidate_cut2_.clear();
   candidate_begin_.assign(chunks + 1, 0);
   for (std::size_t c = 0; c < chunks; ++c) {
     candidate_begin_[c] = candidate_first_.size();
@@ -474,6 +553,7 @@ void System::filter_candidates() {
         candidate_first_.push_back(first[k]);
         candidate_second_.push_back(second[k]);
         candidate_constants_.push_back(pair_constants_[k]);
+        candidate_cut2_.push_back(pair_constants_[k].radius_sum * pair_constants_[k].radius_sum);
       }
     }
   }
@@ -507,10 +587,10 @@ void System::force_loops(ForceStatistics& stats) {
     // (never read) is cleared here.
     std::fill_n(acc + 6 * static_cast<std::size_t>(chunk_window_[c]), 6, 0.0);
     detail::process_pair_chunk(
-        candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(), candidate_begin_[c],
-        candidate_begin_[c + 1], p.position.data(), p.velocity.data(), p.angular_velocity.data(),
-        static_cast<std::size_t>(chunk_lo_[c]), static_cast<std::size_t>(chunk_window_[c]), nfree, acc,
-        coefficients_, contacts, max_ratio);
+        candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
+        candidate_cut2_.data(), candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
+        p.velocity.data(), p.angular_velocity.data(), static_cast<std::size_t>(chunk_lo_[c]),
+        static_cast<std::size_t>(chunk_window_[c]), nfree, acc, coefficients_, contacts, max_ratio);
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and then its wall
   //    contacts (in wall order), in fixed blocks of particles; the wall contacts of a block are

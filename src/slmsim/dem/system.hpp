@@ -108,6 +108,7 @@ class System {
   // moved more than candidate_skin_/2, so the forces are exactly those of the whole list.
   std::vector<std::int32_t> candidate_first_, candidate_second_;
   std::vector<ContactModel::PairConstants> candidate_constants_;
+  std::vector<double> candidate_cut2_;  // radius_sum², the touching test |d|² < radius_sum²
   std::vector<std::size_t> candidate_begin_;
   std::vector<Vec3> candidate_reference_;
   double candidate_skin_ = 0.0;
