@@ -196,6 +196,58 @@ __attribute__((target("avx2"))) std::size_t screen_avx2(
   q = k;
   return count;
 }
+
+// Pass 2 of process_pair_chunk four contacts at a time (contacts [0, count & ~3)): each contact's
+// v_i − v_j, ω_i, ω_j and constants are loaded as rows and transposed into the pack's columns
+// (the same subtraction as the scalar loop: identical results). Returns the number packed.
+__attribute__((target("avx2"))) std::size_t pack_avx2(const std::int32_t* __restrict list,
+                                                      const std::int32_t* __restrict list_i,
+                                                      const std::int32_t* __restrict list_j,
+                                                      std::size_t count,
+                                                      const ContactModel::PairConstants* __restrict constants,
+                                                      const Vec3* __restrict v, const Vec3* __restrict w,
+                                                      double* __restrict pack) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
+  const std::size_t full = count & ~std::size_t{3};
+  for (std::size_t m = 0; m < full; m += 4) {
+    __m256d dv[4], wi[4], wj[4], ca[4];
+    __m128d cb[4];
+    for (std::size_t l = 0; l < 4; ++l) {
+      const std::int32_t i = list_i[m + l], j = list_j[m + l];
+      dv[l] = _mm256_sub_pd(_mm256_maskload_pd(&v[i].x, xyz), _mm256_maskload_pd(&v[j].x, xyz));
+      wi[l] = _mm256_maskload_pd(&w[i].x, xyz);
+      wj[l] = _mm256_maskload_pd(&w[j].x, xyz);
+      const double* c = &constants[list[m + l]].radius_sum;
+      ca[l] = _mm256_loadu_pd(c);   // radius_sum, reff, eeff, meff
+      cb[l] = _mm_loadu_pd(c + 4);  // radius_sq_diff, inv_min_radius
+    }
+    static_assert(sizeof(ContactModel::PairConstants) == 6 * sizeof(double), "six packed doubles");
+    __m256d r[4];
+    double* s = pack + m;
+    transpose4(dv[0], dv[1], dv[2], dv[3], r);
+    _mm256_store_pd(s + P::vx * kBatch, r[0]);
+    _mm256_store_pd(s + P::vy * kBatch, r[1]);
+    _mm256_store_pd(s + P::vz * kBatch, r[2]);
+    transpose4(wi[0], wi[1], wi[2], wi[3], r);
+    _mm256_store_pd(s + P::wix * kBatch, r[0]);
+    _mm256_store_pd(s + P::wiy * kBatch, r[1]);
+    _mm256_store_pd(s + P::wiz * kBatch, r[2]);
+    transpose4(wj[0], wj[1], wj[2], wj[3], r);
+    _mm256_store_pd(s + P::wjx * kBatch, r[0]);
+    _mm256_store_pd(s + P::wjy * kBatch, r[1]);
+    _mm256_store_pd(s + P::wjz * kBatch, r[2]);
+    transpose4(ca[0], ca[1], ca[2], ca[3], r);
+    _mm256_store_pd(s + P::radius_sum * kBatch, r[0]);
+    _mm256_store_pd(s + P::reff * kBatch, r[1]);
+    _mm256_store_pd(s + P::eeff * kBatch, r[2]);
+    _mm256_store_pd(s + P::meff * kBatch, r[3]);
+    _mm256_store_pd(s + P::radius_sq_diff * kBatch,
+                    _mm256_set_m128d(_mm_unpacklo_pd(cb[2], cb[3]), _mm_unpacklo_pd(cb[0], cb[1])));
+    _mm256_store_pd(s + P::inv_min_radius * kBatch,
+                    _mm256_set_m128d(_mm_unpackhi_pd(cb[2], cb[3]), _mm_unpackhi_pd(cb[0], cb[1])));
+  }
+  return full;
+}
 #endif
 
 // Neighbour-list displacement test of free particles [i0, i1): bit 0 where some particle moved more
@@ -339,8 +391,12 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
       count += norm2(d) < cut2[q] ? 1 : 0;
     }
     if (count == 0) continue;
-    // Pass 2: pack the rest of the touching pairs' data.
-    for (std::size_t m = 0; m < count; ++m) {
+    // Pass 2: pack the rest of the touching pairs' data (four at a time with AVX2).
+    std::size_t packed = 0;
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+    if (has_avx2) packed = pack_avx2(list, list_i, list_j, count, constants, v, w, pack);
+#endif
+    for (std::size_t m = packed; m < count; ++m) {
       const ContactModel::PairConstants& pc = constants[list[m]];
       const std::int32_t i = list_i[m], j = list_j[m];
       const Vec3 dv = v[i] - v[j];
