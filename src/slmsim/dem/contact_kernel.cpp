@@ -98,8 +98,7 @@ evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
 __attribute__((target_clones("avx2", "default")))
 #endif
 double
-evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, double wall_compliance,
-                   const ContactModel::Coefficients& c) {
+evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, const ContactModel::Coefficients& c) {
   using P = WallPack;
   const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
   const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };
@@ -108,8 +107,8 @@ evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, double w
   const double* __restrict NZ = in(P::nz);
   const double* __restrict DI = in(P::dist);
   const double* __restrict RA = in(P::radius);
-  const double* __restrict CO = in(P::compliance);
-  const double* __restrict IM = in(P::inverse_mass);
+  const double* __restrict EF = in(P::eeff);
+  const double* __restrict MF = in(P::meff);
   const double* __restrict VX = in(P::vx);
   const double* __restrict VY = in(P::vy);
   const double* __restrict VZ = in(P::vz);
@@ -135,8 +134,8 @@ evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, double w
     const double nx = NX[m], ny = NY[m], nz = NZ[m];
     const double dist = DI[m], ri = RA[m];
     const double overlap = ri - dist;
-    const double eeff = 1.0 / (CO[m] + wall_compliance);
-    const double meff = 1.0 / IM[m];
+    const double eeff = EF[m];  // 1/(compliance + wall compliance), as in sphere_plane
+    const double meff = MF[m];  // 1/inverse mass
     const double lever_i = dist, lever_j = 0.0;
     const double a = std::sqrt(ri * overlap);
     const double elastic = (4.0 / 3.0) * eeff * a * overlap;

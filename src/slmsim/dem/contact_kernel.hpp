@@ -43,31 +43,17 @@ double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count
                              const ContactModel::Coefficients& c);
 
 /// Field offsets in a packed batch of sphere–plane contacts (same layout rule as ContactPack):
-/// the plane's unit normal, the centre's distance to the plane, the sphere's radius, compliance
-/// and inverse mass, its velocity and angular velocity; outputs force and torque on the sphere.
+/// the plane's unit normal, the centre's distance to the plane, the sphere's radius, the pair's
+/// E* = 1/(compliance + wall compliance) and m* = 1/inverse mass (precomputed with the wall
+/// candidates), its velocity and angular velocity; outputs force and torque on the sphere.
 struct WallPack {
-  enum Input : int {
-    nx,
-    ny,
-    nz,
-    dist,
-    radius,
-    compliance,
-    inverse_mass,
-    vx,
-    vy,
-    vz,
-    wx,
-    wy,
-    wz,
-    input_count
-  };
+  enum Input : int { nx, ny, nz, dist, radius, eeff, meff, vx, vy, vz, wx, wy, wz, input_count };
   enum Output : int { fx = input_count, fy, fz, tx, ty, tz, field_count };
 };
 
 /// Evaluates sphere–plane contacts [0, count) of the pack with the operations of
 /// ContactModel::sphere_plane (bit-identical); returns the largest overlap / radius.
-double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, double wall_compliance,
+double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count,
                           const ContactModel::Coefficients& c);
 
 }  // namespace slmsim::dem

@@ -286,12 +286,13 @@ int displacement_flags(const Vec3* __restrict x, const Vec3* __restrict referenc
 // particle, each in wall order; returns their number. Candidates are screened and packed without
 // branches (like the pairs) and evaluated kBatch at a time.
 std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::int32_t* __restrict candidates,
-                            const std::int32_t* __restrict owners, const PlaneWall* __restrict walls,
-                            std::size_t i0, std::size_t i1, Particles& p, double wall_compliance,
-                            const ContactModel::Coefficients& coefficients, double& max_ratio) {
+                            const std::int32_t* __restrict owners, const double* __restrict eeff,
+                            const double* __restrict meff, const PlaneWall* __restrict walls, std::size_t i0,
+                            std::size_t i1, Particles& p, const ContactModel::Coefficients& coefficients,
+                            double& max_ratio) {
   using W = WallPack;
   alignas(64) double pack[static_cast<std::size_t>(W::field_count) * kBatch];
-  std::int32_t owner[kBatch];
+  std::int32_t owner[kBatch], candidate[kBatch];
   std::size_t count = 0, contacts = 0;
   const auto flush = [&] {
     if (count == 0) return;
@@ -299,8 +300,9 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
       const auto i = static_cast<std::size_t>(owner[m]);
       double* s = pack + m;
       s[W::radius * kBatch] = p.radius[i];
-      s[W::compliance * kBatch] = p.compliance[i];
-      s[W::inverse_mass * kBatch] = p.inverse_mass[i];
+      const auto e = static_cast<std::size_t>(candidate[m]);
+      s[W::eeff * kBatch] = eeff[e];
+      s[W::meff * kBatch] = meff[e];
       s[W::vx * kBatch] = p.velocity[i].x;
       s[W::vy * kBatch] = p.velocity[i].y;
       s[W::vz * kBatch] = p.velocity[i].z;
@@ -308,7 +310,7 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
       s[W::wy * kBatch] = p.angular_velocity[i].y;
       s[W::wz * kBatch] = p.angular_velocity[i].z;
     }
-    max_ratio = std::max(max_ratio, evaluate_wall_pack(pack, kBatch, count, wall_compliance, coefficients));
+    max_ratio = std::max(max_ratio, evaluate_wall_pack(pack, kBatch, count, coefficients));
     const double* FX = pack + W::fx * kBatch;
     const double* FY = pack + W::fy * kBatch;
     const double* FZ = pack + W::fz * kBatch;
@@ -337,6 +339,7 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
       s[W::nz * kBatch] = w.normal.z;
       s[W::dist * kBatch] = dist;
       owner[count] = i;
+      candidate[count] = static_cast<std::int32_t>(e);
       count += dist < p.radius[static_cast<std::size_t>(i)] ? 1 : 0;
     }
     flush();
@@ -584,11 +587,15 @@ void System::filter_candidates() {
   wall_offset_.assign(p.free_count + 1, 0);
   wall_candidates_.clear();
   wall_owner_.clear();
+  wall_eeff_.clear();
+  wall_meff_.clear();
   for (std::size_t i = 0; i < p.free_count; ++i) {
     for (std::size_t w = 0; w < walls_.size(); ++w)
       if (dot(x[i] - walls_[w].point, walls_[w].normal) < p.radius[i] + s) {
         wall_candidates_.push_back(static_cast<std::int32_t>(w));
         wall_owner_.push_back(static_cast<std::int32_t>(i));
+        wall_eeff_.push_back(1.0 / (p.compliance[i] + wall_compliance_));  // as in sphere_plane
+        wall_meff_.push_back(1.0 / p.inverse_mass[i]);
       }
     wall_offset_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
   }
@@ -673,9 +680,9 @@ void System::force_loops(ForceStatistics& stats) {
       p.torque[i] = torque;
     }
     if (i0 < std::min(i1, nfree))
-      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(),
-                                               wall_owner_.data(), walls_.data(), i0, std::min(i1, nfree), p,
-                                               wall_compliance_, coefficients_, max_ratio);
+      wall_contacts += detail::add_wall_forces(
+          wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(), wall_eeff_.data(),
+          wall_meff_.data(), walls_.data(), i0, std::min(i1, nfree), p, coefficients_, max_ratio);
   }
   // Integer sums and maxima are exact: the result does not depend on the thread count.
 #pragma omp critical(slmsim_force_statistics)

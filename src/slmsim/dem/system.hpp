@@ -73,8 +73,8 @@ class System {
   /// positions (the list is rebuilt from them, so a resumed run continues bit for bit).
   void serialize(BinaryWriter& w) const;
   void restore(BinaryReader& r);
-  /// Recomputes the per-pair contact constants (E*, m*, ...) after particle properties changed
-  /// (e.g. a temperature-dependent Young's modulus), without rebuilding the neighbour list.
+  /// Recomputes the per-pair and per-wall-candidate contact constants (E*, m*, ...) after particle properties
+  /// changed (e.g. a temperature-dependent Young's modulus), without rebuilding the neighbour list.
   void refresh_pair_constants();
   /// Call after particles were added or removed.
   void invalidate_neighbours() { list_ = spatial::VerletList{}; }
@@ -117,6 +117,9 @@ class System {
   std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector
   // Per free particle, the walls it may touch before the next filtering (CSR, wall order).
   std::vector<std::int32_t> wall_offset_, wall_candidates_, wall_owner_;  // owner: the candidate's particle
+  // Per wall candidate, E* = 1/(compliance + wall compliance) and m* = 1/inverse mass (like the pair
+  // constants, refreshed by refresh_pair_constants() after the particles' properties changed).
+  std::vector<double> wall_eeff_, wall_meff_;
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;
