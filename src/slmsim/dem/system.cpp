@@ -558,21 +558,6 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
     chunk_offset_[c + 1] = chunk_offset_[c] + static_cast<std::size_t>(hi - lo + 2);  // + the static slot
   }
   accumulators_.assign(6 * chunk_offset_[chunks], 0.0);
-  // Per particle, the chunks whose range covers it (in chunk order).
-  particle_chunk_offset_.assign(p.size() + 1, 0);
-  for (std::size_t c = 0; c < chunks; ++c)
-    for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
-         i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
-      ++particle_chunk_offset_[i + 1];
-  for (std::size_t i = 0; i < p.size(); ++i) particle_chunk_offset_[i + 1] += particle_chunk_offset_[i];
-  particle_slots_.assign(particle_chunk_offset_[p.size()], 0);
-  {
-    std::vector<std::size_t> fill(particle_chunk_offset_.begin(), particle_chunk_offset_.end() - 1);
-    for (std::size_t c = 0; c < chunks; ++c)
-      for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
-           i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
-        particle_slots_[fill[i]++] = 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
-  }
   candidate_skin_ = kCandidateSkinFraction * skin_;
   filter_candidates();
 }
@@ -657,27 +642,29 @@ void System::force_loops(ForceStatistics& stats) {
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and then its wall
   //    contacts (in wall order), in fixed blocks of particles; the wall contacts of a block are
-  //    screened, packed and evaluated in batches by the vectorised kernel.
+  //    screened, packed and evaluated in batches by the vectorised kernel. The chunks are added one
+  //    after the other over the block (the same order for every particle, no per-particle lists).
   const std::size_t blocks = (n + kBatch - 1) / kBatch;
 #pragma omp for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b) {
     const std::size_t i0 = b * kBatch, i1 = std::min(n, i0 + kBatch);
+    const std::size_t f1 = std::min(i1, nfree);
     for (std::size_t i = i0; i < i1; ++i) {
-      if (i >= nfree) {
-        p.force[i] = Vec3{};
-        p.torque[i] = Vec3{};
-        continue;
+      p.force[i] = i < nfree ? p.mass[i] * gravity_ : Vec3{};
+      p.torque[i] = Vec3{};
+    }
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const auto lo = static_cast<std::size_t>(chunk_lo_[c]);
+      const std::size_t first = std::max(i0, lo),
+                        last = std::min(f1, lo + static_cast<std::size_t>(chunk_window_[c]));
+      if (first >= last) continue;
+      double* a = accumulators_.data() + 6 * (chunk_offset_[c] + first - lo);
+      for (std::size_t i = first; i < last; ++i, a += 6) {
+        p.force[i] += Vec3{a[0], a[1], a[2]};
+        p.torque[i] += Vec3{a[3], a[4], a[5]};
       }
-      Vec3 force = p.mass[i] * gravity_;
-      Vec3 torque{};
-      for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
-        double* a = accumulators_.data() + particle_slots_[e];
-        force += Vec3{a[0], a[1], a[2]};
-        torque += Vec3{a[3], a[4], a[5]};
-        std::fill_n(a, 6, 0.0);  // ready for the next evaluation (each slot is read once)
-      }
-      p.force[i] = force;
-      p.torque[i] = torque;
+      // Ready for the next evaluation (each particle's slot is read once).
+      std::fill(accumulators_.data() + 6 * (chunk_offset_[c] + first - lo), a, 0.0);
     }
     if (i0 < std::min(i1, nfree))
       wall_contacts += detail::add_wall_forces(

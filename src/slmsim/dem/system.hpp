@@ -96,12 +96,10 @@ class System {
   spatial::VerletList list_;
   // Fixed pair chunks with private force/torque accumulators (6 doubles per covered free particle,
   // and one discarded slot for the static particles' side).
-  std::vector<std::size_t> chunk_begin_, chunk_offset_, particle_chunk_offset_;
+  std::vector<std::size_t> chunk_begin_, chunk_offset_;
+  // Loop 2 of force_loops reads and clears each particle's slots, so the accumulators are zero
+  // (but for the static slots) when an evaluation starts.
   std::vector<std::int32_t> chunk_lo_, chunk_window_;
-  // Per free particle (CSR over particle_chunk_offset_), the offsets in accumulators_ of its slots
-  // in the chunks whose window covers it, in chunk order. Loop 2 of force_loops reads and clears
-  // them, so the accumulators are zero (but for the static slots) when an evaluation starts.
-  std::vector<std::size_t> particle_slots_;
   // Contact candidates: the Verlet pairs whose gap was below candidate_skin_ at the last filtering
   // (positions candidate_reference_), in list order, with their constants; candidate_begin_[c] is
   // chunk c's first candidate. They stay a superset of the touching pairs while no particle has
