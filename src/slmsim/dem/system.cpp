@@ -122,18 +122,177 @@ __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict
   // The last count % 4 contacts: the scalar loop on the fields shifted by `full`.
   if (full < count) scatter_batch(pack + full, count - full, li + full, lj + full, lo, window, nfree, acc);
 }
+
+// Compaction tables: for a 4-bit mask of touching lanes, the lanes in order (as pairs of 32-bit
+// indices for doubles, and as 32-bit indices for ints), the rest don't-care.
+struct CompactionTables {
+  alignas(32) std::int32_t doubles[16][8];
+  alignas(32) std::int32_t ints[16][8];
+};
+constexpr CompactionTables make_compaction_tables() {
+  CompactionTables t{};
+  for (int mask = 0; mask < 16; ++mask) {
+    int k = 0;
+    for (int lane = 0; lane < 4; ++lane)
+      if (mask & (1 << lane)) {
+        t.doubles[mask][2 * k] = 2 * lane;
+        t.doubles[mask][2 * k + 1] = 2 * lane + 1;
+        t.ints[mask][k] = lane;
+        ++k;
+      }
+  }
+  return t;
+}
+constexpr CompactionTables kCompaction = make_compaction_tables();
+
+__attribute__((target("avx2"))) inline __m256d compact(__m256d v, __m256i permutation) {
+  return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), permutation));
+}
+__attribute__((target("avx2"))) inline __m128i compact_ints(__m128i v, __m256i permutation) {
+  return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(v), permutation));
+}
+
+// Pass 1 of process_pair_chunk (screening) four candidates at a time, while q + 4 <= end and the
+// batch has room for four more: the separations of four pairs are loaded as rows (x, y, z, -),
+// transposed to columns, and |d|² = (dx² + dy²) + dz² < cut² is evaluated as in the scalar loop
+// (identical results); the touching pairs' separations and indices are compacted to slot
+// `count` with a permutation. Returns the new count; advances q.
+__attribute__((target("avx2"))) std::size_t screen_avx2(
+    const std::int32_t* __restrict first, const std::int32_t* __restrict second,
+    const double* __restrict cut2, std::size_t& q, std::size_t end, const Vec3* __restrict x,
+    double* __restrict pack, std::int32_t* __restrict list, std::int32_t* __restrict list_i,
+    std::int32_t* __restrict list_j) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);  // a Vec3 without reading past it
+  std::size_t count = 0;
+  std::size_t k = q;
+  for (; k + 4 <= end && count + 4 <= kBatch; k += 4) {
+    __m256d d[4];
+    for (int l = 0; l < 4; ++l) {
+      const double* xi = &x[first[k + static_cast<std::size_t>(l)]].x;
+      const double* xj = &x[second[k + static_cast<std::size_t>(l)]].x;
+      d[l] = _mm256_sub_pd(_mm256_maskload_pd(xi, xyz), _mm256_maskload_pd(xj, xyz));
+    }
+    __m256d c[4];
+    transpose4(d[0], d[1], d[2], d[3], c);
+    const __m256d n2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(c[0], c[0]), _mm256_mul_pd(c[1], c[1])),
+                                     _mm256_mul_pd(c[2], c[2]));
+    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(n2, _mm256_loadu_pd(cut2 + k), _CMP_LT_OQ));
+    const __m256i pd = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompaction.doubles[mask]));
+    const __m256i pi = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompaction.ints[mask]));
+
+    _mm256_storeu_pd(pack + P::dx * kBatch + count, compact(c[0], pd));
+    _mm256_storeu_pd(pack + P::dy * kBatch + count, compact(c[1], pd));
+    _mm256_storeu_pd(pack + P::dz * kBatch + count, compact(c[2], pd));
+
+    const auto index = static_cast<std::int32_t>(k);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(list + count),
+                     compact_ints(_mm_setr_epi32(index, index + 1, index + 2, index + 3), pi));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(list_i + count),
+                     compact_ints(_mm_loadu_si128(reinterpret_cast<const __m128i*>(first + k)), pi));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(list_j + count),
+                     compact_ints(_mm_loadu_si128(reinterpret_cast<const __m128i*>(second + k)), pi));
+    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+  }
+  q = k;
+  return count;
+}
+
+// Pass 2 of process_pair_chunk four contacts at a time (contacts [0, count & ~3)): each contact's
+// v_i − v_j, ω_i, ω_j and constants are loaded as rows and transposed into the pack's columns
+// (the same subtraction as the scalar loop: identical results). Returns the number packed.
+__attribute__((target("avx2"))) std::size_t pack_avx2(const std::int32_t* __restrict list,
+                                                      const std::int32_t* __restrict list_i,
+                                                      const std::int32_t* __restrict list_j,
+                                                      std::size_t count,
+                                                      const ContactModel::PairConstants* __restrict constants,
+                                                      const Vec3* __restrict v, const Vec3* __restrict w,
+                                                      double* __restrict pack) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
+  const std::size_t full = count & ~std::size_t{3};
+  for (std::size_t m = 0; m < full; m += 4) {
+    __m256d dv[4], wi[4], wj[4], ca[4];
+    __m128d cb[4];
+    for (std::size_t l = 0; l < 4; ++l) {
+      const std::int32_t i = list_i[m + l], j = list_j[m + l];
+      dv[l] = _mm256_sub_pd(_mm256_maskload_pd(&v[i].x, xyz), _mm256_maskload_pd(&v[j].x, xyz));
+      wi[l] = _mm256_maskload_pd(&w[i].x, xyz);
+      wj[l] = _mm256_maskload_pd(&w[j].x, xyz);
+      const double* c = &constants[list[m + l]].radius_sum;
+      ca[l] = _mm256_loadu_pd(c);   // radius_sum, reff, eeff, meff
+      cb[l] = _mm_loadu_pd(c + 4);  // radius_sq_diff, inv_min_radius
+    }
+    static_assert(sizeof(ContactModel::PairConstants) == 6 * sizeof(double), "six packed doubles");
+    __m256d r[4];
+    double* s = pack + m;
+    transpose4(dv[0], dv[1], dv[2], dv[3], r);
+    _mm256_store_pd(s + P::vx * kBatch, r[0]);
+    _mm256_store_pd(s + P::vy * kBatch, r[1]);
+    _mm256_store_pd(s + P::vz * kBatch, r[2]);
+    transpose4(wi[0], wi[1], wi[2], wi[3], r);
+    _mm256_store_pd(s + P::wix * kBatch, r[0]);
+    _mm256_store_pd(s + P::wiy * kBatch, r[1]);
+    _mm256_store_pd(s + P::wiz * kBatch, r[2]);
+    transpose4(wj[0], wj[1], wj[2], wj[3], r);
+    _mm256_store_pd(s + P::wjx * kBatch, r[0]);
+    _mm256_store_pd(s + P::wjy * kBatch, r[1]);
+    _mm256_store_pd(s + P::wjz * kBatch, r[2]);
+    transpose4(ca[0], ca[1], ca[2], ca[3], r);
+    _mm256_store_pd(s + P::radius_sum * kBatch, r[0]);
+    _mm256_store_pd(s + P::reff * kBatch, r[1]);
+    _mm256_store_pd(s + P::eeff * kBatch, r[2]);
+    _mm256_store_pd(s + P::meff * kBatch, r[3]);
+    _mm256_store_pd(s + P::radius_sq_diff * kBatch,
+                    _mm256_set_m128d(_mm_unpacklo_pd(cb[2], cb[3]), _mm_unpacklo_pd(cb[0], cb[1])));
+    _mm256_store_pd(s + P::inv_min_radius * kBatch,
+                    _mm256_set_m128d(_mm_unpackhi_pd(cb[2], cb[3]), _mm_unpackhi_pd(cb[0], cb[1])));
+  }
+  return full;
+}
 #endif
+
+// Neighbour-list displacement test of free particles [i0, i1): bit 0 where some particle moved more
+// than sqrt(limit2) from `reference`, bit 1 more than sqrt(candidate_limit2) from
+// `candidate_reference`. A vectorised prefilter first takes the largest squared component
+// displacement m of the block: a particle's computed |d|² = (dx² + dy²) + dz² is at most
+// 3 m (1 + 2⁻⁵¹), so where 3.0001 m is within a limit no particle of the block exceeds it and the
+// exact per-particle test (the same expression as before) is skipped: identical flags.
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+int displacement_flags(const Vec3* __restrict x, const Vec3* __restrict reference,
+                       const Vec3* __restrict candidate_reference, std::size_t i0, std::size_t i1, double limit2,
+                       double candidate_limit2) {
+  const double* __restrict xs = &x[i0].x;
+  const double* __restrict rs = &reference[i0].x;
+  const double* __restrict cs = &candidate_reference[i0].x;
+  const std::size_t n = 3 * (i1 - i0);
+  double m_list = 0.0, m_candidate = 0.0;
+#pragma omp simd reduction(max : m_list, m_candidate)
+  for (std::size_t d = 0; d < n; ++d) {
+    const double a = xs[d] - rs[d], b = xs[d] - cs[d];
+    const double a2 = a * a, b2 = b * b;
+    m_list = a2 > m_list ? a2 : m_list;
+    m_candidate = b2 > m_candidate ? b2 : m_candidate;
+  }
+  if (3.0001 * m_list <= limit2 && 3.0001 * m_candidate <= candidate_limit2) return 0;
+  int flags = 0;
+  for (std::size_t i = i0; i < i1; ++i)
+    flags |= (norm2(x[i] - reference[i]) > limit2 ? 1 : 0) |
+             (norm2(x[i] - candidate_reference[i]) > candidate_limit2 ? 2 : 0);
+  return flags;
+}
 
 // Adds the wall contacts of free particles [i0, i1) to their forces and torques, particle after
 // particle, each in wall order; returns their number. Candidates are screened and packed without
 // branches (like the pairs) and evaluated kBatch at a time.
 std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::int32_t* __restrict candidates,
-                            const std::int32_t* __restrict owners, const PlaneWall* __restrict walls,
-                            std::size_t i0, std::size_t i1, Particles& p, double wall_compliance,
-                            const ContactModel::Coefficients& coefficients, double& max_ratio) {
+                            const std::int32_t* __restrict owners, const double* __restrict eeff,
+                            const double* __restrict meff, const PlaneWall* __restrict walls, std::size_t i0,
+                            std::size_t i1, Particles& p, const ContactModel::Coefficients& coefficients,
+                            double& max_ratio) {
   using W = WallPack;
   alignas(64) double pack[static_cast<std::size_t>(W::field_count) * kBatch];
-  std::int32_t owner[kBatch];
+  std::int32_t owner[kBatch], candidate[kBatch];
   std::size_t count = 0, contacts = 0;
   const auto flush = [&] {
     if (count == 0) return;
@@ -141,8 +300,9 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
       const auto i = static_cast<std::size_t>(owner[m]);
       double* s = pack + m;
       s[W::radius * kBatch] = p.radius[i];
-      s[W::compliance * kBatch] = p.compliance[i];
-      s[W::inverse_mass * kBatch] = p.inverse_mass[i];
+      const auto e = static_cast<std::size_t>(candidate[m]);
+      s[W::eeff * kBatch] = eeff[e];
+      s[W::meff * kBatch] = meff[e];
       s[W::vx * kBatch] = p.velocity[i].x;
       s[W::vy * kBatch] = p.velocity[i].y;
       s[W::vz * kBatch] = p.velocity[i].z;
@@ -150,7 +310,7 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
       s[W::wy * kBatch] = p.angular_velocity[i].y;
       s[W::wz * kBatch] = p.angular_velocity[i].z;
     }
-    max_ratio = std::max(max_ratio, evaluate_wall_pack(pack, kBatch, count, wall_compliance, coefficients));
+    max_ratio = std::max(max_ratio, evaluate_wall_pack(pack, kBatch, count, coefficients));
     const double* FX = pack + W::fx * kBatch;
     const double* FY = pack + W::fy * kBatch;
     const double* FZ = pack + W::fz * kBatch;
@@ -179,6 +339,7 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
       s[W::nz * kBatch] = w.normal.z;
       s[W::dist * kBatch] = dist;
       owner[count] = i;
+      candidate[count] = static_cast<std::int32_t>(e);
       count += dist < p.radius[static_cast<std::size_t>(i)] ? 1 : 0;
     }
     flush();
@@ -198,7 +359,8 @@ std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::in
 __attribute__((target_clones("avx2", "default")))
 #endif
 void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-                        const ContactModel::PairConstants* __restrict constants, std::size_t begin,
+                        const ContactModel::PairConstants* __restrict constants,
+                        const double* __restrict cut2, std::size_t begin,
                         std::size_t end, const Vec3* __restrict x, const Vec3* __restrict v,
                         const Vec3* __restrict w, std::size_t lo, std::size_t window, std::size_t nfree,
                         double* __restrict acc, const ContactModel::Coefficients& coefficients,
@@ -213,12 +375,15 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
 #endif
   for (std::size_t q = begin; q < end;) {
     std::size_t count = 0;
-    // Pass 1: screen (positions only) up to kBatch pairs, keep the separation of every touching pair.
-    const std::size_t stop = std::min(end, q + kBatch);
+    // Pass 1: screen (positions only) up to kBatch pairs, keep the separation of every touching pair
+    // (four at a time with AVX2, the rest one at a time).
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+    if (has_avx2) count = screen_avx2(first, second, cut2, q, end, x, pack, list, list_i, list_j);
+#endif
+    const std::size_t stop = std::min(end, q + (kBatch - count));
     for (; q < stop; ++q) {
       const std::int32_t i = first[q], j = second[q];
       const Vec3 d = x[i] - x[j];
-      const double cut = constants[q].radius_sum;
       double* s = pack + count;
       s[P::dx * kBatch] = d.x;
       s[P::dy * kBatch] = d.y;
@@ -226,11 +391,15 @@ void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t
       list[count] = static_cast<std::int32_t>(q);
       list_i[count] = i;
       list_j[count] = j;
-      count += norm2(d) < cut * cut ? 1 : 0;
+      count += norm2(d) < cut2[q] ? 1 : 0;
     }
     if (count == 0) continue;
-    // Pass 2: pack the rest of the touching pairs' data.
-    for (std::size_t m = 0; m < count; ++m) {
+    // Pass 2: pack the rest of the touching pairs' data (four at a time with AVX2).
+    std::size_t packed = 0;
+#ifdef SLMSIM_DEM_AVX2_SCATTER
+    if (has_avx2) packed = pack_avx2(list, list_i, list_j, count, constants, v, w, pack);
+#endif
+    for (std::size_t m = packed; m < count; ++m) {
       const ContactModel::PairConstants& pc = constants[list[m]];
       const std::int32_t i = list_i[m], j = list_j[m];
       const Vec3 dv = v[i] - v[j];
@@ -389,21 +558,6 @@ void System::prepare_neighbours(const std::vector<Vec3>* reference) {
     chunk_offset_[c + 1] = chunk_offset_[c] + static_cast<std::size_t>(hi - lo + 2);  // + the static slot
   }
   accumulators_.assign(6 * chunk_offset_[chunks], 0.0);
-  // Per particle, the chunks whose range covers it (in chunk order).
-  particle_chunk_offset_.assign(p.size() + 1, 0);
-  for (std::size_t c = 0; c < chunks; ++c)
-    for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
-         i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
-      ++particle_chunk_offset_[i + 1];
-  for (std::size_t i = 0; i < p.size(); ++i) particle_chunk_offset_[i + 1] += particle_chunk_offset_[i];
-  particle_chunks_.assign(particle_chunk_offset_[p.size()], 0);
-  {
-    std::vector<std::size_t> fill(particle_chunk_offset_.begin(), particle_chunk_offset_.end() - 1);
-    for (std::size_t c = 0; c < chunks; ++c)
-      for (std::size_t i = static_cast<std::size_t>(chunk_lo_[c]);
-           i < static_cast<std::size_t>(chunk_lo_[c] + chunk_window_[c]); ++i)
-        particle_chunks_[fill[i]++] = static_cast<std::int32_t>(c);
-  }
   candidate_skin_ = kCandidateSkinFraction * skin_;
   filter_candidates();
 }
@@ -418,11 +572,15 @@ void System::filter_candidates() {
   wall_offset_.assign(p.free_count + 1, 0);
   wall_candidates_.clear();
   wall_owner_.clear();
+  wall_eeff_.clear();
+  wall_meff_.clear();
   for (std::size_t i = 0; i < p.free_count; ++i) {
     for (std::size_t w = 0; w < walls_.size(); ++w)
       if (dot(x[i] - walls_[w].point, walls_[w].normal) < p.radius[i] + s) {
         wall_candidates_.push_back(static_cast<std::int32_t>(w));
         wall_owner_.push_back(static_cast<std::int32_t>(i));
+        wall_eeff_.push_back(1.0 / (p.compliance[i] + wall_compliance_));  // as in sphere_plane
+        wall_meff_.push_back(1.0 / p.inverse_mass[i]);
       }
     wall_offset_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
   }
@@ -432,6 +590,7 @@ void System::filter_candidates() {
   candidate_first_.clear();
   candidate_second_.clear();
   candidate_constants_.clear();
+  candidate_cut2_.clear();
   candidate_begin_.assign(chunks + 1, 0);
   for (std::size_t c = 0; c < chunks; ++c) {
     candidate_begin_[c] = candidate_first_.size();
@@ -442,6 +601,7 @@ void System::filter_candidates() {
         candidate_first_.push_back(first[k]);
         candidate_second_.push_back(second[k]);
         candidate_constants_.push_back(pair_constants_[k]);
+        candidate_cut2_.push_back(pair_constants_[k].radius_sum * pair_constants_[k].radius_sum);
       }
     }
   }
@@ -471,42 +631,45 @@ void System::force_loops(ForceStatistics& stats) {
 #pragma omp for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
     double* acc = accumulators_.data() + 6 * chunk_offset_[c];
-    std::fill(acc, acc + 6 * (chunk_offset_[c + 1] - chunk_offset_[c]), 0.0);
+    // Loop 2 of the last evaluation cleared the particles' slots as it read them; the static slot
+    // (never read) is cleared here.
+    std::fill_n(acc + 6 * static_cast<std::size_t>(chunk_window_[c]), 6, 0.0);
     detail::process_pair_chunk(
-        candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(), candidate_begin_[c],
-        candidate_begin_[c + 1], p.position.data(), p.velocity.data(), p.angular_velocity.data(),
-        static_cast<std::size_t>(chunk_lo_[c]), static_cast<std::size_t>(chunk_window_[c]), nfree, acc,
-        coefficients_, contacts, max_ratio);
+        candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
+        candidate_cut2_.data(), candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
+        p.velocity.data(), p.angular_velocity.data(), static_cast<std::size_t>(chunk_lo_[c]),
+        static_cast<std::size_t>(chunk_window_[c]), nfree, acc, coefficients_, contacts, max_ratio);
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and then its wall
   //    contacts (in wall order), in fixed blocks of particles; the wall contacts of a block are
-  //    screened, packed and evaluated in batches by the vectorised kernel.
+  //    screened, packed and evaluated in batches by the vectorised kernel. The chunks are added one
+  //    after the other over the block (the same order for every particle, no per-particle lists).
   const std::size_t blocks = (n + kBatch - 1) / kBatch;
 #pragma omp for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b) {
     const std::size_t i0 = b * kBatch, i1 = std::min(n, i0 + kBatch);
+    const std::size_t f1 = std::min(i1, nfree);
     for (std::size_t i = i0; i < i1; ++i) {
-      if (i >= nfree) {
-        p.force[i] = Vec3{};
-        p.torque[i] = Vec3{};
-        continue;
+      p.force[i] = i < nfree ? p.mass[i] * gravity_ : Vec3{};
+      p.torque[i] = Vec3{};
+    }
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const auto lo = static_cast<std::size_t>(chunk_lo_[c]);
+      const std::size_t first = std::max(i0, lo),
+                        last = std::min(f1, lo + static_cast<std::size_t>(chunk_window_[c]));
+      if (first >= last) continue;
+      double* a = accumulators_.data() + 6 * (chunk_offset_[c] + first - lo);
+      for (std::size_t i = first; i < last; ++i, a += 6) {
+        p.force[i] += Vec3{a[0], a[1], a[2]};
+        p.torque[i] += Vec3{a[3], a[4], a[5]};
       }
-      Vec3 force = p.mass[i] * gravity_;
-      Vec3 torque{};
-      for (std::size_t e = particle_chunk_offset_[i]; e < particle_chunk_offset_[i + 1]; ++e) {
-        const std::size_t c = static_cast<std::size_t>(particle_chunks_[e]);
-        const double* a =
-            accumulators_.data() + 6 * (chunk_offset_[c] + i - static_cast<std::size_t>(chunk_lo_[c]));
-        force += Vec3{a[0], a[1], a[2]};
-        torque += Vec3{a[3], a[4], a[5]};
-      }
-      p.force[i] = force;
-      p.torque[i] = torque;
+      // Ready for the next evaluation (each particle's slot is read once).
+      std::fill(accumulators_.data() + 6 * (chunk_offset_[c] + first - lo), a, 0.0);
     }
     if (i0 < std::min(i1, nfree))
-      wall_contacts += detail::add_wall_forces(wall_offset_.data(), wall_candidates_.data(),
-                                               wall_owner_.data(), walls_.data(), i0, std::min(i1, nfree), p,
-                                               wall_compliance_, coefficients_, max_ratio);
+      wall_contacts += detail::add_wall_forces(
+          wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(), wall_eeff_.data(),
+          wall_meff_.data(), walls_.data(), i0, std::min(i1, nfree), p, coefficients_, max_ratio);
   }
   // Integer sums and maxima are exact: the result does not depend on the thread count.
 #pragma omp critical(slmsim_force_statistics)
@@ -559,10 +722,12 @@ void System::step() {
       // Bit 0: some particle moved more than half the skin (rebuild the list); bit 1: more than
       // half the candidate skin (refilter the contact candidates).
       int local = 0;
+      const std::size_t blocks = (nfree + kBatch - 1) / kBatch;
 #pragma omp for schedule(static)
-      for (std::size_t i = 0; i < nfree; ++i)
-        local |= (norm2(p.position[i] - reference[i]) > limit2 ? 1 : 0) |
-                 (norm2(p.position[i] - candidate_reference[i]) > candidate_limit2 ? 2 : 0);
+      for (std::size_t b = 0; b < blocks; ++b)
+        local |= detail::displacement_flags(p.position.data(), reference.data(), candidate_reference.data(),
+                                            b * kBatch, std::min(nfree, (b + 1) * kBatch), limit2,
+                                            candidate_limit2);
       if (local) {
 #pragma omp atomic update
         moved |= local;

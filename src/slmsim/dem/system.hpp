@@ -73,8 +73,8 @@ class System {
   /// positions (the list is rebuilt from them, so a resumed run continues bit for bit).
   void serialize(BinaryWriter& w) const;
   void restore(BinaryReader& r);
-  /// Recomputes the per-pair contact constants (E*, m*, ...) after particle properties changed
-  /// (e.g. a temperature-dependent Young's modulus), without rebuilding the neighbour list.
+  /// Recomputes the per-pair and per-wall-candidate contact constants (E*, m*, ...) after particle properties
+  /// changed (e.g. a temperature-dependent Young's modulus), without rebuilding the neighbour list.
   void refresh_pair_constants();
   /// Call after particles were added or removed.
   void invalidate_neighbours() { list_ = spatial::VerletList{}; }
@@ -96,14 +96,17 @@ class System {
   spatial::VerletList list_;
   // Fixed pair chunks with private force/torque accumulators (6 doubles per covered free particle,
   // and one discarded slot for the static particles' side).
-  std::vector<std::size_t> chunk_begin_, chunk_offset_, particle_chunk_offset_;
-  std::vector<std::int32_t> chunk_lo_, chunk_window_, particle_chunks_;
+  std::vector<std::size_t> chunk_begin_, chunk_offset_;
+  // Loop 2 of force_loops reads and clears each particle's slots, so the accumulators are zero
+  // (but for the static slots) when an evaluation starts.
+  std::vector<std::int32_t> chunk_lo_, chunk_window_;
   // Contact candidates: the Verlet pairs whose gap was below candidate_skin_ at the last filtering
   // (positions candidate_reference_), in list order, with their constants; candidate_begin_[c] is
   // chunk c's first candidate. They stay a superset of the touching pairs while no particle has
   // moved more than candidate_skin_/2, so the forces are exactly those of the whole list.
   std::vector<std::int32_t> candidate_first_, candidate_second_;
   std::vector<ContactModel::PairConstants> candidate_constants_;
+  std::vector<double> candidate_cut2_;  // radius_sum², the touching test |d|² < radius_sum²
   std::vector<std::size_t> candidate_begin_;
   std::vector<Vec3> candidate_reference_;
   double candidate_skin_ = 0.0;
@@ -112,6 +115,9 @@ class System {
   std::vector<double> inverse_mass3_, inverse_inertia3_;  // per component, for the flat corrector
   // Per free particle, the walls it may touch before the next filtering (CSR, wall order).
   std::vector<std::int32_t> wall_offset_, wall_candidates_, wall_owner_;  // owner: the candidate's particle
+  // Per wall candidate, E* = 1/(compliance + wall compliance) and m* = 1/inverse mass (like the pair
+  // constants, refreshed by refresh_pair_constants() after the particles' properties changed).
+  std::vector<double> wall_eeff_, wall_meff_;
   ContactModel::Coefficients coefficients_{};
   ForceStatistics stats_;
   double time_ = 0.0;
