@@ -26,6 +26,10 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr std::size_t block_size =
     256;  // rays per work block (fixed: keeps results thread-count independent)
 constexpr std::size_t sum_block = 4096;  // values per partial sum in the deterministic blocked sums
+// New vertical rays: the down-map block of the ray this many rays on is prefetched (at 10⁵ spheres
+// the block is not in cache, and its load held ~45 % of the query's time).
+constexpr std::size_t down_prefetch = 8;
+constexpr std::size_t down_prefetch_bytes = std::size_t{1} << 20;  // maps larger than this
 
 bool box_holds(const Box& outer, const Box& inner) {
   return !outer.empty() && !inner.empty() && outer.lo.x <= inner.lo.x && outer.lo.y <= inner.lo.y &&
@@ -170,6 +174,7 @@ RayTracer::RayTracer(const RayTracerSettings& settings) : settings_(settings) {
           "minimum ray energy fraction must lie in [0, 1)");
   require(settings_.max_hits_per_ray >= 1, "max hits per ray must be >= 1");
   require(settings_.domain_margin >= 0.0, "domain margin must be >= 0");
+  require(settings_.down_map_rays_per_absorber >= 0.0, "down-map threshold must be >= 0 rays per absorber");
   validate(settings_.reflectance);
   domain_given_ = !settings_.domain.empty();
   domain_ = settings_.domain;
@@ -401,18 +406,31 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
   const Box domain = domain_;
   const bool fast_domain = domain_holds_grid_;  // every hit lies in the domain: test it only on a miss
   // A pending set along −z: its rays' first queries go through the grid's down map (the same
-  // results, ~190 instructions and ~2 mispredicted branches less per ray), built once 8 such
-  // rays per absorber met these absorbers. The build (~3600 instructions per absorber) costs
-  // about what tracing 4–5 first-hit rays per absorber does and pays for itself after ~20 rays
-  // per absorber; if the absorbers change right after it, it has added at most ~55 % to the
-  // first-hit work done since they were set (~7 % in multi-bounce mode).
+  // results, about half the instructions of the DDA query and ~2 mispredicted branches less per
+  // ray), built once down_map_rays_per_absorber (default 8) such rays per absorber met these
+  // absorbers, or at once by build_down_map(). The build (~1500 instructions, ~0.3 µs per absorber
+  // at 10⁵) costs about what tracing 3 first-hit rays per absorber does; if the absorbers change
+  // right after it, it has added at most ~35 % to the first-hit work done since they were set.
   const bool down = ps_is_down(pending_);
   if (down) {
     down_rays_ += pending_.count;
-    if (!grid_.has_down_map() && down_rays_ >= 8 * static_cast<std::uint64_t>(grid_.sphere_count()))
+    if (!grid_.has_down_map() &&
+        static_cast<double>(down_rays_) >=
+            settings_.down_map_rays_per_absorber * static_cast<double>(grid_.sphere_count()))
       grid_.build_down_map();
   }
   const bool use_down = down && grid_.has_down_map();
+  const bool use_vertical = use_down && grid_.has_vertical_kernel();  // d is (0, 0, −1): ps_is_down
+  // Prefetching pays only for a map that does not stay in cache (at 10³ spheres it is 0.23 MB and
+  // the prefetch's ~40 instructions per ray are pure cost).
+  bool prefetch_down = false;
+  if (use_down) {  // the map's size: 64 bytes per pixel of a quarter cell (the pixel count is bounded)
+    const Vec3 gs = grid_.bounds().size();
+    const double pix = 0.25 * grid_.cell_size();
+    const double pixels = std::min((gs.x / pix + 1.0) * (gs.y / pix + 1.0),
+                                   64.0 * static_cast<double>(grid_.sphere_count()) + 64.0);
+    prefetch_down = 64.0 * pixels > static_cast<double>(down_prefetch_bytes);
+  }
   const SphereGrid& grid = grid_;
   Ray* rays = rays_.data();
   std::vector<std::vector<Vec3>>& paths = paths_;
@@ -473,6 +491,10 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
         path = ray.path;
       } else {  // a new ray of the pending set, built here (the beam's 1/d is shared)
         const StartPoint& sp = start_points[r - stored];
+        if (prefetch_down && r + down_prefetch < nr) {  // the down-map block of a ray a few rays on
+          const StartPoint& sq = start_points[r + down_prefetch - stored];
+          __builtin_prefetch(grid.down_block(start_focal + ps.e1 * sq.u + ps.e2 * sq.v));
+        }
         p = start_focal + ps.e1 * sp.u + ps.e2 * sp.v;
         d = ps.d;
         inv_d = ps.inv_d;
@@ -500,9 +522,12 @@ void RayTracer::propagate_impl(const Reflectance& reflectance, double distance, 
           t_max = std::min(remaining, te1);
         }
         double t;
-        const std::int64_t slot = use_down && r >= stored && nhits == 0 && !on_sphere
-                                      ? grid.first_hit_down(p, d, inv_d, t_max, last, t, on_sphere)
-                                      : grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
+        // A new ray of the pending set (no sphere to skip, not on a sphere): the down map.
+        const bool first_down = use_down && r >= stored && nhits == 0 && !on_sphere;
+        const std::int64_t slot = first_down && use_vertical
+                                      ? grid.first_hit_down_vertical(p, d, inv_d, t_max, t)
+                                  : first_down ? grid.first_hit_down(p, d, inv_d, t_max, last, t, on_sphere)
+                                               : grid.first_hit_slot(p, d, inv_d, t_max, last, t, on_sphere);
         if (slot < 0) {
           // No absorber within reach: leave the domain or travel the rest of the step.
           if (fast_domain && !(clip_to_box_inv(domain, p, inv_d, te0, te1) && te1 >= 0.0)) {

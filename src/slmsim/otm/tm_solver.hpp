@@ -67,13 +67,6 @@ struct TmSettings {
   // secant [H(Θ_a) − H(Θ_a^n)]/(Θ_a − Θ_a^n), which converges (linearly) even when nodes cross the
   // edges of the latent-heat windows, where c_app jumps by L/ΔΘ and exact Newton can cycle.
   bool secant_capacity = false;
-  // Inertia (docs/otm_mechanics.md, "Rayleigh l = 2"): lumped M_a = Σ_p m_p N_a; consistent
-  // M_ab = Σ_p m_p N_a N_b; affine: consistent + Σ_p m_p S_p with the hourglass matrix S_p of
-  // stabilisation.hpp (Σ_m N_m |v_m − affine prediction of p|²), i.e. the lumped masses' inertia for the
-  // non-affine part of the nodal velocities and the points' exact kinetic energy for affine fields.
-  // All three have the same total mass and momentum. The lumped masses add m_p Σ_a N_a |x_a − x_p|² of
-  // second moment per point (≈ h²/6 per axis for γ = 4), which slows every non-uniform motion.
-  MassMatrix mass = MassMatrix::lumped;
   // Vaporised points leave the body (as vaporised DEM particles do, thesis §3.4): a point whose
   // specific enthalpy H(Θ_p) at the end of a step has reached the material's vaporised enthalpy (end
   // of the boiling window) is removed together with its share N_a m_p of each node's mass, enthalpy
@@ -85,6 +78,13 @@ struct TmSettings {
   // taken out like a vaporised one (ledger `ejected`). A solid one, or more than 1 % of the points
   // at once, is still an error. false: any such point is an error.
   bool eject_detached = false;
+  // Inertia (docs/otm_mechanics.md, "Rayleigh l = 2"): lumped M_a = Σ_p m_p N_a; consistent
+  // M_ab = Σ_p m_p N_a N_b; affine: consistent + Σ_p m_p S_p with the hourglass matrix S_p of
+  // stabilisation.hpp (Σ_m N_m |v_m − affine prediction of p|²), i.e. the lumped masses' inertia for the
+  // non-affine part of the nodal velocities and the points' exact kinetic energy for affine fields.
+  // All three have the same total mass and momentum. The lumped masses add m_p Σ_a N_a |x_a − x_p|² of
+  // second moment per point (≈ h²/6 per axis for γ = 4), which slows every non-uniform motion.
+  MassMatrix mass = MassMatrix::lumped;
 };
 
 struct TmStepReport {
@@ -98,11 +98,11 @@ struct TmStepReport {
 
 /// Cumulative energies (J) since the start.
 struct TmLedger {
-  double stored = 0.0;          // Σ_a M_a H(Θ_a) − initial
-  double absorbed = 0.0;        // Σ P_p Δt
-  double dirichlet = 0.0;       // heat in through Dirichlet temperature nodes
-  double structural = 0.0;      // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
-  double vaporised = 0.0;       // enthalpy carried away by removed (vaporised) points
+  double stored = 0.0;      // Σ_a M_a H(Θ_a) − initial
+  double absorbed = 0.0;    // Σ P_p Δt
+  double dirichlet = 0.0;   // heat in through Dirichlet temperature nodes
+  double structural = 0.0;  // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
+  double vaporised = 0.0;   // enthalpy carried away by removed (vaporised) points
   double vaporised_mass = 0.0;  // kg removed
   double ejected = 0.0;         // enthalpy carried away by ejected (detached liquid) points
   double ejected_mass = 0.0;    // kg
@@ -185,8 +185,8 @@ class ThermoMechanicalSolver {
   void rebuild_and_remap(std::vector<Vec3> momentum, std::vector<double> energy);
   /// Flags point p as removed and takes its share N_a m_p of each node's mass, enthalpy (added to
   /// booked_energy) and momentum out of the per-node `momentum` and `energy`.
-  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
-                double& booked_energy, double& booked_mass);
+  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy, double& booked_energy,
+                double& booked_mass);
   void update_masses();
   /// Flags the points that have just vaporised and takes their mass, enthalpy and momentum out of
   /// the nodal `momentum` and `energy` (before the rebuild); returns the number removed.
@@ -211,8 +211,8 @@ class ThermoMechanicalSolver {
   TmLedger ledger_;
   std::vector<std::uint8_t> removed_;  // per point: vaporised and taken out of the body
   std::size_t removed_count_ = 0, ejected_count_ = 0;
-  std::vector<Vec3> removed_now_;     // positions of the points removed in the current commit
-  SurfaceSettings surface_settings_;  // of detect_surface, reused by extend_surface
+  std::vector<Vec3> removed_now_;      // positions of the points removed in the current commit
+  SurfaceSettings surface_settings_;   // of detect_surface, reused by extend_surface
   double surface_spacing_ = 0.0, surface_area_scale_ = 1.0;
   double initial_stored_ = 0.0;
   double time_ = 0.0;
