@@ -75,6 +75,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
                 : mass == "consistent" ? otm::MassMatrix::consistent
                                        : otm::MassMatrix::affine;
     o.tm.gravity = m.vec3("gravity", {0, 0, 0});
+    o.tm.eject_detached = m.boolean("eject_detached", false);
     m.finish();
   }
   const double gamma = otm::surface_tension(o.mechanics, o.temperature);

@@ -628,7 +628,8 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
   removed_now_.clear();
-  if (settings_.remove_vaporised && settings_.rebuild_shape_functions) remove_vaporised_points(momentum, energy);
+  if (settings_.remove_vaporised && settings_.rebuild_shape_functions)
+    remove_vaporised_points(momentum, energy);
   if (settings_.rebuild_shape_functions) rebuild_and_remap(momentum, energy);  // may eject points
   if (!removed_now_.empty()) extend_surface();
   for (std::size_t a = 0; a < nn; ++a)
@@ -643,8 +644,8 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
   const double h = d_.spacing;
   const bool thermal = nd_ == 4;
   std::vector<std::size_t> failed;
-  ShapeFunctions sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_,
-                                            settings_.eject_detached ? &failed : nullptr);
+  ShapeFunctions sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme,
+                                            removed_, settings_.eject_detached ? &failed : nullptr);
   if (!failed.empty()) {
     // Points outside the hull of their nodes (TmSettings::eject_detached): liquid ones, a few at a
     // time, leave the body with their share of the nodes' mass, enthalpy and momentum (old N_a).
@@ -653,10 +654,11 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
       const Vec3& x = d_.points.positions[p];
       const double th = d_.points.temperature[p];
       if (failed.size() > limit || liquid_fraction(mp_, th) <= 0.0)
-        throw Error(fmt::format("LME: point {} at ({:g}, {:g}, {:g}) m (Θ = {:g} K) is outside the convex hull of "
-                                "its nodes; {} point(s) at once (at most {} liquid ones are ejected)",
-                                p, x.x, x.y, x.z, th, failed.size(), limit),
-                    ErrorKind::physics);
+        throw Error(
+            fmt::format("LME: point {} at ({:g}, {:g}, {:g}) m (Θ = {:g} K) is outside the convex hull of "
+                        "its nodes; {} point(s) at once (at most {} liquid ones are ejected)",
+                        p, x.x, x.y, x.z, th, failed.size(), limit),
+            ErrorKind::physics);
     }
     for (const std::size_t p : failed) take_out(p, momentum, energy, ledger_.ejected, ledger_.ejected_mass);
     ejected_count_ += failed.size();
@@ -738,6 +740,7 @@ double ThermoMechanicalSolver::kinetic_energy() const {
   }
   std::vector<Vec3> xl, vl;
   for (std::size_t p = 0; p < sf_.size(); ++p) {
+    if (removed_[p]) continue;
     const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
     Vec3 v{0, 0, 0};
     for (std::size_t k = o; k < o + n; ++k) v += sf_.values[k] * velocity_[sf_.nodes[k]];
