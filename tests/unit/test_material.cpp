@@ -89,11 +89,13 @@ TEST(ApparentHeatCapacity, RampedWindowsKeepTheEnthalpyOutsideAndMakeCContinuous
     EXPECT_GT(std::abs(box.apparent_heat_capacity()(lo + e) - box.apparent_heat_capacity()(lo - e)), 100.0);
     // Plateau: c̄ + L/(ΔΘ − w).
     const double cbar = 0.5 * (ramp.specific_heat(lo) + ramp.specific_heat(hi));
-    const double L = centre == ramp.melting_temperature ? ramp.latent_heat_fusion : ramp.latent_heat_vaporisation;
+    const double L =
+        centre == ramp.melting_temperature ? ramp.latent_heat_fusion : ramp.latent_heat_vaporisation;
     EXPECT_NEAR(c(centre), cbar + L / 75.0, 1e-9 * c(centre));
   }
   // Inverse exact across the ramps and plateaus.
-  for (double t = 1700.0; t < 3300.0; t += 1.37) EXPECT_NEAR(ramp.temperature_from_enthalpy(ramp.enthalpy(t)), t, 1e-9 * t);
+  for (double t = 1700.0; t < 3300.0; t += 1.37)
+    EXPECT_NEAR(ramp.temperature_from_enthalpy(ramp.enthalpy(t)), t, 1e-9 * t);
   EXPECT_THROW(ApparentHeatCapacity(box.specific_heat, {1800.0}, {100.0}, {2.5e5}, 0.6), Error);
 }
 

@@ -132,8 +132,8 @@ TEST(OtmFusionSupport, VaporisedPointsLeaveWithTheirMassEnthalpyAndMomentum) {
   }
   std::size_t interior = 0;
   for (const auto f : surface_before) interior += f ? 0 : 1;
-  std::printf("%zu of %zu points vaporised, %zu newly exposed surface points (%zu interior before)\n", gone, np,
-              exposed, interior);
+  std::printf("%zu of %zu points vaporised, %zu newly exposed surface points (%zu interior before)\n", gone,
+              np, exposed, interior);
   EXPECT_GT(exposed, 0u);
   EXPECT_NEAR(solver.ledger().vaporised_mass, gone_mass, 1e-15 * total);
   double nodal = 0.0;

@@ -53,8 +53,9 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     // Liquid points that leave their nodes' hull (detached spatter) are taken out (docs/theory.md §7).
     f.tm.eject_detached = m.boolean("eject_detached", true);
     if (f.tm.remove_vaporised && !f.tm.rebuild_shape_functions)
-      m.fail("remove_vaporised", "needs mechanics.rebuild_shape_functions = true (the removal rebuilds the LME "
-                                 "functions); set one of them to false/true accordingly");
+      m.fail("remove_vaporised",
+             "needs mechanics.rebuild_shape_functions = true (the removal rebuilds the LME "
+             "functions); set one of them to false/true accordingly");
     if (m.has("rigid_below_z"))
       f.rigid_below_z =
           m.number("rigid_below_z", 0.0, "m: nodes with z ≤ this get u = 0 (a rigid bed); absent: off");

@@ -38,8 +38,8 @@ ApparentHeatCapacity::ApparentHeatCapacity(const Table& cp, const std::vector<do
     require(lo > 0.0, "apparent heat capacity: the latent-heat interval must lie above 0 K");
     // Thesis §1.3: average of the adjacent heat capacities plus L/ΔΘ (ramps: plus L/(ΔΘ − w)).
     const double ramp = ramp_fraction * widths[w];
-    windows.push_back({lo, hi, 0.5 * (cp(lo) + cp(hi)) + latent_heats[w] / (widths[w] - ramp), ramp, cp(lo),
-                       cp(hi)});
+    windows.push_back(
+        {lo, hi, 0.5 * (cp(lo) + cp(hi)) + latent_heats[w] / (widths[w] - ramp), ramp, cp(lo), cp(hi)});
     breaks.push_back(lo);
     breaks.push_back(hi);
     if (ramp > 0.0) {

@@ -138,7 +138,8 @@ using KdTree =
 
 ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<const Vec3> node_positions,
                                      double spacing, const LmeParameters& parameters,
-                                     std::span<const std::uint8_t> skip, std::vector<std::size_t>* failed_out) {
+                                     std::span<const std::uint8_t> skip,
+                                     std::vector<std::size_t>* failed_out) {
   const LmeParameters& prm = parameters;
   require(skip.empty() || skip.size() == points.size(), "LME: one skip flag per point expected");
   require(spacing > 0.0, "LME: the nodal spacing must be positive");

@@ -98,11 +98,11 @@ struct TmStepReport {
 
 /// Cumulative energies (J) since the start.
 struct TmLedger {
-  double stored = 0.0;      // Σ_a M_a H(Θ_a) − initial
-  double absorbed = 0.0;    // Σ P_p Δt
-  double dirichlet = 0.0;   // heat in through Dirichlet temperature nodes
-  double structural = 0.0;  // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
-  double vaporised = 0.0;   // enthalpy carried away by removed (vaporised) points
+  double stored = 0.0;          // Σ_a M_a H(Θ_a) − initial
+  double absorbed = 0.0;        // Σ P_p Δt
+  double dirichlet = 0.0;       // heat in through Dirichlet temperature nodes
+  double structural = 0.0;      // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
+  double vaporised = 0.0;       // enthalpy carried away by removed (vaporised) points
   double vaporised_mass = 0.0;  // kg removed
   double ejected = 0.0;         // enthalpy carried away by ejected (detached liquid) points
   double ejected_mass = 0.0;    // kg
@@ -185,8 +185,8 @@ class ThermoMechanicalSolver {
   void rebuild_and_remap(std::vector<Vec3> momentum, std::vector<double> energy);
   /// Flags point p as removed and takes its share N_a m_p of each node's mass, enthalpy (added to
   /// booked_energy) and momentum out of the per-node `momentum` and `energy`.
-  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy, double& booked_energy,
-                double& booked_mass);
+  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
+                double& booked_energy, double& booked_mass);
   void update_masses();
   /// Flags the points that have just vaporised and takes their mass, enthalpy and momentum out of
   /// the nodal `momentum` and `energy` (before the rebuild); returns the number removed.
@@ -211,8 +211,8 @@ class ThermoMechanicalSolver {
   TmLedger ledger_;
   std::vector<std::uint8_t> removed_;  // per point: vaporised and taken out of the body
   std::size_t removed_count_ = 0, ejected_count_ = 0;
-  std::vector<Vec3> removed_now_;      // positions of the points removed in the current commit
-  SurfaceSettings surface_settings_;   // of detect_surface, reused by extend_surface
+  std::vector<Vec3> removed_now_;     // positions of the points removed in the current commit
+  SurfaceSettings surface_settings_;  // of detect_surface, reused by extend_surface
   double surface_spacing_ = 0.0, surface_area_scale_ = 1.0;
   double initial_stored_ = 0.0;
   double time_ = 0.0;

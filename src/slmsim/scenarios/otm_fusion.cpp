@@ -137,12 +137,27 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     return otm::liquid_fraction(f.mechanics, d.points.temperature[p]);
   };
   io::PvdSeries frames(opt.out_dir, "points");
-  io::CsvSeries series(opt.out_dir / "series.csv",
-                       {"time", "emitted", "absorbed", "stored_change", "dirichlet", "structural", "vaporised",
-                        "ejected", "imbalance", "max_temperature", "mean_temperature", "liquid_points", "melted_points",
-                        "evaporated_points", "removed_points", "kinetic_energy", "surface_energy",
-                        "particle_centroid_z",
-                        "newton_iterations", "substeps", "enlarge"});
+  io::CsvSeries series(opt.out_dir / "series.csv", {"time",
+                                                    "emitted",
+                                                    "absorbed",
+                                                    "stored_change",
+                                                    "dirichlet",
+                                                    "structural",
+                                                    "vaporised",
+                                                    "ejected",
+                                                    "imbalance",
+                                                    "max_temperature",
+                                                    "mean_temperature",
+                                                    "liquid_points",
+                                                    "melted_points",
+                                                    "evaporated_points",
+                                                    "removed_points",
+                                                    "kinetic_energy",
+                                                    "surface_energy",
+                                                    "particle_centroid_z",
+                                                    "newton_iterations",
+                                                    "substeps",
+                                                    "enlarge"});
   const auto row = [&](double t) {
     double tmax = -1e300, tmean = 0.0;
     double mass = 0.0;
@@ -157,13 +172,27 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       liquid += liquid_fraction(p) > 0.0 ? 1 : 0;
     }
     const auto& L = solver.ledger();
-    series.add_row({t, emitted, L.absorbed, L.stored, L.dirichlet, L.structural, L.vaporised, L.ejected,
+    series.add_row({t,
+                    emitted,
+                    L.absorbed,
+                    L.stored,
+                    L.dirichlet,
+                    L.structural,
+                    L.vaporised,
+                    L.ejected,
                     L.imbalance(),
-                    tmax, mass > 0.0 ? tmean / mass : 0.0, static_cast<double>(liquid), static_cast<double>(nm),
-                    static_cast<double>(ne), static_cast<double>(solver.removed_count()),
-                    solver.kinetic_energy(), solver.surface_energy(),
-                    particle_centroid_z(d.points.positions), static_cast<double>(row_counts.newton),
-                    static_cast<double>(row_counts.substeps), solver.enlarge()});
+                    tmax,
+                    mass > 0.0 ? tmean / mass : 0.0,
+                    static_cast<double>(liquid),
+                    static_cast<double>(nm),
+                    static_cast<double>(ne),
+                    static_cast<double>(solver.removed_count()),
+                    solver.kinetic_energy(),
+                    solver.surface_energy(),
+                    particle_centroid_z(d.points.positions),
+                    static_cast<double>(row_counts.newton),
+                    static_cast<double>(row_counts.substeps),
+                    solver.enlarge()});
     row_counts = {};
   };
   const auto point_fields = [&] {
@@ -334,7 +363,8 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     s.set("result.ejected_points", solver.ejected_count());
     s.set("result.ejected_mass_fraction", L.ejected_mass / total_mass);
     s.set("result.particle_vaporised_points", pv);
-    s.set("result.particle_vaporised_mass_fraction", particle_mass > 0.0 ? particle_gone / particle_mass : 0.0);
+    s.set("result.particle_vaporised_mass_fraction",
+          particle_mass > 0.0 ? particle_gone / particle_mass : 0.0);
     const bool consolidated = tmax_end < solidus;
     s.set("result.consolidated", consolidated);
     // Fig. 16 (left): until the last material point is below the solidus; 0 if nothing melted,
@@ -395,8 +425,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       if (step_energy > 0) {
         // (Vaporised points keep a zero radius: no power; the surface height ignores them.)
         for (std::size_t p = 0; p < np; ++p)
-          equivalent[p] =
-              gone(p) ? 0.0 : std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
+          equivalent[p] = gone(p) ? 0.0 : std::cbrt(3.0 * d.points.volume[p] / (4.0 * std::numbers::pi));
         const laser::AbsorberView view{d.points.positions, equivalent, d.points.volume};
         const auto surface = laser::SurfaceHeight::from_absorbers(view);
         laser::BeamState state = o.beam.state(t + 0.5 * o.dt);
