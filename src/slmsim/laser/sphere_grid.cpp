@@ -539,34 +539,46 @@ __attribute__((target("avx2"))) void test_candidates_down_avx2(const std::uint32
 }  // namespace
 #endif
 
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"))) std::int64_t SphereGrid::first_hit_down_vertical(const Vec3& p, const Vec3& d,
-                                                                                 const Vec3& inv_d,
-                                                                                 double t_max,
-                                                                                 double& t_hit) const {
-  // first_hit_down with skip = −1, on_sphere = false and the AVX2 candidate test, in one function.
-  double t1 = t_max;
-  if (!bounds_.contains(p)) {
-    double t0;
-    if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
-    t0 = std::max(t0, 0.0);
-    t1 = std::min(t1, t_max);
-    if (t0 > t1) return -1;
-  }
-  const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
-  const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-  const PixelBlock& h =
-      pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
-  double best = inf;
-  std::int64_t best_slot = -1;
-  test_candidates_down_avx2(pixel_list(h), 0, h.count, rec_.data(), p, best, best_slot);
+inline bool SphereGrid::clip_down(const Vec3& p, const Vec3& inv_d, double t_max, bool on_sphere,
+                                  double& t1) const {
+  // The segment's end as first_hit_slot finds it (its clipping for a start outside the bounds).
+  t1 = t_max;
+  if (on_sphere || bounds_.contains(p)) return true;
+  double t0;
+  if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return false;
+  t0 = std::max(t0, 0.0);
+  t1 = std::min(t1, t_max);
+  return t0 <= t1;
+}
+
+inline std::int64_t SphereGrid::resolve_down(const PixelBlock& h, double best, std::int64_t best_slot,
+                                             double t1, const Vec3& p, const Vec3& d, const Vec3& inv_d,
+                                             double t_max, std::int64_t skip, double& t_hit,
+                                             bool on_sphere) const {
+  // Nothing listed is entered above the covering sphere's floor (the ray started inside or below
+  // it, or skips it): a sphere not listed may be the first hit, so walk the grid.
   if (best > p.z - h.floor) [[unlikely]]
-    return first_hit_slot(p, d, inv_d, t_max, -1, t_hit, false);
+    return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
   if (best_slot >= 0 && best <= t1 && best >= 0.0) {
     t_hit = best;
     return best_slot;
   }
   return -1;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) std::int64_t SphereGrid::first_hit_down_vertical(const Vec3& p, const Vec3& d,
+                                                                                 const Vec3& inv_d,
+                                                                                 double t_max,
+                                                                                 double& t_hit) const {
+  // first_hit_down with skip = −1, on_sphere = false and the AVX2 candidate test.
+  double t1;
+  if (!clip_down(p, inv_d, t_max, false, t1)) return -1;
+  const PixelBlock& h = pixel_at(p);
+  double best = inf;
+  std::int64_t best_slot = -1;
+  test_candidates_down_avx2(pixel_list(h), 0, h.count, rec_.data(), p, best, best_slot);
+  return resolve_down(h, best, best_slot, t1, p, d, inv_d, t_max, -1, t_hit, false);
 }
 #else
 std::int64_t SphereGrid::first_hit_down_vertical(const Vec3& p, const Vec3& d, const Vec3& inv_d,
@@ -580,31 +592,13 @@ std::int64_t SphereGrid::first_hit_down(const Vec3& p, const Vec3& d, const Vec3
   if (pix_.empty()) return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
   if (down_avx2_ && skip < 0 && !on_sphere && d.x == 0.0 && d.y == 0.0 && d.z == -1.0)
     return first_hit_down_vertical(p, d, inv_d, t_max, t_hit);
-  // The segment's end as first_hit_slot finds it (its clipping for a start outside the bounds).
-  double t1 = t_max;
-  if (!(on_sphere || bounds_.contains(p))) {
-    double t0;
-    if (!clip_to_box_inv(bounds_, p, inv_d, t0, t1)) return -1;
-    t0 = std::max(t0, 0.0);
-    t1 = std::min(t1, t_max);
-    if (t0 > t1) return -1;
-  }
-  const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
-  const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-  const PixelBlock& h =
-      pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
+  double t1;
+  if (!clip_down(p, inv_d, t_max, on_sphere, t1)) return -1;
+  const PixelBlock& h = pixel_at(p);
   double best = inf;
   std::int64_t best_slot = -1;
   test_candidates_flat(pixel_list(h), 0, h.count, rec_.data(), p, d, skip, best, best_slot);
-  // Nothing listed is entered above the covering sphere's floor (the ray started inside or below
-  // it, or skips it): a sphere not listed may be the first hit, so walk the grid.
-  if (best > p.z - h.floor) [[unlikely]]
-    return first_hit_slot(p, d, inv_d, t_max, skip, t_hit, on_sphere);
-  if (best_slot >= 0 && best <= t1 && best >= 0.0) {
-    t_hit = best;
-    return best_slot;
-  }
-  return -1;
+  return resolve_down(h, best, best_slot, t1, p, d, inv_d, t_max, skip, t_hit, on_sphere);
 }
 
 }  // namespace slmsim::laser

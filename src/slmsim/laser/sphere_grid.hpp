@@ -127,12 +127,7 @@ class SphereGrid {
   /// The address of the down-map block a vertical ray starting at p reads (has_down_map()), for
   /// the tracer to prefetch a few rays ahead (__builtin_prefetch at the call site: in a function
   /// of its own GCC takes the prefetch for a call without effect and drops it).
-  const void* down_block(const Vec3& p) const {
-    const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
-    const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
-    return pix_.data() +
-           (static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j));
-  }
+  const void* down_block(const Vec3& p) const { return &pixel_at(p); }
   /// Mean number of candidates per pixel of the down map (diagnostics).
   double down_map_mean_list() const {
     return pix_.empty() ? 0.0 : static_cast<double>(pix_listed_) / static_cast<double>(pix_.size());
@@ -179,6 +174,21 @@ class SphereGrid {
   const std::uint32_t* pixel_list(const PixelBlock& b) const {
     return b.count <= inline_items ? b.item : pix_item_.data() + b.begin;
   }
+  /// The down-map block of the pixel under p (clamped to the map).
+  const PixelBlock& pixel_at(const Vec3& p) const {
+    const int i = std::clamp(static_cast<int>((p.x - origin_.x) * inv_pix_), 0, npx_ - 1);
+    const int j = std::clamp(static_cast<int>((p.y - origin_.y) * inv_pix_), 0, npy_ - 1);
+    return pix_[static_cast<std::size_t>(i) + static_cast<std::size_t>(npx_) * static_cast<std::size_t>(j)];
+  }
+  /// The two ends first_hit_down shares between its kernels: the segment's end t1 as first_hit_slot
+  /// clips it for a start outside the bounds (false: the segment misses them), and the result from
+  /// the nearest listed candidate (best, best_slot) of pixel h.
+  [[gnu::always_inline]] bool clip_down(const Vec3& p, const Vec3& inv_d, double t_max, bool on_sphere,
+                                        double& t1) const;
+  [[gnu::always_inline]] std::int64_t resolve_down(const PixelBlock& h, double best, std::int64_t best_slot,
+                                                   double t1, const Vec3& p, const Vec3& d, const Vec3& inv_d,
+                                                   double t_max, std::int64_t skip, double& t_hit,
+                                                   bool on_sphere) const;
   double pix_size_ = 1.0, inv_pix_ = 1.0;
   int npx_ = 0, npy_ = 0;
   std::vector<PixelBlock> pix_;
