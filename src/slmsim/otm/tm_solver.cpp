@@ -68,18 +68,15 @@ void ThermoMechanicalSolver::detect_surface(const SurfaceSettings& s, double exa
   surface_area_scale_ = exact_area > 0.0 && sp.raw_area > 0.0 ? exact_area / sp.raw_area : 1.0;
 }
 
-std::size_t ThermoMechanicalSolver::remove_vaporised_points(std::vector<Vec3>& momentum,
-                                                            std::vector<double>& energy) {
+void ThermoMechanicalSolver::remove_vaporised_points(std::vector<Vec3>& momentum,
+                                                     std::vector<double>& energy) {
   const double hv = material_.vaporised_enthalpy();
-  if (!std::isfinite(hv)) return 0;
-  std::size_t n = 0;
+  if (!std::isfinite(hv)) return;
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
     if (removed_[p] || material_.enthalpy(d_.points.temperature[p]) < hv) continue;
     take_out(p, momentum, energy, ledger_.vaporised, ledger_.vaporised_mass);
-    ++n;
+    ++vaporised_count_;
   }
-  removed_count_ += n;
-  return n;
 }
 
 void ThermoMechanicalSolver::take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
@@ -630,7 +627,8 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   removed_now_.clear();
   if (settings_.remove_vaporised && settings_.rebuild_shape_functions)
     remove_vaporised_points(momentum, energy);
-  if (settings_.rebuild_shape_functions) rebuild_and_remap(momentum, energy);  // may eject points
+  if (settings_.rebuild_shape_functions)
+    rebuild_and_remap(std::move(momentum), std::move(energy));  // may eject
   if (!removed_now_.empty()) extend_surface();
   for (std::size_t a = 0; a < nn; ++a)
     if (fixed_u_[a]) velocity_[a] = Vec3{0, 0, 0};
@@ -716,7 +714,7 @@ void ThermoMechanicalSolver::set_enlarge(double enlarge) {
   }
   removed_now_.clear();
   try {
-    rebuild_and_remap(momentum, energy);
+    rebuild_and_remap(std::move(momentum), std::move(energy));
     if (!removed_now_.empty()) extend_surface();
   } catch (const Error& e) {
     throw TmStateError(fmt::format("OTM: the LME functions could not be rebuilt with enlarge factor {:g}: {}",

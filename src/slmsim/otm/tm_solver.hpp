@@ -159,8 +159,8 @@ class ThermoMechanicalSolver {
   /// per point; a removed
   /// point keeps its last state but no longer belongs to the body (no neighbours, no mass).
   const std::vector<std::uint8_t>& removed() const { return removed_; }
-  std::size_t removed_count() const { return removed_count_ + ejected_count_; }
-  std::size_t vaporised_count() const { return removed_count_; }
+  std::size_t removed_count() const { return vaporised_count_ + ejected_count_; }
+  std::size_t vaporised_count() const { return vaporised_count_; }
   std::size_t ejected_count() const { return ejected_count_; }
 
   const ShapeFunctions& shape() const { return sf_; }
@@ -189,8 +189,8 @@ class ThermoMechanicalSolver {
                 double& booked_energy, double& booked_mass);
   void update_masses();
   /// Flags the points that have just vaporised and takes their mass, enthalpy and momentum out of
-  /// the nodal `momentum` and `energy` (before the rebuild); returns the number removed.
-  std::size_t remove_vaporised_points(std::vector<Vec3>& momentum, std::vector<double>& energy);
+  /// the nodal `momentum` and `energy` (before the rebuild).
+  void remove_vaporised_points(std::vector<Vec3>& momentum, std::vector<double>& energy);
   /// Surface points for the points exposed by a removal (areas V_p/h times the calibration factor of
   /// detect_surface); points already on the surface keep their Nanson-updated areas.
   void extend_surface();
@@ -210,7 +210,7 @@ class ThermoMechanicalSolver {
   std::vector<double> fixed_value_t_;
   TmLedger ledger_;
   std::vector<std::uint8_t> removed_;  // per point: vaporised and taken out of the body
-  std::size_t removed_count_ = 0, ejected_count_ = 0;
+  std::size_t vaporised_count_ = 0, ejected_count_ = 0;
   std::vector<Vec3> removed_now_;     // positions of the points removed in the current commit
   SurfaceSettings surface_settings_;  // of detect_surface, reused by extend_surface
   double surface_spacing_ = 0.0, surface_area_scale_ = 1.0;

@@ -60,7 +60,6 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
   if (opt.resume)
     throw Error("otm_droplet: --resume is not available for this kind (no checkpoints are written)");
   const auto clock = [] { return std::chrono::steady_clock::now(); };
-  const auto since = [&](auto t0) { return std::chrono::duration<double>(clock() - t0).count(); };
   const auto wall_start = clock();
   const std::clock_t cpu_start = std::clock();
   constexpr double pi = std::numbers::pi;
@@ -201,9 +200,7 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
     sum.set("timing.assembly_seconds", seconds_assembly);
     sum.set("timing.solve_seconds", seconds_solve);
     sum.set("timing.update_seconds", seconds_update);
-    sum.set("timing.per_step", since(wall_start) / static_cast<double>(std::max(steps_done, 1LL)));
-    sum.set("timing.total_seconds", since(wall_start));
-    sum.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+    describe_run_time(sum, steps_done, wall_start, cpu_start);
     describe_series_outputs(sum, sc, opt, frames, "otm_droplet: " + sc.title);
     return sum;
   };

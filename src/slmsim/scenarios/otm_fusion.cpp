@@ -387,9 +387,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     s.set("timing.assembly_seconds", seconds_assembly);
     s.set("timing.solve_seconds", seconds_solve);
     s.set("timing.update_seconds", seconds_update);
-    s.set("timing.per_step", since(wall_start) / static_cast<double>(std::max(steps_done, 1LL)));
-    s.set("timing.total_seconds", since(wall_start));
-    s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+    describe_run_time(s, steps_done, wall_start, cpu_start);
     describe_series_outputs(s, sc, opt, frames, "otm_fusion: " + sc.title);
     return s;
   };

@@ -360,4 +360,12 @@ void describe_series_outputs(io::Summary& s, const io::Scenario& scenario, const
     s.set("output.plot", "series.png");
 }
 
+void describe_run_time(io::Summary& s, long long steps, std::chrono::steady_clock::time_point wall_start,
+                       std::clock_t cpu_start) {
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  s.set("timing.per_step", wall / static_cast<double>(std::max(steps, 1LL)));
+  s.set("timing.total_seconds", wall);
+  s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+}
+
 }  // namespace slmsim::scenarios

@@ -2,6 +2,7 @@
 // One runner per scenario kind: builds the parts from a Scenario and drives the loop.
 #include <chrono>
 #include <cstdint>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -112,5 +113,9 @@ bool plot_series(const std::filesystem::path& csv, const std::filesystem::path& 
 /// output.series = series.csv, and output.plot after plotting it (if plots are on).
 void describe_series_outputs(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
                              const io::PvdSeries& frames, const std::string& plot_title);
+/// timing.per_step (wall seconds per step), timing.total_seconds and timing.cpu_seconds (process CPU)
+/// of a run that started at wall_start / cpu_start and has done `steps` steps.
+void describe_run_time(io::Summary& s, long long steps, std::chrono::steady_clock::time_point wall_start,
+                       std::clock_t cpu_start);
 
 }  // namespace slmsim::scenarios
