@@ -1,7 +1,10 @@
 // OTM discretisation and LME shape functions (physics.md §5.2 check values; thesis §4.1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <tuple>
 #include <numbers>
 #include <vector>
 
@@ -194,4 +197,81 @@ TEST(OtmDiscretisation, UnsupportedOverlapIsRefused) {
   Body b = box_body({0, 0, 0}, {1, 1, 1});
   b.spheres.push_back({{1, 1, 1}, 0.5});  // a corner: not a single-face cap
   EXPECT_THROW(b.volume(), slmsim::Error);
+}
+
+TEST(OtmLme, NewtonConvergesWhereLogZIsNearlyZero) {
+  // Regression: a point of the two-drop run (h = 5 µm, 22 nodes of the lattice around it) where
+  // log Z ≈ −7.5e-4 at the solution. The backtracking tolerance used to be relative to |log Z|
+  // alone, below the round-off of log Z, so every Newton step near the minimum was rejected and
+  // |r| stalled at 4e-13 (γ = 4, tolerance 1e-14 in units of h/√γ): "outside the convex hull".
+  const double h = 5e-6;
+  const Vec3 x{-5.20503e-06, -4.9253e-06, -9.39184e-06};
+  LmeParameters prm;
+  prm.gamma = 4.0;
+  const int idx[22][3] = {{-1, -1, -3}, {0, -1, -3}, {-1, 0, -3}, {0, 0, -3}, {-2, -2, -2}, {-1, -2, -2},
+                          {0, -2, -2},  {-2, -1, -2}, {-1, -1, -2}, {0, -1, -2}, {-2, 0, -2}, {-1, 0, -2},
+                          {0, 0, -2},   {-2, -2, -1}, {-1, -2, -1}, {0, -2, -1}, {-2, -1, -1}, {-1, -1, -1},
+                          {0, -1, -1},  {-2, 0, -1},  {-1, 0, -1},  {0, 0, -1}};
+  std::vector<Vec3> nodes;
+  for (const auto& i : idx) nodes.push_back(Vec3{i[0] * h, i[1] * h, i[2] * h});
+  for (const Vec3& y : nodes) ASSERT_LE(norm(y - x), support_radius(prm, h));
+  ASSERT_EQ(nodes.size(), 22u);
+  std::vector<double> p(nodes.size());
+  std::vector<Vec3> g(nodes.size());
+  const LmeResult res = lme_shape_functions(x, nodes, prm.gamma / (h * h), prm, p, g);
+  EXPECT_TRUE(res.converged);
+  EXPECT_LE(res.iterations, 12);
+  double s = 0.0;
+  Vec3 first{0, 0, 0};
+  for (std::size_t a = 0; a < nodes.size(); ++a) {
+    s += p[a];
+    first += p[a] * nodes[a];
+  }
+  EXPECT_NEAR(s, 1.0, 1e-14);
+  EXPECT_LT(norm(first - x), 1e-14 * h);
+}
+
+TEST(OtmDiscretisation, LatticeNodesAroundReproduceTheGeneratorAndKeepTheMargin) {
+  // margin 0: the corners of the points' cells, i.e. exactly the generator's nodes.
+  GeneratorSettings gs;
+  gs.spacing = 2e-6;
+  gs.points_per_edge = 2;
+  gs.origin = {0.5e-6, -0.25e-6, 0.0};
+  Body body = sphere_body({1e-6, 0, 0}, 7e-6);
+  body.spheres.push_back({{12e-6, 0, 0}, 6e-6});
+  const Discretisation d = generate(body, gs);
+  EXPECT_EQ(d.origin.x, gs.origin.x);
+  const std::vector<Vec3> same = lattice_nodes_around(d.points.positions, {}, d.origin, d.spacing, 0.0);
+  ASSERT_EQ(same.size(), d.nodes.size());
+  for (std::size_t a = 0; a < same.size(); ++a) EXPECT_EQ(norm(same[a] - d.nodes.positions[a]), 0.0) << a;
+  // margin m: the cube of half-width m h around each point lies inside complete cells of nodes, and a
+  // skipped point contributes nothing.
+  const double h = 1.0, m = 0.1;
+  std::vector<Vec3> pts;
+  std::uint64_t state = 12345;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  for (int q = 0; q < 200; ++q) pts.push_back({4 * uniform() - 2, 4 * uniform() - 2, 4 * uniform() - 2});
+  pts.push_back({40, 40, 40});
+  std::vector<std::uint8_t> skip(pts.size(), 0);
+  skip.back() = 1;
+  const std::vector<Vec3> nodes = lattice_nodes_around(pts, skip, {0, 0, 0}, h, m);
+  const auto has = [&](double i, double j, double k) {
+    return std::any_of(nodes.begin(), nodes.end(),
+                       [&](const Vec3& y) { return y.x == i && y.y == j && y.z == k; });
+  };
+  for (std::size_t a = 1; a < nodes.size(); ++a) {
+    const Vec3 &u = nodes[a - 1], &v = nodes[a];
+    EXPECT_TRUE(std::tie(u.z, u.y, u.x) < std::tie(v.z, v.y, v.x));  // sorted (z, y, x), unique
+  }
+  EXPECT_FALSE(has(40, 40, 40));
+  for (std::size_t q = 0; q + 1 < pts.size(); ++q)
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 y = pts[q] + m * Vec3{c & 1 ? 1.0 : -1.0, c & 2 ? 1.0 : -1.0, c & 4 ? 1.0 : -1.0};
+      const double i = std::floor(y.x), j = std::floor(y.y), k = std::floor(y.z);
+      for (int e = 0; e < 8; ++e)
+        ASSERT_TRUE(has(i + (e & 1), j + ((e >> 1) & 1), k + ((e >> 2) & 1))) << q << " " << c;
+    }
 }

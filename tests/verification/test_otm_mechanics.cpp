@@ -6,6 +6,7 @@
 // Iron data (physics.md §4.1–4.2) on 5 µm cells; bodies of a few cells keep each test well under a second.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -384,4 +385,94 @@ TEST(OtmMechanicsStabilisation, HourglassModeHasZeroEnergyWithoutAndPositiveWith
   EXPECT_LT(e_without, 1e-9 * scale);
   EXPECT_GT(e_with, 1e-3 * scale);
   EXPECT_LT(std::abs(e_affine), 1e-12 * scale);
+}
+
+TEST(OtmReseeding, AffineFieldsAreProjectedExactlyAndMomentumIsKept) {
+  // TmSettings::reseed: the free nodes are replaced by the lattice nodes around the points (here more
+  // of them: the margin adds the neighbouring cells of the points near a cell face) and the velocities
+  // and temperatures projected. An affine field (v = c + B x, Θ = Θ0 + b·x) comes out exactly at the
+  // new nodes; a non-affine one keeps the total momentum exactly (the remap's uniform shift).
+  const auto mat = material::preset("iron");
+  const Eigen::Matrix3d B = (Eigen::Matrix3d() << 0.3, -1.2, 0.5, 0.7, 0.1, -0.4, -0.2, 0.9, -0.6).finished();
+  const Eigen::Vector3d c(0.02, -0.01, 0.03), b(2e6, -1e6, 3e6);
+  for (const bool affine : {true, false}) {
+    GeneratorSettings gs;
+    gs.spacing = kH;
+    gs.points_per_edge = 2;
+    gs.initial_temperature = 300.0;
+    auto d = generate(sphere_body({1e-6, 0.5e-6, 0}, 2.2 * kH), gs);
+    const std::size_t nodes_before = d.nodes.size();
+    TmSettings s = settings(false);
+    s.reseed = NodeReseeding::every_step;
+    s.reseed_margin = 0.3;  // the points sit h/4 inside their cells: 0.3 h adds the neighbouring cells
+    ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+    const auto field = [&](const Vec3& x, std::size_t a) {
+      Eigen::Vector3d v = c + B * Eigen::Vector3d(x.x, x.y, x.z) / kH;
+      if (!affine) v += 0.05 * Eigen::Vector3d(std::sin(3.0 * a), std::cos(5.0 * a), std::sin(7.0 * a));
+      return Vec3{v(0), v(1), v(2)};
+    };
+    for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+      solver.velocities()[a] = field(d.nodes.positions[a], a);
+      const Vec3& x = d.nodes.positions[a];
+      d.nodes.temperature[a] = 1500.0 + b(0) * x.x + b(1) * x.y + b(2) * x.z;
+    }
+    const Vec3 p0 = solver.momentum();
+    solver.set_enlarge(1.01);  // a rebuild: re-seeds
+    EXPECT_EQ(solver.reseed_count(), 1u);
+    EXPECT_GT(d.nodes.size(), nodes_before);
+    EXPECT_EQ(solver.velocities().size(), d.nodes.size());
+    const Vec3 p1 = solver.momentum();
+    EXPECT_LT(norm(p1 - p0), 1e-13 * norm(p0));
+    if (!affine) continue;
+    double dv = 0.0, dt = 0.0;
+    for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+      const Vec3& x = d.nodes.positions[a];
+      dv = std::max(dv, norm(solver.velocities()[a] - field(x, a)));
+      dt = std::max(dt, std::abs(d.nodes.temperature[a] - (1500.0 + b(0) * x.x + b(1) * x.y + b(2) * x.z)));
+    }
+    std::printf("[reseed] %zu -> %zu nodes, affine field error: velocity %.2e m/s, temperature %.2e K\n",
+                nodes_before, d.nodes.size(), dv, dt);
+    EXPECT_LT(dv, 1e-12);
+    EXPECT_LT(dt, 1e-9);
+  }
+}
+
+TEST(OtmReseeding, ThermalLedgerClosesAndDirichletNodesStay) {
+  // Re-seeding at every step of the heated block of ThermalEnergyLedgerCloses: the Dirichlet nodes
+  // (bottom, Θ = 300 K, u = 0) are kept as they are, the enthalpy is conserved by the remap.
+  const auto mat = material::preset("iron");
+  auto d = block(4, 300.0);
+  TmSettings s = settings(true);
+  s.reseed = NodeReseeding::every_step;
+  ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+  std::size_t bottom = 0;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a)
+    if (d.nodes.positions[a].z < 1e-12) {
+      solver.fix_temperature(a, 300.0);
+      solver.fix_displacement(a);
+      ++bottom;
+    }
+  std::vector<double> power(d.points.size(), 0.0);
+  double total = 0.0;
+  for (std::size_t p = 0; p < d.points.size(); ++p)
+    if (d.points.positions[p].z > 3 * kH) total += power[p] = 5e-3;
+  for (int k = 0; k < 5; ++k) solver.step(2e-7, power);
+  EXPECT_EQ(solver.reseed_count(), 5u);
+  std::size_t fixed = 0;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a)
+    if (d.nodes.fixed[a]) {
+      ++fixed;
+      EXPECT_EQ(d.nodes.positions[a].z, 0.0);
+      EXPECT_EQ(d.nodes.temperature[a], 300.0);
+    }
+  EXPECT_EQ(fixed, bottom);
+  for (std::size_t a = 0; a < d.nodes.size(); ++a)  // no duplicate of a kept node
+    for (std::size_t b2 = a + 1; b2 < d.nodes.size(); ++b2)
+      ASSERT_GT(norm(d.nodes.positions[a] - d.nodes.positions[b2]), 1e-3 * kH);
+  const auto& L = solver.ledger();
+  std::printf("[reseed] ledger: stored %.6e J, absorbed %.6e J, dirichlet %.6e J, imbalance %.2e\n", L.stored,
+              L.absorbed, L.dirichlet, L.imbalance());
+  EXPECT_NEAR(L.absorbed, total * 1e-6, 1e-12 * total);
+  EXPECT_LT(L.dirichlet, 0.0);
+  EXPECT_LT(std::abs(L.imbalance()), 1e-10 * L.absorbed);
 }

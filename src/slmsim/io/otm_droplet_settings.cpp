@@ -76,6 +76,9 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
                                        : otm::MassMatrix::affine;
     o.tm.gravity = m.vec3("gravity", {0, 0, 0});
     o.tm.eject_detached = m.boolean("eject_detached", false);
+    o.tm.reseed = otm::parse_node_reseeding(m.choice("reseed", "on_failure", {"off", "on_failure", "every_step"}));
+    o.tm.reseed_margin = m.non_negative("reseed_margin", 0.1, "(× h: how far inside its cell's hull a re-seeded point lies; < 0.5)");
+    if (o.tm.reseed_margin >= 0.5) m.fail("reseed_margin", "accepted: 0 ≤ reseed_margin < 0.5");
     m.finish();
   }
   const double gamma = otm::surface_tension(o.mechanics, o.temperature);

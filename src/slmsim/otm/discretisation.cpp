@@ -3,11 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numbers>
-#include <tuple>
 
 #include "slmsim/core/error.hpp"
 
@@ -208,6 +208,41 @@ void merge_small_points(MaterialPoints& p, double v_min) {
 }
 }  // namespace
 
+namespace {
+using LatticeIndex = std::array<std::int64_t, 3>;  // (k, j, i): sorts in the node order z, y, x
+
+/// Sorted, unique lattice positions origin + h (i, j, k).
+std::vector<Vec3> lattice_positions(std::vector<LatticeIndex> idx, const Vec3& origin, double h) {
+  std::sort(idx.begin(), idx.end());
+  idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+  std::vector<Vec3> x(idx.size());
+  for (std::size_t a = 0; a < idx.size(); ++a)
+    x[a] = origin + Vec3{static_cast<double>(idx[a][2]) * h, static_cast<double>(idx[a][1]) * h,
+                         static_cast<double>(idx[a][0]) * h};
+  return x;
+}
+}  // namespace
+
+std::vector<Vec3> lattice_nodes_around(std::span<const Vec3> points, std::span<const std::uint8_t> skip,
+                                       const Vec3& origin, double h, double margin) {
+  require(h > 0.0 && margin >= 0.0 && margin < 0.5, "lattice_nodes_around: need h > 0 and 0 <= margin < 1/2");
+  std::vector<LatticeIndex> idx;
+  idx.reserve(points.size() * 8);
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    if (!skip.empty() && skip[p]) continue;
+    std::array<std::int64_t, 3> lo{}, hi{};
+    for (int k = 0; k < 3; ++k) {
+      const double s = (points[p][k] - origin[k]) / h;
+      lo[k] = static_cast<std::int64_t>(std::floor(s - margin));
+      hi[k] = static_cast<std::int64_t>(std::floor(s + margin)) + 1;
+    }
+    for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+      for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) idx.push_back({k, j, i});
+  }
+  return lattice_positions(std::move(idx), origin, h);
+}
+
 Discretisation generate(const Body& body, const GeneratorSettings& settings) {
   const GeneratorSettings& st = settings;
   require(st.spacing > 0.0, "otm::generate: the spacing must be positive");
@@ -296,22 +331,18 @@ Discretisation generate(const Body& body, const GeneratorSettings& settings) {
     mp.mass[big] = st.density * mp.volume[big];
   }
   // Nodes: corners of the cells holding material points, sorted (k, j, i), unique.
-  std::vector<std::tuple<std::int64_t, std::int64_t, std::int64_t>> corners;
+  std::vector<LatticeIndex> corners;
   corners.reserve(point_cells.size() * 8);
   for (const auto& c : point_cells)
-    for (int m = 0; m < 8; ++m)
-      corners.emplace_back(c.k + ((m >> 2) & 1), c.j + ((m >> 1) & 1), c.i + (m & 1));
-  std::sort(corners.begin(), corners.end());
-  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
-  d.nodes.resize(corners.size());
-  for (std::size_t a = 0; a < corners.size(); ++a) {
-    const auto [k, j, i] = corners[a];
-    const Vec3 x =
-        st.origin + Vec3{static_cast<double>(i) * h, static_cast<double>(j) * h, static_cast<double>(k) * h};
-    d.nodes.positions[a] = x;
-    d.nodes.reference_positions[a] = x;
+    for (int m = 0; m < 8; ++m) corners.push_back({c.k + ((m >> 2) & 1), c.j + ((m >> 1) & 1), c.i + (m & 1)});
+  const std::vector<Vec3> x = lattice_positions(std::move(corners), st.origin, h);
+  d.nodes.resize(x.size());
+  for (std::size_t a = 0; a < x.size(); ++a) {
+    d.nodes.positions[a] = x[a];
+    d.nodes.reference_positions[a] = x[a];
     d.nodes.temperature[a] = st.initial_temperature;
   }
+  d.origin = st.origin;
   if (st.merge_fraction > 0.0)
     merge_small_points(d.points, st.merge_fraction * std::pow(st.spacing / st.points_per_edge, 3));
   return d;

@@ -18,6 +18,8 @@
 //     box whose faces lie on lattice planes are exactly on the faces (Dirichlet faces).
 // Units: m, m^3, kg, kg/m^3, K.
 #include <cstddef>
+#include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -90,11 +92,20 @@ struct Discretisation {
   MaterialPoints points;
   double spacing = 0.0;      // h
   double body_volume = 0.0;  // exact
+  Vec3 origin{0, 0, 0};      // a lattice point of the node lattice (GeneratorSettings::origin)
 };
 
 /// Lattice discretisation of `body` as described above. Deterministic (cells in lexicographic
 /// order z, y, x; nodes numbered in the same order).
 Discretisation generate(const Body& body, const GeneratorSettings& settings);
+
+/// The lattice nodes (spacing h, anchored at origin) around a set of points: the 8 corners of each
+/// point's cell, and those of the neighbouring cells the point is within margin·h of (0 ≤ margin <
+/// 1/2), so that each point lies at least margin·h inside the convex hull of its cell's nodes. Points
+/// flagged in skip (empty or one per point) are left out. Sorted (z, y, x) and unique. Used to re-seed
+/// the nodes of a flowing body (TmSettings::reseed).
+std::vector<Vec3> lattice_nodes_around(std::span<const Vec3> points, std::span<const std::uint8_t> skip,
+                                       const Vec3& origin, double h, double margin);
 
 /// Helpers for single primitives.
 Body sphere_body(const Vec3& centre, double radius);

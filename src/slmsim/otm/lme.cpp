@@ -87,7 +87,10 @@ LmeResult lme_shape_functions(const Vec3& x, std::span<const Vec3> nodes, double
     Eigen::Matrix3d J_new;
     double logz_new = evaluate(x, nodes, beta, trial, dim, p, r_new, J_new);
     int cuts = 0;
-    while (logz_new > logz + 1e-14 * std::fabs(logz) + 1e-300 && cuts < 30 &&
+    // An increase of log Z within its round-off (≈ 1e-16 × the O(1) exponents) is not an ascent:
+    // near the minimum the decrease ½ rᵀJ⁻¹r falls below it, and a tolerance relative to |log Z| alone
+    // (which may be ≈ 0) rejected every Newton step there, stalling |r| at ~1e-13 h.
+    while (logz_new > logz + 1e-13 * (1.0 + std::fabs(logz)) && cuts < 30 &&
            r.norm() > prm.newton_tolerance * h) {
       t *= 0.5;
       trial = lambda + t * step;

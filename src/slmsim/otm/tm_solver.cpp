@@ -6,6 +6,7 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseLU>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -21,6 +22,14 @@ double seconds_since(Clock::time_point t0) {
 }
 Eigen::Vector3d to_eigen(const Vec3& v) { return {v.x, v.y, v.z}; }
 }  // namespace
+
+NodeReseeding parse_node_reseeding(const std::string& name) {
+  if (name == "off") return NodeReseeding::off;
+  if (name == "on_failure") return NodeReseeding::on_failure;
+  if (name == "every_step") return NodeReseeding::every_step;
+  throw Error(fmt::format("unknown node re-seeding '{}' (accepted: off, on_failure, every_step)", name),
+              ErrorKind::input);
+}
 
 ThermoMechanicalSolver::ThermoMechanicalSolver(Discretisation& d, const material::Material& material,
                                                const MechanicsParameters& mechanics,
@@ -638,12 +647,21 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
 }
 
 void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::vector<double> energy) {
-  const std::size_t nn = d_.nodes.size(), np = d_.points.size();
+  const std::size_t np = d_.points.size();
   const double h = d_.spacing;
   const bool thermal = nd_ == 4;
+  const bool reseed_on_failure = settings_.reseed == NodeReseeding::on_failure;
+  bool reseed = settings_.reseed == NodeReseeding::every_step;
   std::vector<std::size_t> failed;
-  ShapeFunctions sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme,
-                                            removed_, settings_.eject_detached ? &failed : nullptr);
+  ShapeFunctions sf;
+  if (!reseed) {
+    sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_,
+                               settings_.eject_detached || reseed_on_failure ? &failed : nullptr);
+    if (!failed.empty() && reseed_on_failure) {
+      reseed = true;  // the lattice nodes around the points contain every point: nothing to eject
+      failed.clear();
+    }
+  }
   if (!failed.empty()) {
     // Points outside the hull of their nodes (TmSettings::eject_detached): liquid ones, a few at a
     // time, leave the body with their share of the nodes' mass, enthalpy and momentum (old N_a).
@@ -662,30 +680,38 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
     ejected_count_ += failed.size();
     sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_);
   }
-  sf_ = std::move(sf);
+  // Totals before the rebuild: momentum of the free nodes, enthalpy of the free and of the Dirichlet ones.
+  Vec3 p_old{0, 0, 0};
+  double s_old = 0.0, s_fixed_old = 0.0;
+  for (std::size_t a = 0; a < d_.nodes.size(); ++a) {
+    if (!fixed_u_[a]) p_old += momentum[a];
+    if (thermal) (fixed_t_[a] ? s_fixed_old : s_old) += energy[a];
+  }
+  sf_ = reseed ? reseed_nodes() : std::move(sf);
   update_masses();
-  // Nodal velocities and temperatures are kept; the total momentum and the total enthalpy of the
-  // free nodes are restored by a uniform shift (bounded even where a node's mass drops sharply,
-  // unlike v = p_a/M_a'). Dirichlet nodes: the enthalpy change goes to the Dirichlet ledger.
-  Vec3 p_old{0, 0, 0}, p_new{0, 0, 0};
-  double m_u = 0.0, s_old = 0.0, s_new = 0.0, m_t = 0.0;
+  // Nodal velocities and temperatures are kept (or projected, after a re-seeding); the total momentum
+  // and the total enthalpy of the free nodes are restored by a uniform shift (bounded even where a
+  // node's mass drops sharply, unlike v = p_a/M_a'). Dirichlet nodes: the enthalpy change goes to the
+  // Dirichlet ledger.
+  const std::size_t nn = d_.nodes.size();
+  Vec3 p_new{0, 0, 0};
+  double m_u = 0.0, s_new = 0.0, m_t = 0.0;
   for (std::size_t a = 0; a < nn; ++a) {
     const double M = mass_[a];
     if (!fixed_u_[a]) {
-      p_old += momentum[a];
       p_new += M * velocity_[a];
       m_u += M;
     }
     if (thermal) {
       if (fixed_t_[a]) {
-        ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]) - energy[a];
+        ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]);
       } else {
-        s_old += energy[a];
         s_new += M * material_.enthalpy(d_.nodes.temperature[a]);
         m_t += M;
       }
     }
   }
+  if (thermal) ledger_.dirichlet -= s_fixed_old;
   if (m_u > 0.0) {
     const Vec3 dv = (p_old - p_new) / m_u;
     for (std::size_t a = 0; a < nn; ++a)
@@ -700,6 +726,141 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
   }
   for (std::size_t p = 0; p < np; ++p)
     if (!removed_[p]) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
+}
+
+ShapeFunctions ThermoMechanicalSolver::reseed_nodes() {
+  const std::size_t np = d_.points.size(), nn = d_.nodes.size();
+  const double h = d_.spacing;
+  // 1. Velocity, velocity gradient, temperature and its gradient at each point on the current
+  //    configuration, from the old LME data: the gradients ∇N_a are those of the step start, so with
+  //    F_r = Σ_a x_a ⊗ ∇N_a (the step's ΔF; I without a step) an affine field v_a = c + B x_a gives
+  //    Σ_a v_a ⊗ ∇N_a = B F_r, i.e. L = (Σ v_a ⊗ ∇N_a) F_r⁻¹ = B exactly; likewise ∇Θ = F_r⁻ᵀ Σ Θ_a ∇N_a.
+  std::vector<Eigen::Vector3d> vp(np, Eigen::Vector3d::Zero()), gp(np, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Matrix3d> lp(np, Eigen::Matrix3d::Zero());
+  std::vector<double> tp(np, 0.0);
+  for (std::size_t p = 0; p < np; ++p) {
+    if (removed_[p]) continue;
+    Eigen::Matrix3d fr = Eigen::Matrix3d::Zero(), lg = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+    double th = 0.0;
+    for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k) {
+      const std::size_t a = sf_.nodes[k];
+      const double N = sf_.values[k];
+      const Eigen::Vector3d dn = to_eigen(sf_.gradients[k]), va = to_eigen(velocity_[a]);
+      fr += to_eigen(d_.nodes.positions[a]) * dn.transpose();
+      lg += va * dn.transpose();
+      g += d_.nodes.temperature[a] * dn;
+      v += N * va;
+      th += N * d_.nodes.temperature[a];
+    }
+    const Eigen::Matrix3d fi = fr.inverse();
+    vp[p] = v;
+    lp[p] = lg * fi;
+    tp[p] = th;
+    gp[p] = fi.transpose() * g;
+  }
+  // 2. The new node set: the Dirichlet nodes as they are, then the lattice nodes around the points
+  //    (those that coincide with a kept node left out).
+  const auto key = [&](const Vec3& x) {
+    std::array<std::int64_t, 3> k{};
+    for (int i = 0; i < 3; ++i) k[i] = std::llround((x[i] - d_.origin[i]) / h);
+    return k;
+  };
+  const auto on_lattice = [&](const Vec3& x, const std::array<std::int64_t, 3>& k) {
+    for (int i = 0; i < 3; ++i)
+      if (std::abs(x[i] - (d_.origin[i] + static_cast<double>(k[i]) * h)) > 1e-9 * h) return false;
+    return true;
+  };
+  Nodes nodes;
+  std::vector<Vec3> velocity;
+  std::vector<std::uint8_t> fixed_u, fixed_t;
+  std::vector<double> fixed_value;
+  std::vector<std::array<std::int64_t, 3>> kept_keys;
+  for (std::size_t a = 0; a < nn; ++a) {
+    if (!fixed_u_[a] && !fixed_t_[a]) continue;
+    nodes.positions.push_back(d_.nodes.positions[a]);
+    nodes.reference_positions.push_back(d_.nodes.reference_positions[a]);
+    nodes.temperature.push_back(d_.nodes.temperature[a]);
+    nodes.fixed.push_back(fixed_t_[a]);
+    velocity.push_back(velocity_[a]);
+    fixed_u.push_back(fixed_u_[a]);
+    fixed_t.push_back(fixed_t_[a]);
+    fixed_value.push_back(fixed_value_t_[a]);
+    if (on_lattice(d_.nodes.positions[a], key(d_.nodes.positions[a])))
+      kept_keys.push_back(key(d_.nodes.positions[a]));
+  }
+  std::sort(kept_keys.begin(), kept_keys.end());
+  const std::size_t kept = nodes.positions.size();
+  for (const Vec3& x :
+       lattice_nodes_around(d_.points.positions, removed_, d_.origin, h, settings_.reseed_margin)) {
+    if (std::binary_search(kept_keys.begin(), kept_keys.end(), key(x))) continue;
+    nodes.positions.push_back(x);
+    nodes.reference_positions.push_back(x);
+    nodes.temperature.push_back(0.0);
+    nodes.fixed.push_back(0);
+    velocity.push_back(Vec3{0, 0, 0});
+    fixed_u.push_back(0);
+    fixed_t.push_back(0);
+    fixed_value.push_back(0.0);
+  }
+  // 3. LME functions on the new nodes and the affine mass-weighted projection onto them.
+  ShapeFunctions sf = build_shape_functions(d_.points.positions, nodes.positions, h, settings_.lme, removed_);
+  {
+    // Lattice nodes outside every point's support (corners of margin cells far from their point)
+    // would carry no mass: left out (a monotone renumbering, so the LME rows stay valid).
+    std::vector<std::uint32_t> renumber(nodes.positions.size(), 0);
+    std::vector<std::uint8_t> used(nodes.positions.size(), 0);
+    for (const std::uint32_t b : sf.nodes) used[b] = 1;
+    std::size_t n = 0;
+    for (std::size_t b = 0; b < used.size(); ++b) {
+      if (!used[b] && b >= kept) continue;
+      renumber[b] = static_cast<std::uint32_t>(n);
+      nodes.positions[n] = nodes.positions[b];
+      nodes.reference_positions[n] = nodes.reference_positions[b];
+      nodes.temperature[n] = nodes.temperature[b];
+      nodes.fixed[n] = nodes.fixed[b];
+      velocity[n] = velocity[b];
+      fixed_u[n] = fixed_u[b];
+      fixed_t[n] = fixed_t[b];
+      fixed_value[n] = fixed_value[b];
+      ++n;
+    }
+    nodes.resize(n);
+    velocity.resize(n);
+    fixed_u.resize(n);
+    fixed_t.resize(n);
+    fixed_value.resize(n);
+    for (std::uint32_t& b : sf.nodes) b = renumber[b];
+  }
+  const std::size_t nb = nodes.positions.size();
+  std::vector<double> m(nb, 0.0), t(nb, 0.0);
+  std::vector<Eigen::Vector3d> q(nb, Eigen::Vector3d::Zero());
+  for (std::size_t p = 0; p < np; ++p) {
+    if (removed_[p]) continue;
+    const Eigen::Vector3d xp = to_eigen(d_.points.positions[p]);
+    for (std::size_t k = sf.offsets[p]; k < sf.offsets[p + 1]; ++k) {
+      const std::size_t b = sf.nodes[k];
+      const double w = sf.values[k] * d_.points.mass[p];
+      const Eigen::Vector3d r = to_eigen(nodes.positions[b]) - xp;
+      m[b] += w;
+      q[b] += w * (vp[p] + lp[p] * r);
+      t[b] += w * (tp[p] + gp[p].dot(r));
+    }
+  }
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (m[b] <= 0.0) continue;  // a kept node outside every support keeps its state
+    if (!fixed_u[b]) velocity[b] = Vec3{q[b](0), q[b](1), q[b](2)} / m[b];
+    if (!fixed_t[b]) nodes.temperature[b] = t[b] / m[b];
+  }
+  for (std::size_t b = 0; b < kept; ++b)
+    if (fixed_t[b]) nodes.temperature[b] = fixed_value[b];
+  d_.nodes = std::move(nodes);
+  velocity_ = std::move(velocity);
+  fixed_u_ = std::move(fixed_u);
+  fixed_t_ = std::move(fixed_t);
+  fixed_value_t_ = std::move(fixed_value);
+  ++reseed_count_;
+  return sf;
 }
 
 void ThermoMechanicalSolver::set_enlarge(double enlarge) {

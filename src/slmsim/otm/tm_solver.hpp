@@ -22,6 +22,7 @@
 #include <Eigen/Sparse>
 #include <cstddef>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "slmsim/core/error.hpp"
@@ -35,6 +36,7 @@ namespace slmsim::otm {
 
 enum class TmLinearSolver { sparse_lu, bicgstab_ilut };
 enum class MassMatrix { lumped, consistent, affine };
+enum class NodeReseeding { off, on_failure, every_step };
 
 struct TmSettings {
   bool thermal = true;  // temperature unknowns; false: isothermal at the current Θ
@@ -85,7 +87,22 @@ struct TmSettings {
   // All three have the same total mass and momentum. The lumped masses add m_p Σ_a N_a |x_a − x_p|² of
   // second moment per point (≈ h²/6 per axis for γ = 4), which slows every non-uniform motion.
   MassMatrix mass = MassMatrix::lumped;
+  // Node re-seeding (docs/otm_mechanics.md, "Re-seeding the nodes"): a flowing liquid drags its
+  // Lagrangian nodes until a surface point is no longer inside the convex hull of the nodes within
+  // its support (its LME functions fail). Re-seeding replaces the free nodes by the lattice nodes
+  // (spacing h, the generator's origin) around the points (lattice_nodes_around with reseed_margin),
+  // so every point is again well inside the hull of its cell's corners; Dirichlet nodes are kept.
+  // Nodal velocities and temperatures are carried over by an affine (APIC-like) mass-weighted
+  // projection from the points (v_p + L_p (x_b − x_p), Θ_p + ∇Θ_p·(x_b − x_p)), exact for affine
+  // fields; the uniform shift of the remap then restores the total momentum and enthalpy exactly.
+  // on_failure: only in a rebuild that fails (before ejection is considered); every_step: at every
+  // rebuild. off: never.
+  NodeReseeding reseed = NodeReseeding::off;
+  double reseed_margin = 0.1;
 };
+
+/// "off", "on_failure" or "every_step" (the scenario files' spelling); throws for anything else.
+NodeReseeding parse_node_reseeding(const std::string& name);
 
 struct TmStepReport {
   int newton_iterations = 0;
@@ -162,6 +179,8 @@ class ThermoMechanicalSolver {
   std::size_t removed_count() const { return vaporised_count_ + ejected_count_; }
   std::size_t vaporised_count() const { return vaporised_count_; }
   std::size_t ejected_count() const { return ejected_count_; }
+  /// How many times the nodes have been re-seeded (TmSettings::reseed).
+  std::size_t reseed_count() const { return reseed_count_; }
 
   const ShapeFunctions& shape() const { return sf_; }
   const PointMechanics& point_mechanics() const { return pm_; }
@@ -188,6 +207,9 @@ class ThermoMechanicalSolver {
   void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
                 double& booked_energy, double& booked_mass);
   void update_masses();
+  /// Replaces the free nodes by the lattice nodes around the points and projects the nodal
+  /// velocities and temperatures onto them (TmSettings::reseed); returns the new LME functions.
+  ShapeFunctions reseed_nodes();
   /// Flags the points that have just vaporised and takes their mass, enthalpy and momentum out of
   /// the nodal `momentum` and `energy` (before the rebuild).
   void remove_vaporised_points(std::vector<Vec3>& momentum, std::vector<double>& energy);
@@ -210,7 +232,7 @@ class ThermoMechanicalSolver {
   std::vector<double> fixed_value_t_;
   TmLedger ledger_;
   std::vector<std::uint8_t> removed_;  // per point: vaporised and taken out of the body
-  std::size_t vaporised_count_ = 0, ejected_count_ = 0;
+  std::size_t vaporised_count_ = 0, ejected_count_ = 0, reseed_count_ = 0;
   std::vector<Vec3> removed_now_;     // positions of the points removed in the current commit
   SurfaceSettings surface_settings_;  // of detect_surface, reused by extend_surface
   double surface_spacing_ = 0.0, surface_area_scale_ = 1.0;

@@ -96,14 +96,15 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
   io::CsvSeries series(
       opt.out_dir / "series.csv",
       {"time", "kinetic_energy", "surface_energy", "total_energy", "volume", "moment_1", "moment_2",
-       "moment_3", "radius_moments", "radius_volume", "l2_measure", "mean_pressure", "newton_iterations"});
+       "moment_3", "radius_moments", "radius_volume", "l2_measure", "mean_pressure", "newton_iterations", "reseeds"});
   int newton_row = 0;
   const auto row = [&](double t) {
     const Shape s = shape_of(d.points, axis);
     series.add_row({t, solver.kinetic_energy(), solver.surface_energy(),
                     solver.kinetic_energy() + solver.surface_energy(), d.points.total_volume(), s.moments(0),
                     s.moments(1), s.moments(2), radius_of_moments(s), radius_of_volume(), s.l2,
-                    solver.mean_pressure(), static_cast<double>(newton_row)});
+                    solver.mean_pressure(), static_cast<double>(newton_row),
+                    static_cast<double>(solver.reseed_count())});
     newton_row = 0;
   };
   const auto point_fields = [&] {
@@ -152,6 +153,8 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
     sum.set("discretisation.spacing", d.spacing);
     sum.set("discretisation.points_per_edge", o.generator.points_per_edge);
     sum.set("discretisation.unknowns", solver.dof_count());
+    sum.set("discretisation.nodes_end", d.nodes.size());  // differs from nodes after a re-seeding
+    sum.set("result.reseeds", solver.reseed_count());
     sum.set("discretisation.mass", m0);
     sum.set("discretisation.body_volume", o.body.volume());
     sum.set("discretisation.exact_area", exact_area);
