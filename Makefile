@@ -21,7 +21,7 @@ LINT_PACKAGES := clang-tidy-14 cppcheck
 FUZZ_SECONDS ?= 60
 # Tests left out of the sanitizer run (a ctest regex): the l = 2 drop oscillation (≈ 20 s in Release,
 # 41 implicit steps of 408 points; its code paths are covered by the other surface-tension tests).
-ASAN_EXCLUDE ?= OtmSurfaceTension\.RayleighL2PeriodOfADrop
+ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOneDropAtRest)
 
 .PHONY: all deps fuzz-deps lint-deps build run test bench asan asan-test fuzz lint clean
 

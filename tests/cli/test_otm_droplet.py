@@ -104,6 +104,9 @@ class OtmDroplet(unittest.TestCase):
             (["--set", "drop.shape=two_spheres", "--set", "drop.separation=2.5"], "drop.separation"),
             (["--set", "drop.shape=cube"], "drop.l2_velocity"),
             (["--set", "mechanics.mass=diagonal"], "mechanics.mass"),
+            (["--set", "mechanics.reseed=always"], "mechanics.reseed"),
+            (["--set", "mechanics.reseed_margin=0.5"], "mechanics.reseed_margin"),
+            (["--set", "time.max_halvings=-1"], "time.max_halvings"),
             (["--set", "newton.tolerance=1"], "newton.tolerance"),
         ]
         for i, (args, key) in enumerate(cases):

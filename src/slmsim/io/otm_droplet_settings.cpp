@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "slmsim/io/otm_settings.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
@@ -76,9 +77,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
                                        : otm::MassMatrix::affine;
     o.tm.gravity = m.vec3("gravity", {0, 0, 0});
     o.tm.eject_detached = m.boolean("eject_detached", false);
-    o.tm.reseed = otm::parse_node_reseeding(m.choice("reseed", "on_failure", {"off", "on_failure", "every_step"}));
-    o.tm.reseed_margin = m.non_negative("reseed_margin", 0.1, "(× h: how far inside its cell's hull a re-seeded point lies; < 0.5)");
-    if (o.tm.reseed_margin >= 0.5) m.fail("reseed_margin", "accepted: 0 ≤ reseed_margin < 0.5");
+    read_node_reseeding(m, o.tm, "on_failure");  // docs/otm_mechanics.md, "Re-seeding the nodes"
     m.finish();
   }
   const double gamma = otm::surface_tension(o.mechanics, o.temperature);
@@ -102,6 +101,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
     o.dt = t.positive("dt", o.rayleigh_period / 40.0, "s (default: the Rayleigh l = 2 period / 40)");
     o.end_time = t.positive("end", 1.3 * o.rayleigh_period, "s (default: 1.3 Rayleigh periods)");
     if (o.end_time / o.dt > 1e6) t.fail("end", "more than 10^6 steps");
+    o.max_halvings = static_cast<int>(t.integer("max_halvings", 3, 0, 20));
     t.finish();
   }
   {
@@ -112,6 +112,9 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
     o.tm.residual_tolerance =
         n.positive("residual_tolerance", 1e-10, "(scaled residual / the first one at which Newton stops)");
     o.tm.line_search_steps = static_cast<int>(n.integer("line_search_steps", 10, 0, 60));
+    o.tm.inactive_mass_fraction = n.non_negative(
+        "inactive_mass_fraction", 0.0,
+        "(nodes with lumped mass ≤ this × the mean carry no unknowns; 0: only massless nodes)");
     n.finish();
   }
   o.tm.thermal = false;

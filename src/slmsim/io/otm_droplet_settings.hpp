@@ -33,6 +33,7 @@ struct OtmDropletSettings {
   otm::SurfaceSettings surface;
   double dt = 0.0;               // s
   double end_time = 0.0;         // s
+  int max_halvings = 3;          // a step whose Newton fails is split in two, at most this deep
   double density = 0.0;          // kg/m³ at the temperature
   double capillary_time = 0.0;   // t_c = √(ρ a³/γ) (s)
   double rayleigh_period = 0.0;  // 2π t_c/√8 (s), inviscid l = 2

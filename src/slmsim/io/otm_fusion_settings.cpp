@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "slmsim/io/otm_settings.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
@@ -52,6 +53,7 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     f.tm.remove_vaporised = m.boolean("remove_vaporised", true);
     // Liquid points that leave their nodes' hull (detached spatter) are taken out (docs/theory.md §7).
     f.tm.eject_detached = m.boolean("eject_detached", true);
+    read_node_reseeding(m, f.tm, "off");  // on_failure: re-seed before ejecting (not measured on the sweep yet)
     if (f.tm.remove_vaporised && !f.tm.rebuild_shape_functions)
       m.fail("remove_vaporised",
              "needs mechanics.rebuild_shape_functions = true (the removal rebuilds the LME "

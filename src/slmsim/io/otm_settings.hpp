@@ -12,6 +12,10 @@
 #include "slmsim/otm/lme.hpp"
 #include "slmsim/otm/thermal_solver.hpp"
 
+namespace slmsim::otm {
+struct TmSettings;
+}
+
 namespace slmsim::io {
 
 class TomlReader;
@@ -57,5 +61,8 @@ void read_otm_thermal(TomlReader& root, Scenario& scenario);
 void read_otm_geometry(TomlReader& root, OtmThermalSettings& o);
 /// ... and [time], [dirichlet], [beam], source, [rays], [volumetric] (after the geometry).
 void read_otm_heating(TomlReader& root, const Scenario& scenario, OtmThermalSettings& o);
+/// The node re-seeding keys of a [mechanics] table (otm_droplet, otm_fusion): reseed (off,
+/// on_failure, every_step; default `mode`) and reseed_margin (0 ≤ m < 0.5, default 0.1).
+void read_node_reseeding(TomlReader& mechanics, otm::TmSettings& tm, const std::string& mode);
 
 }  // namespace slmsim::io

@@ -8,6 +8,7 @@
 // the l = 2 shape measure), summary.json with the oracle figures (Laplace pressure vs 2γ/R, l = 2
 // period vs Rayleigh's, final equivalent radius vs the merged sphere's, volume change).
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -140,6 +141,7 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
   const double l2_start = shape_of(d.points, axis).l2;
   double l2_prev = 0.0, l2_extreme = 0.0;
   int newton_total = 0, newton_max = 0, cuts = 0;
+  long long substeps = 0, halvings = 0;
   double seconds_assembly = 0, seconds_solve = 0, seconds_update = 0;
   const auto make_summary = [&](long long steps_done, double failure_time) {
     const Shape s = shape_of(d.points, axis);
@@ -197,15 +199,41 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
     sum.set("result.steps", static_cast<std::int64_t>(steps_done));
     sum.set("result.newton_iterations", newton_total);
     sum.set("result.newton_per_step",
-            static_cast<double>(newton_total) / static_cast<double>(std::max(1LL, steps_done)));
+            static_cast<double>(newton_total) / static_cast<double>(std::max(1LL, substeps)));
     sum.set("result.max_newton_iterations", newton_max);
     sum.set("result.line_search_cuts", cuts);
+    sum.set("result.substeps", static_cast<std::int64_t>(substeps));
+    sum.set("result.halvings", static_cast<std::int64_t>(halvings));
     sum.set("timing.assembly_seconds", seconds_assembly);
     sum.set("timing.solve_seconds", seconds_solve);
     sum.set("timing.update_seconds", seconds_update);
     describe_run_time(sum, steps_done, wall_start, cpu_start);
     describe_series_outputs(sum, sc, opt, frames, "otm_droplet: " + sc.title);
     return sum;
+  };
+
+  // One step; a Newton failure leaves the state untouched, so the step is split in two (recursively,
+  // time.max_halvings deep); a failure of the update after a converged step is final.
+  const auto advance = [&](auto&& self, double dt, int depth) -> void {
+    try {
+      const auto rep = solver.step(dt);
+      newton_total += rep.newton_iterations;
+      newton_row += rep.newton_iterations;
+      newton_max = std::max(newton_max, rep.newton_iterations);
+      cuts += rep.line_search_cuts;
+      seconds_assembly += rep.assembly_seconds;
+      seconds_solve += rep.solve_seconds;
+      seconds_update += rep.update_seconds;
+      ++substeps;
+    } catch (const otm::TmStateError&) {
+      throw;
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::physics || depth >= o.max_halvings) throw;
+      spdlog::debug("otm_droplet: t = {:g} s: {}; splitting the step of {:g} s", solver.time(), e.what(), dt);
+      ++halvings;
+      self(self, 0.5 * dt, depth + 1);
+      self(self, 0.5 * dt, depth + 1);
+    }
   };
 
   write_frame(0.0);
@@ -218,14 +246,7 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
   for (long long s = 0; s < steps; ++s) {
     const double t = static_cast<double>(s) * o.dt;
     try {
-      const auto rep = solver.step(o.dt);
-      newton_total += rep.newton_iterations;
-      newton_row += rep.newton_iterations;
-      newton_max = std::max(newton_max, rep.newton_iterations);
-      cuts += rep.line_search_cuts;
-      seconds_assembly += rep.assembly_seconds;
-      seconds_solve += rep.solve_seconds;
-      seconds_update += rep.update_seconds;
+      advance(advance, o.dt, 0);
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::physics) throw;
       row(t);
