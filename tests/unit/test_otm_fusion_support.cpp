@@ -147,3 +147,41 @@ TEST(OtmFusionSupport, VaporisedPointsLeaveWithTheirMassEnthalpyAndMomentum) {
   solver.step(dt);
   EXPECT_LT(std::abs(solver.ledger().imbalance() - before), 1e-10 * solver.ledger().vaporised);
 }
+
+TEST(OtmFusionSupport, DistantLiquidPointsAreEjected) {
+  // A liquid block of 2×2×2 cells and, 2.5 h away, a one-cell box: its point has its own 8 nodes, so
+  // its LME functions are valid, but it has no neighbour point within 1.5 h (TmSettings::detach_distance):
+  // ejected, with exactly its mass and the enthalpy it carried; the block stays.
+  const auto mat = material::preset("iron");
+  const double h = 8e-6;
+  GeneratorSettings gs;
+  gs.spacing = h;
+  gs.initial_temperature = 2000.0;  // liquid
+  Body body = box_body({0, 0, 0}, {2 * h, 2 * h, 2 * h});
+  body.boxes.push_back({{4 * h, 0, 0}, {5 * h, h, h}});  // the cell [4h, 5h) × [0, h)²
+  for (const double detach : {0.0, 1.5}) {
+    Discretisation d = generate(body, gs);
+    ASSERT_EQ(d.points.size(), 9u);
+    TmSettings s;
+    s.lme.gamma = 4.0;
+    s.eject_detached = true;
+    s.detach_distance = detach;
+    ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+    const double before = solver.stored_heat(), total = d.points.total_mass();
+    std::size_t lone = 0;
+    for (std::size_t p = 0; p < d.points.size(); ++p)
+      if (d.points.positions[p].x > 3 * h) lone = p;
+    solver.commit(1e-7, solver.predictor(1e-7));
+    if (detach == 0.0) {
+      EXPECT_EQ(solver.ejected_count(), 0u);
+      continue;
+    }
+    EXPECT_EQ(solver.ejected_count(), 1u);
+    EXPECT_EQ(solver.removed()[lone], 1);
+    EXPECT_NEAR(solver.ledger().ejected_mass, d.points.mass[lone], 1e-15 * total);
+    EXPECT_NEAR(solver.stored_heat() + solver.ledger().ejected, before, 1e-12 * before);
+    double nodal = 0.0;
+    for (const double M : solver.nodal_mass()) nodal += M;
+    EXPECT_NEAR(nodal, total - d.points.mass[lone], 1e-12 * total);
+  }
+}

@@ -275,3 +275,27 @@ TEST(OtmDiscretisation, LatticeNodesAroundReproduceTheGeneratorAndKeepTheMargin)
         ASSERT_TRUE(has(i + (e & 1), j + ((e >> 1) & 1), k + ((e >> 2) & 1))) << q << " " << c;
     }
 }
+
+TEST(OtmLme, NearestPointDistancesMatchBruteForce) {
+  std::vector<Vec3> pts;
+  std::uint64_t state = 99;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  for (int q = 0; q < 300; ++q) pts.push_back({uniform(), uniform(), 0.3 * uniform()});
+  std::vector<std::uint8_t> skip(pts.size(), 0);
+  for (std::size_t q = 0; q < pts.size(); q += 7) skip[q] = 1;
+  const std::vector<double> d = nearest_point_distances(pts, skip);
+  for (std::size_t q = 0; q < pts.size(); ++q) {
+    if (skip[q]) {
+      EXPECT_TRUE(std::isinf(d[q]));
+      continue;
+    }
+    double best = 1e300;
+    for (std::size_t k = 0; k < pts.size(); ++k)
+      if (k != q && !skip[k]) best = std::min(best, norm(pts[k] - pts[q]));
+    EXPECT_DOUBLE_EQ(d[q], best) << q;
+  }
+  EXPECT_TRUE(std::isinf(nearest_point_distances(std::vector<Vec3>{{0, 0, 0}})[0]));
+}

@@ -224,4 +224,32 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
   return sf;
 }
 
+std::vector<double> nearest_point_distances(std::span<const Vec3> points, std::span<const std::uint8_t> skip) {
+  require(skip.empty() || skip.size() == points.size(), "nearest_point_distances: one skip flag per point expected");
+  std::vector<Vec3> alive;
+  std::vector<std::size_t> id;
+  for (std::size_t q = 0; q < points.size(); ++q)
+    if (skip.empty() || !skip[q]) {
+      alive.push_back(points[q]);
+      id.push_back(q);
+    }
+  std::vector<double> out(points.size(), std::numeric_limits<double>::infinity());
+  if (alive.size() < 2) return out;
+  NodeCloud cloud{alive};
+  KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  tree.buildIndex();
+  for (std::size_t k = 0; k < alive.size(); ++k) {
+    const double query[3] = {alive[k].x, alive[k].y, alive[k].z};
+    unsigned int idx[2];
+    double d2[2];
+    const std::size_t found = tree.knnSearch(query, 2, idx, d2);
+    // The query point itself is one of the two (distance 0); a coincident partner also gives 0.
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t m = 0; m < found; ++m)
+      if (idx[m] != k) best = std::min(best, std::sqrt(d2[m]));
+    out[id[k]] = best;
+  }
+  return out;
+}
+
 }  // namespace slmsim::otm

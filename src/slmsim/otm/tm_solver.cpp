@@ -88,6 +88,16 @@ void ThermoMechanicalSolver::remove_vaporised_points(std::vector<Vec3>& momentum
   }
 }
 
+void ThermoMechanicalSolver::eject_distant_points(std::vector<Vec3>& momentum, std::vector<double>& energy) {
+  const std::vector<double> nearest = nearest_point_distances(d_.points.positions, removed_);
+  const double limit = settings_.detach_distance * d_.spacing;
+  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+    if (removed_[p] || !std::isfinite(nearest[p]) || nearest[p] <= limit || liquid_fraction(mp_, d_.points.temperature[p]) <= 0.0) continue;
+    take_out(p, momentum, energy, ledger_.ejected, ledger_.ejected_mass);
+    ++ejected_count_;
+  }
+}
+
 void ThermoMechanicalSolver::take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
                                       double& booked_energy, double& booked_mass) {
   removed_[p] = 1;
@@ -109,7 +119,7 @@ void ThermoMechanicalSolver::take_out(std::size_t p, std::vector<Vec3>& momentum
 }
 
 void ThermoMechanicalSolver::extend_surface() {
-  if (pm_.surface.empty()) return;
+  if (pm_.surface.empty() || surface_spacing_ <= 0.0) return;  // no surface model (detect_surface not called)
   std::vector<Vec3> x;
   std::vector<double> v;
   std::vector<std::size_t> id;
@@ -636,6 +646,8 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   removed_now_.clear();
   if (settings_.remove_vaporised && settings_.rebuild_shape_functions)
     remove_vaporised_points(momentum, energy);
+  if (settings_.eject_detached && settings_.detach_distance > 0.0 && settings_.rebuild_shape_functions)
+    eject_distant_points(momentum, energy);
   if (settings_.rebuild_shape_functions)
     rebuild_and_remap(std::move(momentum), std::move(energy));  // may eject
   if (!removed_now_.empty()) extend_surface();

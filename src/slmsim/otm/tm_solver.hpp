@@ -80,6 +80,10 @@ struct TmSettings {
   // taken out like a vaporised one (ledger `ejected`). A solid one, or more than 1 % of the points
   // at once, is still an error. false: any such point is an error.
   bool eject_detached = false;
+  // With eject_detached: a liquid point whose nearest other point is farther than this × h (the nodal
+  // spacing) has also separated, even if it took its nodes along and its LME functions are still valid
+  // (it then has no conduction path and never solidifies); it is taken out the same way. 0: off.
+  double detach_distance = 0.0;
   // Inertia (docs/otm_mechanics.md, "Rayleigh l = 2"): lumped M_a = Σ_p m_p N_a; consistent
   // M_ab = Σ_p m_p N_a N_b; affine: consistent + Σ_p m_p S_p with the hourglass matrix S_p of
   // stabilisation.hpp (Σ_m N_m |v_m − affine prediction of p|²), i.e. the lumped masses' inertia for the
@@ -213,6 +217,8 @@ class ThermoMechanicalSolver {
   /// Flags the points that have just vaporised and takes their mass, enthalpy and momentum out of
   /// the nodal `momentum` and `energy` (before the rebuild).
   void remove_vaporised_points(std::vector<Vec3>& momentum, std::vector<double>& energy);
+  /// Ejects the liquid points farther than TmSettings::detach_distance × h from every other point.
+  void eject_distant_points(std::vector<Vec3>& momentum, std::vector<double>& energy);
   /// Surface points for the points exposed by a removal (areas V_p/h times the calibration factor of
   /// detect_surface); points already on the surface keep their Nanson-updated areas.
   void extend_surface();
