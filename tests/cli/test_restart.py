@@ -206,5 +206,32 @@ class OtmRestart(unittest.TestCase):
         self.assertTrue(any(f.startswith("checkpoint_") for f in os.listdir(out)))
 
 
+class OtmFusionRestart(unittest.TestCase):
+    """OTM fusion (issue 6): the thermo-mechanical solver's state (nodes, points, F, surface areas,
+    velocities, ledgers), the ray tracer and the statistics across a checkpoint."""
+    SETS = ["--set", "time.end=3e-5", "--set", "output.interval=1e-5", "--set", "output.plot=false",
+            "--set", "beam.power=9.0"]
+
+    def test_otm_fusion_split_run_is_bit_identical(self):
+        with open(os.path.join(cliutil.SOURCE, "scenarios", "otm_fusion.toml")) as f:
+            text = f.read()
+        single = write(work_path("fusion_single.toml"), text[:text.index("[sweep]")])  # one run, no sweep
+        full, split = work_path("fusion_full"), work_path("fusion_split")
+        proc = run(["-q", "run", single, "--out", full, "--threads", "1"] + self.SETS, timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        proc = run(["-q", "run", single, "--out", split, "--stop-at-step", "3", "--threads", "2"] + self.SETS,
+                   timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertIn("resume with: slmsim resume", proc.stderr)
+        self.assertFalse(os.path.exists(os.path.join(split, "summary.json")))
+        proc = run(["resume", split, "--threads", "1"], timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertIn("resumed at step 3", proc.stderr)
+        vtus = sorted(f for f in os.listdir(full) if f.endswith(".vtu"))
+        self.assertEqual(len(vtus), 4)
+        for name in ["series.csv", "points.pvd"] + vtus:
+            self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
+
+
 if __name__ == "__main__":
     cliutil.main()

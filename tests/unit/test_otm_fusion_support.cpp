@@ -7,8 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
+#include "slmsim/core/error.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/mechanics.hpp"
@@ -184,4 +187,57 @@ TEST(OtmFusionSupport, DistantLiquidPointsAreEjected) {
     for (const double M : solver.nodal_mass()) nodal += M;
     EXPECT_NEAR(nodal, total - d.points.mass[lone], 1e-12 * total);
   }
+}
+
+TEST(OtmFusionSupport, CheckpointRestoresTheSolverBitIdentically) {
+  // serialize() after vaporised points have left and the nodes have been re-seeded; restore() into a
+  // solver built from scratch on the same scenario; the next step gives bit-identical states.
+  const auto mat = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = 8e-6;
+  TmSettings s;
+  s.lme.gamma = 4.0;
+  s.remove_vaporised = true;
+  s.reseed = NodeReseeding::every_step;
+  const auto make = [&](Discretisation& d) {
+    d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
+    auto solver = std::make_unique<ThermoMechanicalSolver>(d, mat, mechanics_parameters(mat), s);
+    solver->detect_surface({}, 0.0);
+    return solver;
+  };
+  Discretisation da, db;
+  auto a = make(da);
+  for (auto& v : a->velocities()) v = Vec3{0.01, -0.02, 0.005};
+  const double dt = 1e-7;
+  Eigen::VectorXd x = a->predictor(dt);
+  for (std::size_t n = 0; n < da.nodes.size(); ++n)
+    if (da.nodes.positions[n].z > 6e-6) x(4 * static_cast<Eigen::Index>(n) + 3) = 3400.0;
+  a->commit(dt, x);
+  ASSERT_GT(a->removed_count(), 0u);
+  ASSERT_EQ(a->reseed_count(), 1u);
+  BinaryWriter w;
+  a->serialize(w);
+  auto b = make(db);
+  BinaryReader r(w.bytes().data(), w.bytes().size(), "test");
+  b->restore(r);
+  EXPECT_TRUE(r.at_end());
+  const std::vector<double> power(da.points.size(), 1e-3);
+  a->step(dt, power);
+  b->step(dt, power);
+  ASSERT_EQ(da.nodes.size(), db.nodes.size());
+  for (std::size_t n = 0; n < da.nodes.size(); ++n) {
+    EXPECT_EQ(da.nodes.temperature[n], db.nodes.temperature[n]);
+    EXPECT_EQ(norm(da.nodes.positions[n] - db.nodes.positions[n]), 0.0);
+  }
+  for (std::size_t p = 0; p < da.points.size(); ++p) {
+    EXPECT_EQ(norm(da.points.positions[p] - db.points.positions[p]), 0.0);
+    EXPECT_EQ(da.points.volume[p], db.points.volume[p]);
+  }
+  EXPECT_EQ(a->ledger().imbalance(), b->ledger().imbalance());
+  EXPECT_EQ(a->ledger().vaporised, b->ledger().vaporised);
+  EXPECT_EQ(a->time(), b->time());
+  // A truncated checkpoint is an error, not a crash.
+  auto c = make(db);
+  BinaryReader t(w.bytes().data(), w.bytes().size() / 2, "test");
+  EXPECT_THROW(c->restore(t), slmsim::Error);
 }

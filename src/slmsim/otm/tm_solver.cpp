@@ -959,4 +959,111 @@ double ThermoMechanicalSolver::mean_pressure() const {
   return s / v;
 }
 
+namespace {
+template <class M>
+std::vector<double> flatten(const std::vector<M>& v) {
+  constexpr auto n = static_cast<std::size_t>(M::SizeAtCompileTime);
+  std::vector<double> out(v.size() * n);
+  for (std::size_t i = 0; i < v.size(); ++i) std::copy(v[i].data(), v[i].data() + n, out.begin() + i * n);
+  return out;
+}
+template <class M>
+std::vector<M> unflatten(const std::vector<double>& f, std::size_t count) {
+  constexpr auto n = static_cast<std::size_t>(M::SizeAtCompileTime);
+  if (f.size() != count * n) throw Error("checkpoint: truncated or corrupt data");
+  std::vector<M> v(count);
+  for (std::size_t i = 0; i < count; ++i) std::copy(f.begin() + i * n, f.begin() + (i + 1) * n, v[i].data());
+  return v;
+}
+}  // namespace
+
+void ThermoMechanicalSolver::serialize(BinaryWriter& w) const {
+  w.put_string("otm_thermo_mechanical_solver");
+  w.put<std::uint64_t>(d_.points.size());
+  w.put_vector(d_.nodes.positions);
+  w.put_vector(d_.nodes.reference_positions);
+  w.put_vector(d_.nodes.temperature);
+  w.put_vector(d_.nodes.fixed);
+  w.put_vector(d_.points.positions);
+  w.put_vector(d_.points.volume);
+  w.put_vector(d_.points.density);
+  w.put_vector(d_.points.temperature);
+  w.put_vector(flatten(pm_.F));
+  w.put_vector(pm_.initial_volume);
+  w.put_vector(pm_.surface);
+  w.put_vector(pm_.area);
+  w.put_vector(flatten(pm_.normal));
+  w.put_vector(flatten(pm_.cauchy));
+  w.put_vector(velocity_);
+  w.put_vector(fixed_u_);
+  w.put_vector(fixed_t_);
+  w.put_vector(fixed_value_t_);
+  w.put(ledger_);
+  w.put_vector(removed_);
+  w.put<std::uint64_t>(vaporised_count_);
+  w.put<std::uint64_t>(ejected_count_);
+  w.put<std::uint64_t>(reseed_count_);
+  w.put(initial_stored_);
+  w.put(time_);
+  w.put(settings_.lme.enlarge);
+}
+
+void ThermoMechanicalSolver::restore(BinaryReader& r) {
+  if (r.get_string() != "otm_thermo_mechanical_solver")
+    throw Error("checkpoint: no OTM thermo-mechanical solver state");
+  const std::size_t np = d_.points.size();
+  if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the OTM discretisation differs from the scenario's");
+  const auto sized = [&](auto v, std::size_t n) {
+    if (v.size() != n) throw Error("checkpoint: truncated or corrupt data");
+    return v;
+  };
+  Nodes nodes;
+  nodes.positions = r.get_vector<Vec3>();
+  const std::size_t nn = nodes.positions.size();
+  nodes.reference_positions = sized(r.get_vector<Vec3>(), nn);
+  nodes.temperature = sized(r.get_vector<double>(), nn);
+  nodes.fixed = sized(r.get_vector<std::uint8_t>(), nn);
+  MaterialPoints points = d_.points;  // masses are constant
+  points.positions = sized(r.get_vector<Vec3>(), np);
+  points.volume = sized(r.get_vector<double>(), np);
+  points.density = sized(r.get_vector<double>(), np);
+  points.temperature = sized(r.get_vector<double>(), np);
+  PointMechanics pm;
+  pm.F = unflatten<Eigen::Matrix3d>(r.get_vector<double>(), np);
+  pm.initial_volume = sized(r.get_vector<double>(), np);
+  pm.surface = r.get_vector<std::uint8_t>();
+  pm.area = sized(r.get_vector<double>(), pm.surface.size());
+  pm.normal = unflatten<Eigen::Vector3d>(r.get_vector<double>(), pm.surface.size());
+  pm.cauchy = unflatten<Eigen::Matrix3d>(r.get_vector<double>(), np);
+  if (!pm.surface.empty() && pm.surface.size() != np) throw Error("checkpoint: truncated or corrupt data");
+  auto velocity = sized(r.get_vector<Vec3>(), nn);
+  auto fixed_u = sized(r.get_vector<std::uint8_t>(), nn);
+  auto fixed_t = sized(r.get_vector<std::uint8_t>(), nn);
+  auto fixed_value = sized(r.get_vector<double>(), nn);
+  const auto ledger = r.get<TmLedger>();
+  auto removed = sized(r.get_vector<std::uint8_t>(), np);
+  const auto vaporised = r.get<std::uint64_t>(), ejected = r.get<std::uint64_t>(), reseeds = r.get<std::uint64_t>();
+  const double initial_stored = r.get<double>(), time = r.get<double>(), enlarge = r.get<double>();
+  if (!(enlarge >= 1.0)) throw Error("checkpoint: truncated or corrupt data");
+  // All read: commit to the state, then the LME functions of this configuration.
+  d_.nodes = std::move(nodes);
+  d_.points = std::move(points);
+  pm_ = std::move(pm);
+  velocity_ = std::move(velocity);
+  fixed_u_ = std::move(fixed_u);
+  fixed_t_ = std::move(fixed_t);
+  fixed_value_t_ = std::move(fixed_value);
+  ledger_ = ledger;
+  removed_ = std::move(removed);
+  vaporised_count_ = vaporised;
+  ejected_count_ = ejected;
+  reseed_count_ = reseeds;
+  initial_stored_ = initial_stored;
+  time_ = time;
+  settings_.lme.enlarge = enlarge;
+  sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, d_.spacing, settings_.lme, removed_);
+  update_masses();
+}
+
 }  // namespace slmsim::otm
+

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
@@ -200,6 +201,14 @@ class ThermoMechanicalSolver {
   double mean_pressure() const;
   const MechanicsParameters& mechanics() const { return mp_; }
   TmSettings& settings() { return settings_; }
+
+  /// Checkpoints (at a step boundary): the nodes and points of the discretisation, the point
+  /// mechanics, velocities, boundary conditions, removed points, ledgers, time and enlarge factor.
+  /// restore() expects a solver built on the same scenario (same points; the node set may differ,
+  /// after a re-seeding) with detect_surface() already called, and rebuilds the LME functions, which
+  /// are a deterministic function of the state: a resumed run continues bit-identically.
+  void serialize(BinaryWriter& w) const;
+  void restore(BinaryReader& r);
 
  private:
   /// New LME functions on the current nodes and points; nodal velocities and temperatures kept, the

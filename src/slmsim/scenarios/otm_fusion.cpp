@@ -21,6 +21,7 @@
 #include <numbers>
 #include <optional>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/progress.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/laser/ray_tracer.hpp"
@@ -35,8 +36,6 @@ namespace slmsim::scenarios {
 io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
   const io::OtmFusionSettings& f = sc.otm_fusion;
   const io::OtmThermalSettings& o = f.base;
-  if (opt.resume)
-    throw Error("otm_fusion: --resume is not available for this kind yet (no checkpoints are written)");
   const auto clock = [] { return std::chrono::steady_clock::now(); };
   const auto since = [&](auto t0) { return std::chrono::duration<double>(clock() - t0).count(); };
   const auto wall_start = clock();
@@ -247,8 +246,65 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     point_frame(x, fields);
     frames.write_frame(t, x, fields);
   };
-  write_frame(0.0);
-  row(0.0);
+  // Checkpoint state (written at step boundaries; a resumed run continues bit-identically).
+  long long first_step = 0;
+  const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
+  const auto checkpoint_payload = [&](long long step) {
+    BinaryWriter w;
+    put_checkpoint_header(w, "otm_fusion", scenario_hash);
+    w.put<std::int64_t>(step);
+    w.put<std::uint64_t>(np);
+    solver.serialize(w);
+    if (tracer) tracer->serialize(w);
+    w.put(emitted);
+    w.put(volumetric_lost);
+    w.put_vector(melted);
+    w.put_vector(evaporated);
+    w.put(last_above_solidus);
+    w.put(max_temperature_ever);
+    w.put(beam_end);
+    w.put(total);
+    w.put(row_counts);
+    w.put(newton_max);
+    w.put(halvings_max);
+    w.put(enlarge_changes);
+    w.put_vector(absorbed_per_point);
+    frames.serialize(w);
+    series.serialize(w);
+    return w.bytes();
+  };
+  if (opt.resume) {
+    const auto payload = load_newest_checkpoint(opt.out_dir);
+    BinaryReader r(payload.data(), payload.size(), "checkpoint");
+    check_checkpoint_header(r, "otm_fusion", scenario_hash, opt.out_dir);
+    first_step = r.get<std::int64_t>();
+    if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the number of material points differs");
+    solver.restore(r);
+    if (tracer) tracer->restore(r);
+    emitted = r.get<double>();
+    volumetric_lost = r.get<double>();
+    melted = r.get_vector<std::uint8_t>();
+    evaporated = r.get_vector<std::uint8_t>();
+    if (melted.size() != np || evaporated.size() != np) throw Error("checkpoint: truncated or corrupt data");
+    last_above_solidus = r.get<double>();
+    max_temperature_ever = r.get<double>();
+    beam_end = r.get<double>();
+    total = r.get<Counters>();
+    row_counts = r.get<Counters>();
+    newton_max = r.get<int>();
+    halvings_max = r.get<int>();
+    enlarge_changes = r.get<int>();
+    absorbed_per_point = r.get_vector<double>();
+    if (absorbed_per_point.size() != np) throw Error("checkpoint: truncated or corrupt data");
+    frames.restore(r);
+    series.restore(r);
+    spdlog::info("resumed at step {} (t = {:g} s), {} points removed, enlarge factor {:g}", first_step,
+                 solver.time(), solver.removed_count(), solver.enlarge());
+  } else {
+    write_frame(0.0);
+    row(0.0);
+  }
+  CheckpointClock checkpoints(sc.checkpoint, opt.stop_at_step);
 
   // One step [t, t + dt] with the point powers held constant: Newton; on failure halve (recursively),
   // then widen the enlarge factor and repeat the smallest substep.
@@ -391,7 +447,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     describe_series_outputs(s, sc, opt, frames, "otm_fusion: " + sc.title);
     return s;
   };
-  for (long long s = 0; s < steps; ++s) {
+  for (long long s = first_step; s < steps; ++s) {
     const double t = static_cast<double>(s) * o.dt;
     auto t0 = clock();
     const double step_energy = o.beam.energy(t, t + o.dt);
@@ -470,6 +526,8 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
+    checkpoints.save_if_due(s + 1, t1, opt.out_dir, series, progress,
+                            [&] { return checkpoint_payload(s + 1); });
     progress.update(t1, s + 1,
                     fmt::format("T_max {:.0f} K, {} Newton/step", tmax, total.newton / std::max(1LL, s + 1)));
   }
