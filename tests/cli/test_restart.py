@@ -233,5 +233,23 @@ class OtmFusionRestart(unittest.TestCase):
             self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
 
 
+    def test_otm_droplet_split_run_is_bit_identical(self):
+        two = os.path.join(cliutil.SOURCE, "scenarios", "otm_two_droplets.toml")
+        sets = ["--set", "time.end=1.2e-6", "--set", "output.interval=4e-7", "--set", "output.plot=false"]
+        full, split = work_path("drops_full"), work_path("drops_split")
+        proc = run(["-q", "run", two, "--out", full, "--threads", "1"] + sets, timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        proc = run(["-q", "run", two, "--out", split, "--stop-at-step", "3", "--threads", "2"] + sets, timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertIn("resume with: slmsim resume", proc.stderr)
+        proc = run(["resume", split, "--threads", "1"], timeout=300)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        self.assertIn("resumed at step 3", proc.stderr)
+        vtus = sorted(f for f in os.listdir(full) if f.endswith(".vtu"))
+        self.assertEqual(len(vtus), 4)
+        for name in ["series.csv", "points.pvd"] + vtus:
+            self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
+
+
 if __name__ == "__main__":
     cliutil.main()

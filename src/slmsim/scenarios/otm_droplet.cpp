@@ -17,6 +17,7 @@
 #include <ctime>
 #include <numbers>
 
+#include "slmsim/core/binary.hpp"
 #include "slmsim/core/progress.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/otm/discretisation.hpp"
@@ -58,8 +59,6 @@ Shape shape_of(const otm::MaterialPoints& p, int axis) {
 
 io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
   const io::OtmDropletSettings& o = sc.otm_droplet;
-  if (opt.resume)
-    throw Error("otm_droplet: --resume is not available for this kind (no checkpoints are written)");
   const auto clock = [] { return std::chrono::steady_clock::now(); };
   const auto wall_start = clock();
   const std::clock_t cpu_start = std::clock();
@@ -236,14 +235,59 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
     }
   };
 
-  write_frame(0.0);
-  row(0.0);
+  // Checkpoints at step boundaries (a resumed run continues bit-identically).
+  long long first_step = 0;
+  const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
+  const auto checkpoint_payload = [&](long long step) {
+    BinaryWriter w;
+    put_checkpoint_header(w, "otm_droplet", scenario_hash);
+    w.put<std::int64_t>(step);
+    w.put<std::uint64_t>(np);
+    solver.serialize(w);
+    w.put_vector(crossings);
+    w.put(l2_prev);
+    w.put(l2_extreme);
+    w.put(newton_total);
+    w.put(newton_max);
+    w.put(cuts);
+    w.put(newton_row);
+    w.put(substeps);
+    w.put(halvings);
+    frames.serialize(w);
+    series.serialize(w);
+    return w.bytes();
+  };
+  if (opt.resume) {
+    const auto payload = load_newest_checkpoint(opt.out_dir);
+    BinaryReader r(payload.data(), payload.size(), "checkpoint");
+    check_checkpoint_header(r, "otm_droplet", scenario_hash, opt.out_dir);
+    first_step = r.get<std::int64_t>();
+    if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the number of material points differs");
+    solver.restore(r);
+    crossings = r.get_vector<double>();
+    l2_prev = r.get<double>();
+    l2_extreme = r.get<double>();
+    newton_total = r.get<int>();
+    newton_max = r.get<int>();
+    cuts = r.get<int>();
+    newton_row = r.get<int>();
+    substeps = r.get<long long>();
+    halvings = r.get<long long>();
+    frames.restore(r);
+    series.restore(r);
+    spdlog::info("resumed at step {} (t = {:g} s), {} re-seedings so far", first_step, solver.time(),
+                 solver.reseed_count());
+  } else {
+    write_frame(0.0);
+    row(0.0);
+  }
+  CheckpointClock checkpoints(sc.checkpoint, opt.stop_at_step);
   const long long steps = std::llround(o.end_time / o.dt);
   const long long steps_per_row = std::max(1LL, std::llround(sc.output.series_interval / o.dt));
   const long long steps_per_frame =
       sc.output.interval > 0 ? std::max(1LL, std::llround(sc.output.interval / o.dt)) : 0;
   Progress progress("otm_droplet", static_cast<double>(steps) * o.dt, opt.progress && sc.output.progress);
-  for (long long s = 0; s < steps; ++s) {
+  for (long long s = first_step; s < steps; ++s) {
     const double t = static_cast<double>(s) * o.dt;
     try {
       advance(advance, o.dt, 0);
@@ -268,6 +312,8 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
       write_frame(t1);
       series.flush();
     }
+    checkpoints.save_if_due(s + 1, t1, opt.out_dir, series, progress,
+                            [&] { return checkpoint_payload(s + 1); });
     progress.update(t1, s + 1,
                     fmt::format("E_s/E_s0 {:.4f}, {} Newton/step", solver.surface_energy() / e_surface0,
                                 newton_total / std::max(1LL, s + 1)));
