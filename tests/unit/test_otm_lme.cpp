@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <tuple>
 #include <numbers>
+#include <tuple>
 #include <vector>
 
 #include "slmsim/core/error.hpp"
@@ -208,8 +208,8 @@ TEST(OtmLme, NewtonConvergesWhereLogZIsNearlyZero) {
   const Vec3 x{-5.20503e-06, -4.9253e-06, -9.39184e-06};
   LmeParameters prm;
   prm.gamma = 4.0;
-  const int idx[22][3] = {{-1, -1, -3}, {0, -1, -3}, {-1, 0, -3}, {0, 0, -3}, {-2, -2, -2}, {-1, -2, -2},
-                          {0, -2, -2},  {-2, -1, -2}, {-1, -1, -2}, {0, -1, -2}, {-2, 0, -2}, {-1, 0, -2},
+  const int idx[22][3] = {{-1, -1, -3}, {0, -1, -3},  {-1, 0, -3},  {0, 0, -3},  {-2, -2, -2}, {-1, -2, -2},
+                          {0, -2, -2},  {-2, -1, -2}, {-1, -1, -2}, {0, -1, -2}, {-2, 0, -2},  {-1, 0, -2},
                           {0, 0, -2},   {-2, -2, -1}, {-1, -2, -1}, {0, -2, -1}, {-2, -1, -1}, {-1, -1, -1},
                           {0, -1, -1},  {-2, 0, -1},  {-1, 0, -1},  {0, 0, -1}};
   std::vector<Vec3> nodes;

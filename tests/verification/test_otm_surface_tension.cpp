@@ -363,7 +363,8 @@ TEST(OtmSurfaceTension, TwoDropsCoalesceToOneDropAtRest) {
   const double axis = std::sqrt(m(2) / m(0)), ke = solver.kinetic_energy() / solver.surface_energy();
   std::printf(
       "[coalescence to rest] %zu points, %zu -> %zu nodes, %zu re-seedings: R from the moments %.5f (merged "
-      "sphere %.5f, %+.2f %%; 2^(1/3) a = %.5f), axis ratio %.4f, volume %+.2f %% (Laplace %+.2f %%), E_k/E_s "
+      "sphere %.5f, %+.2f %%; 2^(1/3) a = %.5f), axis ratio %.4f, volume %+.2f %% (Laplace %+.2f %%), "
+      "E_k/E_s "
       "%.1e\n",
       d.points.size(), static_cast<std::size_t>(217), d.nodes.size(), solver.reseed_count(), r, r_merged,
       100 * (r / r_merged - 1.0), std::cbrt(2.0), axis, 100 * dv, -100 * 2.0 / (200.0 * r_merged), ke);

@@ -53,10 +53,11 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     f.tm.remove_vaporised = m.boolean("remove_vaporised", true);
     // Liquid points that leave their nodes' hull (detached spatter) are taken out (docs/theory.md §7).
     f.tm.eject_detached = m.boolean("eject_detached", true);
-    f.tm.detach_distance = m.non_negative(
-        "detach_distance", 1.5,
-        "(× h: with eject_detached, a liquid point farther than this from every other point is ejected; 0: off)");
-    read_node_reseeding(m, f.tm, "off");  // on_failure: re-seed before ejecting (not measured on the sweep yet)
+    f.tm.detach_distance = m.non_negative("detach_distance", 1.5,
+                                          "(× h: with eject_detached, a liquid point farther than this from "
+                                          "every other point is ejected; 0: off)");
+    read_node_reseeding(m, f.tm,
+                        "off");  // on_failure: re-seed before ejecting (not measured on the sweep yet)
     if (f.tm.remove_vaporised && !f.tm.rebuild_shape_functions)
       m.fail("remove_vaporised",
              "needs mechanics.rebuild_shape_functions = true (the removal rebuilds the LME "

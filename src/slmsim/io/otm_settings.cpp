@@ -184,8 +184,9 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
 
 void read_node_reseeding(TomlReader& m, otm::TmSettings& tm, const std::string& mode) {
   tm.reseed = otm::parse_node_reseeding(m.choice("reseed", mode, {"off", "on_failure", "every_step"}));
-  tm.reseed_margin = m.non_negative(
-      "reseed_margin", 0.1, "(× h: how far inside the hull of its cell's nodes a re-seeded point lies; < 0.5)");
+  tm.reseed_margin =
+      m.non_negative("reseed_margin", 0.1,
+                     "(× h: how far inside the hull of its cell's nodes a re-seeded point lies; < 0.5)");
   if (tm.reseed_margin >= 0.5) m.fail("reseed_margin", "accepted: 0 ≤ reseed_margin < 0.5");
 }
 

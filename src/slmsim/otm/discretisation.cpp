@@ -334,7 +334,8 @@ Discretisation generate(const Body& body, const GeneratorSettings& settings) {
   std::vector<LatticeIndex> corners;
   corners.reserve(point_cells.size() * 8);
   for (const auto& c : point_cells)
-    for (int m = 0; m < 8; ++m) corners.push_back({c.k + ((m >> 2) & 1), c.j + ((m >> 1) & 1), c.i + (m & 1)});
+    for (int m = 0; m < 8; ++m)
+      corners.push_back({c.k + ((m >> 2) & 1), c.j + ((m >> 1) & 1), c.i + (m & 1)});
   const std::vector<Vec3> x = lattice_positions(std::move(corners), st.origin, h);
   d.nodes.resize(x.size());
   for (std::size_t a = 0; a < x.size(); ++a) {

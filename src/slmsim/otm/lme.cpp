@@ -224,8 +224,10 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
   return sf;
 }
 
-std::vector<double> nearest_point_distances(std::span<const Vec3> points, std::span<const std::uint8_t> skip) {
-  require(skip.empty() || skip.size() == points.size(), "nearest_point_distances: one skip flag per point expected");
+std::vector<double> nearest_point_distances(std::span<const Vec3> points,
+                                            std::span<const std::uint8_t> skip) {
+  require(skip.empty() || skip.size() == points.size(),
+          "nearest_point_distances: one skip flag per point expected");
   std::vector<Vec3> alive;
   std::vector<std::size_t> id;
   for (std::size_t q = 0; q < points.size(); ++q)

@@ -75,6 +75,7 @@ ShapeFunctions build_shape_functions(std::span<const Vec3> points, std::span<con
 
 /// Distance (m) from each point to its nearest other point (k-d tree); points flagged in skip (empty or
 /// one per point) are neither queried (+inf) nor found. +inf for a point without a partner.
-std::vector<double> nearest_point_distances(std::span<const Vec3> points, std::span<const std::uint8_t> skip = {});
+std::vector<double> nearest_point_distances(std::span<const Vec3> points,
+                                            std::span<const std::uint8_t> skip = {});
 
 }  // namespace slmsim::otm

@@ -92,7 +92,9 @@ void ThermoMechanicalSolver::eject_distant_points(std::vector<Vec3>& momentum, s
   const std::vector<double> nearest = nearest_point_distances(d_.points.positions, removed_);
   const double limit = settings_.detach_distance * d_.spacing;
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
-    if (removed_[p] || !std::isfinite(nearest[p]) || nearest[p] <= limit || liquid_fraction(mp_, d_.points.temperature[p]) <= 0.0) continue;
+    if (removed_[p] || !std::isfinite(nearest[p]) || nearest[p] <= limit ||
+        liquid_fraction(mp_, d_.points.temperature[p]) <= 0.0)
+      continue;
     take_out(p, momentum, energy, ledger_.ejected, ledger_.ejected_mass);
     ++ejected_count_;
   }
@@ -1012,7 +1014,8 @@ void ThermoMechanicalSolver::restore(BinaryReader& r) {
   if (r.get_string() != "otm_thermo_mechanical_solver")
     throw Error("checkpoint: no OTM thermo-mechanical solver state");
   const std::size_t np = d_.points.size();
-  if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the OTM discretisation differs from the scenario's");
+  if (r.get<std::uint64_t>() != np)
+    throw Error("checkpoint: the OTM discretisation differs from the scenario's");
   const auto sized = [&](auto v, std::size_t n) {
     if (v.size() != n) throw Error("checkpoint: truncated or corrupt data");
     return v;
@@ -1042,7 +1045,8 @@ void ThermoMechanicalSolver::restore(BinaryReader& r) {
   auto fixed_value = sized(r.get_vector<double>(), nn);
   const auto ledger = r.get<TmLedger>();
   auto removed = sized(r.get_vector<std::uint8_t>(), np);
-  const auto vaporised = r.get<std::uint64_t>(), ejected = r.get<std::uint64_t>(), reseeds = r.get<std::uint64_t>();
+  const auto vaporised = r.get<std::uint64_t>(), ejected = r.get<std::uint64_t>(),
+             reseeds = r.get<std::uint64_t>();
   const double initial_stored = r.get<double>(), time = r.get<double>(), enlarge = r.get<double>();
   if (!(enlarge >= 1.0)) throw Error("checkpoint: truncated or corrupt data");
   // All read: commit to the state, then the LME functions of this configuration.
@@ -1066,4 +1070,3 @@ void ThermoMechanicalSolver::restore(BinaryReader& r) {
 }
 
 }  // namespace slmsim::otm
-

@@ -93,10 +93,10 @@ io::Summary run_otm_droplet(const io::Scenario& sc, const RunOptions& opt) {
 
   // 2. Outputs.
   io::PvdSeries frames(opt.out_dir, "points");
-  io::CsvSeries series(
-      opt.out_dir / "series.csv",
-      {"time", "kinetic_energy", "surface_energy", "total_energy", "volume", "moment_1", "moment_2",
-       "moment_3", "radius_moments", "radius_volume", "l2_measure", "mean_pressure", "newton_iterations", "reseeds"});
+  io::CsvSeries series(opt.out_dir / "series.csv",
+                       {"time", "kinetic_energy", "surface_energy", "total_energy", "volume", "moment_1",
+                        "moment_2", "moment_3", "radius_moments", "radius_volume", "l2_measure",
+                        "mean_pressure", "newton_iterations", "reseeds"});
   int newton_row = 0;
   const auto row = [&](double t) {
     const Shape s = shape_of(d.points, axis);
