@@ -812,7 +812,7 @@ ShapeFunctions ThermoMechanicalSolver::reseed_nodes() {
     nodes.reference_positions.push_back(x);
     nodes.temperature.push_back(0.0);
     nodes.fixed.push_back(0);
-    velocity.push_back(Vec3{0, 0, 0});
+    velocity.emplace_back(0.0, 0.0, 0.0);
     fixed_u.push_back(0);
     fixed_t.push_back(0);
     fixed_value.push_back(0.0);
