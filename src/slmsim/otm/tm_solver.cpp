@@ -9,6 +9,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/otm/stabilisation.hpp"
@@ -173,6 +174,93 @@ Eigen::VectorXd ThermoMechanicalSolver::predictor(double dt) const {
   return x;
 }
 
+void ThermoMechanicalSolver::invalidate_assembly_cache() const {
+  cache_.hourglass_valid = false;
+  cache_.pattern_valid = false;
+}
+
+const std::vector<Eigen::MatrixXd>& ThermoMechanicalSolver::hourglass_matrices() const {
+  AssemblyCache& c = cache_;
+  // S_p depends only on the LME data and the node and point positions, all frozen during a step:
+  // computing it once per step instead of at every evaluate() gives the same matrices bit for bit.
+  if (c.hourglass_valid && c.hourglass.size() == sf_.size() && c.node_positions == d_.nodes.positions &&
+      c.point_positions == d_.points.positions)
+    return c.hourglass;
+  c.hourglass.resize(sf_.size());
+  std::vector<Vec3> xl;
+  for (std::size_t p = 0; p < sf_.size(); ++p) {
+    const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
+    xl.resize(n);
+    for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
+    c.hourglass[p] =
+        hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
+                            std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
+  }
+  c.node_positions = d_.nodes.positions;
+  c.point_positions = d_.points.positions;
+  c.hourglass_valid = true;
+  return c.hourglass;
+}
+
+void ThermoMechanicalSolver::build_jacobian_pattern() const {
+  AssemblyCache& c = cache_;
+  const std::size_t nn = d_.nodes.size(), np = sf_.size();
+  const auto nd = static_cast<std::size_t>(nd_);
+  // A rebuild on moved nodes mostly finds the same neighbour lists: the pattern then still holds.
+  c.pattern_valid = true;
+  if (c.pattern_nodes == nn && c.pattern_offsets == sf_.offsets && c.pattern_neighbours == sf_.nodes) return;
+  // Node graph: a and b are adjacent when some point has both as neighbours (removed points too: a
+  // superset of the entries is harmless, evaluate() leaves out the ones that receive nothing).
+  // Points by node (counting sort), then per node b its adjacent nodes via a stamp array: no sort of
+  // the Σ n² pairs, only of each node's short list.
+  std::vector<std::size_t> first(nn + 1, 0);
+  for (const std::uint32_t b : sf_.nodes) ++first[b + 1];
+  for (std::size_t b = 0; b < nn; ++b) first[b + 1] += first[b];
+  std::vector<std::size_t> at(first.begin(), first.end() - 1), entry(sf_.nodes.size());  // o + m2
+  for (std::size_t k = 0; k < sf_.nodes.size(); ++k) entry[at[sf_.nodes[k]]++] = k;
+  std::vector<std::size_t> point_of(sf_.nodes.size());
+  for (std::size_t p = 0; p < np; ++p)
+    for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k) point_of[k] = p;
+  c.scatter_offsets.assign(np + 1, 0);
+  for (std::size_t p = 0; p < np; ++p)
+    c.scatter_offsets[p + 1] = c.scatter_offsets[p] + sf_.neighbours(p) * sf_.neighbours(p);
+  c.scatter.resize(c.scatter_offsets[np]);
+  c.adjacency_offsets.assign(nn + 1, 0);
+  c.adjacency.clear();
+  std::vector<std::size_t> stamp(nn, 0), index(nn, 0);
+  std::vector<std::uint32_t> list;
+  for (std::size_t b = 0; b < nn; ++b) {
+    list.assign(1, static_cast<std::uint32_t>(b));
+    stamp[b] = b + 1;
+    for (std::size_t e = first[b]; e < first[b + 1]; ++e) {
+      const std::size_t p = point_of[entry[e]];
+      for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k)
+        if (stamp[sf_.nodes[k]] != b + 1) {
+          stamp[sf_.nodes[k]] = b + 1;
+          list.push_back(sf_.nodes[k]);
+        }
+    }
+    std::sort(list.begin(), list.end());
+    const std::size_t base = c.adjacency.size();
+    for (std::size_t j = 0; j < list.size(); ++j) index[list[j]] = j;
+    c.adjacency.insert(c.adjacency.end(), list.begin(), list.end());
+    c.adjacency_offsets[b + 1] = c.adjacency.size();
+    // Scatter entries of column block b: map[m n + m2] of every point p with node b at m2.
+    for (std::size_t e = first[b]; e < first[b + 1]; ++e) {
+      const std::size_t k2 = entry[e], p = point_of[k2], o = sf_.offsets[p], n = sf_.neighbours(p);
+      std::size_t* map = c.scatter.data() + c.scatter_offsets[p] + (k2 - o);
+      for (std::size_t m = 0; m < n; ++m) map[m * n] = nd * (nd * base + index[sf_.nodes[o + m]]);
+    }
+  }
+  require(nd * nd * c.adjacency.size() <= static_cast<std::size_t>(std::numeric_limits<int>::max()),
+          "ThermoMechanicalSolver: the Jacobian has too many entries for 32-bit sparse indices");
+  c.values.assign(nd * nd * c.adjacency.size(), 0.0);
+  c.present.assign(c.values.size(), 0);
+  c.pattern_nodes = nn;
+  c.pattern_offsets = sf_.offsets;
+  c.pattern_neighbours = sf_.nodes;
+}
+
 void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen::VectorXd& r,
                                       Eigen::SparseMatrix<double>* K, std::span<const double> power,
                                       bool constrained) const {
@@ -187,18 +275,46 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     if (!active_[a]) return true;
     return k < 3 ? fixed_u_[a] != 0 : fixed_t_[a] != 0;
   };
-  std::vector<Eigen::Triplet<double>> trip;
+  // The Jacobian is accumulated straight into the values of a per-step sparsity pattern (see
+  // build_jacobian_pattern) instead of a triplet list and setFromTriplets: each entry receives its
+  // contributions in the same order as the triplets were summed (points in order, then the nodal
+  // terms), so the values are the same bit for bit.
+  const auto nd = static_cast<std::size_t>(nd_);
+  std::vector<std::uint8_t> skip;  // dof whose row and column are left out (constrained Dirichlet)
+  double* kv = nullptr;
+  std::uint8_t* present = nullptr;
   if (K) {
-    std::size_t est = 0;
-    for (std::size_t p = 0; p < np; ++p) est += sf_.neighbours(p) * sf_.neighbours(p);
-    trip.reserve(est * static_cast<std::size_t>(nd_ * nd_) + dof_count());
+    if (!cache_.pattern_valid || cache_.pattern_nodes != nn) build_jacobian_pattern();
+    std::fill(cache_.values.begin(), cache_.values.end(), 0.0);
+    std::fill(cache_.present.begin(), cache_.present.end(), std::uint8_t{0});
+    kv = cache_.values.data();
+    present = cache_.present.data();
+    skip.assign(static_cast<std::size_t>(ndof), 0);
+    if (constrained)
+      for (std::size_t a = 0; a < nn; ++a)
+        for (int k = 0; k < nd_; ++k) skip[nd * a + static_cast<std::size_t>(k)] = is_fixed(a, k) ? 1 : 0;
   }
+  // Position of the diagonal entry of dof (a, k) in the pattern's values.
+  auto diagonal = [&](std::size_t a, int k) {
+    const std::size_t first = cache_.adjacency_offsets[a], deg = cache_.adjacency_offsets[a + 1] - first;
+    const auto it = std::lower_bound(cache_.adjacency.begin() + static_cast<std::ptrdiff_t>(first),
+                                     cache_.adjacency.begin() + static_cast<std::ptrdiff_t>(first + deg),
+                                     static_cast<std::uint32_t>(a));
+    const auto idx = static_cast<std::size_t>(it - cache_.adjacency.begin()) - first;
+    const auto kk = static_cast<std::size_t>(k);
+    return nd * (nd * first + kk * deg + idx) + kk;
+  };
+  // Hourglass stabilisation and affine inertia need S_p (cached for the step).
+  const bool stab_u = settings_.stabilisation > 0.0;
+  const bool stab_t = thermal && settings_.thermal_stabilisation > 0.0;
+  const std::vector<Eigen::MatrixXd>* hourglass =
+      stab_u || stab_t || settings_.mass == MassMatrix::affine ? &hourglass_matrices() : nullptr;
   const double h = d_.spacing;
   LocalVector w;
   LocalMatrix D;
-  std::vector<Vec3> xl;
-  Eigen::MatrixXd B, Kl, DB, S;
-  Eigen::VectorXd rl;
+  // Work buffers reused over the points (no allocation while the neighbour count repeats).
+  Eigen::MatrixXd B, DB, A, Mp, Fm;
+  Eigen::VectorXd rl, ui, f;
   for (std::size_t p = 0; p < np; ++p) {
     if (removed_[p]) continue;
     const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
@@ -237,8 +353,8 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     local_response(mp_, ctx, local_variables(dF, th, G), w, K ? &D : nullptr);
     rl.noalias() = B.transpose() * w;
     if (K) {
-      // Kl = Bᵀ D B exploiting the sparsity of B (3 entries per displacement column, 4 per
-      // temperature column); plain loops: no (threaded) GEMM for these small blocks.
+      // DB = D B exploiting the sparsity of B (3 entries per displacement column, 4 per temperature
+      // column); the local Jacobian Bᵀ D B is formed entry by entry in the scatter loop below.
       DB.resize(13, nl);
       for (std::size_t m = 0; m < n; ++m) {
         const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
@@ -249,67 +365,43 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
           DB.col(c + 3) =
               D.col(9) * sf_.values[o + m] + D.col(10) * g(0) + D.col(11) * g(1) + D.col(12) * g(2);
       }
-      Kl.resize(nl, nl);
-      for (std::size_t m = 0; m < n; ++m) {
-        const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
-        const auto c = static_cast<Eigen::Index>(m) * nd_;
-        for (int i = 0; i < 3; ++i)
-          Kl.row(c + i) = g(0) * DB.row(3 * i) + g(1) * DB.row(3 * i + 1) + g(2) * DB.row(3 * i + 2);
-        if (thermal)
-          Kl.row(c + 3) =
-              sf_.values[o + m] * DB.row(9) + g(0) * DB.row(10) + g(1) * DB.row(11) + g(2) * DB.row(12);
-      }
     }
     // Hourglass stabilisation (coefficients frozen at the step-start temperature of the point).
-    const bool stab_u = settings_.stabilisation > 0.0;
-    const bool stab_t = thermal && settings_.thermal_stabilisation > 0.0;
-    S.resize(0, 0);
+    const Eigen::MatrixXd* S = hourglass ? &(*hourglass)[p] : nullptr;
+    double cs = 0.0, ct = 0.0;
     if (stab_u || stab_t) {
-      xl.resize(n);
-      for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
-      S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
-                              std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
       const double thn = d_.points.temperature[p];
       const double V = d_.points.volume[p];
       if (stab_u) {
         const double phi = liquid_fraction(mp_, thn);
         const double mu = (1.0 - phi) * mp_.shear_modulus + phi * mp_.viscosity / dt;
-        const double cs = settings_.stabilisation * mu * V / (h * h);
-        Eigen::VectorXd ui(static_cast<Eigen::Index>(n));
+        cs = settings_.stabilisation * mu * V / (h * h);
+        ui.resize(static_cast<Eigen::Index>(n));
         for (int i = 0; i < 3; ++i) {
           for (std::size_t m = 0; m < n; ++m)
             ui(static_cast<Eigen::Index>(m)) =
                 x(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(sf_.nodes[o + m]) + i);
-          const Eigen::VectorXd f = cs * (S * ui);
+          f.noalias() = cs * (*S * ui);
           for (std::size_t l = 0; l < n; ++l)
             rl(static_cast<Eigen::Index>(l) * nd_ + i) += f(static_cast<Eigen::Index>(l));
-          if (K)
-            for (std::size_t l = 0; l < n; ++l)
-              for (std::size_t l2 = 0; l2 < n; ++l2)
-                Kl(static_cast<Eigen::Index>(l) * nd_ + i, static_cast<Eigen::Index>(l2) * nd_ + i) +=
-                    cs * S(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(l2));
         }
       }
       if (stab_t) {
-        const double ct = settings_.thermal_stabilisation * material_.conductivity(thn) * V / (h * h);
-        Eigen::VectorXd tv(static_cast<Eigen::Index>(n));
+        ct = settings_.thermal_stabilisation * material_.conductivity(thn) * V / (h * h);
+        ui.resize(static_cast<Eigen::Index>(n));
         for (std::size_t m = 0; m < n; ++m)
-          tv(static_cast<Eigen::Index>(m)) =
+          ui(static_cast<Eigen::Index>(m)) =
               x(static_cast<Eigen::Index>(nd_) * static_cast<Eigen::Index>(sf_.nodes[o + m]) + 3);
-        const Eigen::VectorXd f = ct * (S * tv);
+        f.noalias() = ct * (*S * ui);
         for (std::size_t l = 0; l < n; ++l)
           rl(static_cast<Eigen::Index>(l) * nd_ + 3) += f(static_cast<Eigen::Index>(l));
-        if (K)
-          for (std::size_t l = 0; l < n; ++l)
-            for (std::size_t l2 = 0; l2 < n; ++l2)
-              Kl(static_cast<Eigen::Index>(l) * nd_ + 3, static_cast<Eigen::Index>(l2) * nd_ + 3) +=
-                  ct * S(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(l2));
       }
     }
     // Consistent (and affine) inertia m_p N_a Σ_b N_b (u_b/Δt − v_b)/Δt (+ m_p S_p (u/Δt − v)/Δt).
-    if (settings_.mass != MassMatrix::lumped) {
+    const bool inertia = settings_.mass != MassMatrix::lumped;
+    if (inertia) {
       const double cm = d_.points.mass[p];
-      Eigen::MatrixXd A(static_cast<Eigen::Index>(n), 3);  // (u/Δt − v)/Δt of the neighbours
+      A.resize(static_cast<Eigen::Index>(n), 3);  // (u/Δt − v)/Δt of the neighbours
       for (std::size_t m = 0; m < n; ++m) {
         const std::size_t a = sf_.nodes[o + m];
         A.row(static_cast<Eigen::Index>(m)) =
@@ -317,43 +409,58 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
                 .transpose();
       }
       const Eigen::Map<const Eigen::VectorXd> Nv(sf_.values.data() + o, static_cast<Eigen::Index>(n));
-      Eigen::MatrixXd Mp = cm * Nv * Nv.transpose();
-      if (settings_.mass == MassMatrix::affine) {
-        if (S.rows() != static_cast<Eigen::Index>(n)) {
-          xl.resize(n);
-          for (std::size_t m = 0; m < n; ++m) xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
-          S = hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
-                                  std::span<const Vec3>(sf_.gradients.data() + o, n), xl,
-                                  d_.points.positions[p]);
-        }
-        Mp += cm * S;
-      }
-      const Eigen::MatrixXd F = Mp * A;
+      Mp.noalias() = cm * Nv * Nv.transpose();
+      if (settings_.mass == MassMatrix::affine) Mp += cm * *S;
+      Fm.noalias() = Mp * A;
       for (std::size_t m = 0; m < n; ++m)
         for (int i = 0; i < 3; ++i)
-          rl(static_cast<Eigen::Index>(m) * nd_ + i) += F(static_cast<Eigen::Index>(m), i);
-      if (K)
-        for (std::size_t m = 0; m < n; ++m)
-          for (std::size_t m2 = 0; m2 < n; ++m2)
-            for (int i = 0; i < 3; ++i)
-              Kl(static_cast<Eigen::Index>(m) * nd_ + i, static_cast<Eigen::Index>(m2) * nd_ + i) +=
-                  Mp(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m2)) / (dt * dt);
+          rl(static_cast<Eigen::Index>(m) * nd_ + i) += Fm(static_cast<Eigen::Index>(m), i);
     }
     for (std::size_t m = 0; m < n; ++m) {
       const std::size_t a = sf_.nodes[o + m];
-      for (int k = 0; k < nd_; ++k) {
-        const auto row = static_cast<Eigen::Index>(nd_ * a + static_cast<std::size_t>(k));
-        r(row) += rl(static_cast<Eigen::Index>(m) * nd_ + k);
-        if (!K || (constrained && is_fixed(a, k))) continue;
-        for (std::size_t m2 = 0; m2 < n; ++m2) {
-          const std::size_t b = sf_.nodes[o + m2];
-          for (int k2 = 0; k2 < nd_; ++k2) {
-            if (constrained && is_fixed(b, k2)) continue;
-            const double v =
-                Kl(static_cast<Eigen::Index>(m) * nd_ + k, static_cast<Eigen::Index>(m2) * nd_ + k2);
-            if (v != 0.0)
-              trip.emplace_back(static_cast<int>(row),
-                                static_cast<int>(nd_ * b + static_cast<std::size_t>(k2)), v);
+      for (int k = 0; k < nd_; ++k)
+        r(static_cast<Eigen::Index>(nd_ * a + static_cast<std::size_t>(k))) +=
+            rl(static_cast<Eigen::Index>(m) * nd_ + k);
+    }
+    if (K) {
+      // Local Jacobian entry (m k, m2 k2) = (Bᵀ D B) + c_s S_mm2 [k = k2 < 3] + c_t S_mm2 [k = k2 = 3]
+      // + M_mm2/Δt² [k = k2 < 3], each term added in this order (as the former dense local matrix
+      // did, so the sums are the same bit for bit), scattered straight into the pattern: entry
+      // (nd a + k, nd b + k2) sits at map[m2] + k + k2 nd deg(b) (build_jacobian_pattern). As with
+      // the former triplets, zero contributions are skipped, and an entry is in the matrix once it
+      // has received a non-zero one (its sum may still cancel to an explicit 0).
+      const std::size_t* map = cache_.scatter.data() + cache_.scatter_offsets[p];
+      for (std::size_t m = 0; m < n; ++m) {
+        const std::size_t a = sf_.nodes[o + m];
+        const double g0 = sf_.gradients[o + m].x, g1 = sf_.gradients[o + m].y, g2 = sf_.gradients[o + m].z;
+        const double Nm = sf_.values[o + m];
+        for (int k = 0; k < nd_; ++k) {
+          if (skip[nd * a + static_cast<std::size_t>(k)]) continue;
+          const auto kk = static_cast<std::size_t>(k);
+          for (std::size_t m2 = 0; m2 < n; ++m2) {
+            const std::size_t b = sf_.nodes[o + m2];
+            const std::size_t stride = nd * (cache_.adjacency_offsets[b + 1] - cache_.adjacency_offsets[b]);
+            const std::size_t at = map[m * n + m2] + kk;
+            const double* db = DB.data() + 13 * static_cast<Eigen::Index>(m2) * nd_;  // column m2 nd
+            const auto mi = static_cast<Eigen::Index>(m), mj = static_cast<Eigen::Index>(m2);
+            for (std::size_t k2 = 0; k2 < nd; ++k2, db += 13) {
+              if (skip[nd * b + k2]) continue;
+              double v = k < 3 ? g0 * db[3 * k] + g1 * db[3 * k + 1] + g2 * db[3 * k + 2]
+                               : Nm * db[9] + g0 * db[10] + g1 * db[11] + g2 * db[12];
+              if (kk == k2) {
+                if (k < 3) {
+                  if (stab_u) v += cs * (*S)(mi, mj);
+                  if (inertia) v += Mp(mi, mj) / (dt * dt);
+                } else if (stab_t) {
+                  v += ct * (*S)(mi, mj);
+                }
+              }
+              if (v != 0.0) {
+                const std::size_t q = at + k2 * stride;
+                kv[q] += v;
+                present[q] = 1;
+              }
+            }
           }
         }
       }
@@ -380,18 +487,17 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     const auto b = static_cast<Eigen::Index>(nd_ * a);
     for (int i = 0; i < 3; ++i) {
       r(b + i) += Ml * (x(b + i) / dt - velocity_[a][i]) / dt - M * settings_.gravity[i];
-      if (K && !(constrained && is_fixed(a, i)))
-        trip.emplace_back(static_cast<int>(b + i), static_cast<int>(b + i), Ml / (dt * dt));
+      if (K && !skip[static_cast<std::size_t>(b + i)]) kv[diagonal(a, i)] += Ml / (dt * dt);
     }
     if (thermal) {
       const double tha = x(b + 3);
       r(b + 3) += M * (material_.enthalpy(tha) - material_.enthalpy(d_.nodes.temperature[a])) / dt;
-      if (K && !(constrained && is_fixed(a, 3))) {
+      if (K && !skip[static_cast<std::size_t>(b + 3)]) {
         const double thn = d_.nodes.temperature[a];
         const double c = settings_.secant_capacity && std::abs(tha - thn) > 1e-3
                              ? (material_.enthalpy(tha) - material_.enthalpy(thn)) / (tha - thn)
                              : capp(tha);
-        trip.emplace_back(static_cast<int>(b + 3), static_cast<int>(b + 3), M * c / dt);
+        kv[diagonal(a, 3)] += M * c / dt;
       }
     }
   }
@@ -401,12 +507,39 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
         if (is_fixed(a, k)) {
           const auto row = static_cast<Eigen::Index>(nd_ * a + static_cast<std::size_t>(k));
           r(row) = 0.0;
-          if (K) trip.emplace_back(static_cast<int>(row), static_cast<int>(row), 1.0);
+          if (K) kv[diagonal(a, k)] += 1.0;
         }
   }
   if (K) {
+    // Compressed columns of the entries the triplet assembly had: those that received a non-zero
+    // point contribution, and every diagonal (the nodal terms and the Dirichlet identity were always
+    // emitted): the same matrix, structure included (SparseLU's ordering depends on it).
     K->resize(ndof, ndof);
-    K->setFromTriplets(trip.begin(), trip.end());
+    K->resizeNonZeros(static_cast<Eigen::Index>(cache_.values.size()));
+    int* outer = K->outerIndexPtr();
+    int* inner = K->innerIndexPtr();
+    double* value = K->valuePtr();
+    int count = 0;
+    for (std::size_t b = 0; b < nn; ++b) {
+      const std::size_t first = cache_.adjacency_offsets[b], deg = cache_.adjacency_offsets[b + 1] - first;
+      for (std::size_t k2 = 0; k2 < nd; ++k2) {
+        const std::size_t column = nd * b + k2;
+        outer[column] = count;
+        const double* v = kv + nd * (nd * first + k2 * deg);
+        for (std::size_t j = 0; j < deg; ++j)
+          for (std::size_t k = 0; k < nd; ++k) {
+            const std::size_t row = nd * cache_.adjacency[first + j] + k;
+            const std::size_t q = nd * (nd * first + k2 * deg) + nd * j + k;
+            if (present[q] || row == column) {
+              inner[count] = static_cast<int>(row);
+              value[count] = v[nd * j + k];
+              ++count;
+            }
+          }
+      }
+    }
+    outer[ndof] = count;
+    K->resizeNonZeros(count);
   }
 }
 
@@ -633,6 +766,7 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     if (thermal) d_.nodes.temperature[a] = x(b + 3);
     energy[a] = mass_[a] * material_.enthalpy(d_.nodes.temperature[a]);
   }
+  invalidate_assembly_cache();  // the points and nodes have moved
   removed_now_.clear();
   if (settings_.remove_vaporised && settings_.rebuild_shape_functions)
     remove_vaporised_points(momentum, energy);
@@ -688,6 +822,7 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
     if (thermal) (fixed_t_[a] ? s_fixed_old : s_old) += energy[a];
   }
   sf_ = reseed ? reseed_nodes() : std::move(sf);
+  invalidate_assembly_cache();
   update_masses();
   // Nodal velocities and temperatures are kept (or projected, after a re-seeding); the total momentum
   // and the total enthalpy of the free nodes are restored by a uniform shift (bounded even where a
@@ -897,7 +1032,9 @@ double ThermoMechanicalSolver::kinetic_energy() const {
     for (std::size_t a = 0; a < mass_.size(); ++a) e += 0.5 * mass_[a] * norm2(velocity_[a]);
     return e;
   }
-  std::vector<Vec3> xl, vl;
+  std::vector<Vec3> vl;
+  const std::vector<Eigen::MatrixXd>* hourglass =
+      settings_.mass == MassMatrix::affine ? &hourglass_matrices() : nullptr;
   for (std::size_t p = 0; p < sf_.size(); ++p) {
     if (removed_[p]) continue;
     const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
@@ -905,15 +1042,9 @@ double ThermoMechanicalSolver::kinetic_energy() const {
     for (std::size_t k = o; k < o + n; ++k) v += sf_.values[k] * velocity_[sf_.nodes[k]];
     e += 0.5 * d_.points.mass[p] * norm2(v);
     if (settings_.mass == MassMatrix::affine) {
-      xl.resize(n);
       vl.resize(n);
-      for (std::size_t m = 0; m < n; ++m) {
-        xl[m] = d_.nodes.positions[sf_.nodes[o + m]];
-        vl[m] = velocity_[sf_.nodes[o + m]];
-      }
-      const Eigen::MatrixXd S =
-          hourglass_stiffness(std::span<const double>(sf_.values.data() + o, n),
-                              std::span<const Vec3>(sf_.gradients.data() + o, n), xl, d_.points.positions[p]);
+      for (std::size_t m = 0; m < n; ++m) vl[m] = velocity_[sf_.nodes[o + m]];
+      const Eigen::MatrixXd& S = (*hourglass)[p];
       for (int i = 0; i < 3; ++i) {
         Eigen::VectorXd c(static_cast<Eigen::Index>(n));
         for (std::size_t m = 0; m < n; ++m) c(static_cast<Eigen::Index>(m)) = vl[m][i];

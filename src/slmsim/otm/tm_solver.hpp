@@ -216,6 +216,16 @@ class ThermoMechanicalSolver {
   /// Surface points for the points exposed by a removal (areas V_p/h times the calibration factor of
   /// detect_surface); points already on the surface keep their Nanson-updated areas.
   void extend_surface();
+  /// The hourglass matrices S_p (stabilisation.hpp) of all points, computed on first use after the
+  /// LME data or the node/point positions changed (they are frozen during a step's Newton iterations
+  /// and line-search trials, which all call evaluate()).
+  const std::vector<Eigen::MatrixXd>& hourglass_matrices() const;
+  /// The Jacobian's sparsity pattern (compressed columns over all nodal blocks that share a point,
+  /// plus every diagonal) and each point's scatter map; rebuilt when the LME neighbour lists changed.
+  void build_jacobian_pattern() const;
+  /// Drops both caches; called wherever sf_ or the positions change (evaluate() also compares the
+  /// positions with those the cache was built on, so an outside change of d_ is caught as well).
+  void invalidate_assembly_cache() const;
   Discretisation& d_;
   const material::Material& material_;
   MechanicsParameters mp_;
@@ -238,6 +248,27 @@ class ThermoMechanicalSolver {
   double surface_spacing_ = 0.0, surface_area_scale_ = 1.0;
   double initial_stored_ = 0.0;
   double time_ = 0.0;
+  // Assembly cache (mutable: evaluate() and kinetic_energy() are const; not safe for concurrent calls
+  // on one solver, which nothing does).
+  struct AssemblyCache {
+    bool hourglass_valid = false;
+    std::vector<Eigen::MatrixXd> hourglass;             // S_p per point
+    std::vector<Vec3> node_positions, point_positions;  // the positions S_p was computed on
+    bool pattern_valid = false;
+    std::size_t pattern_nodes = 0;
+    std::vector<std::size_t> pattern_offsets;  // sf_.offsets and sf_.nodes the pattern was built on
+    std::vector<std::uint32_t> pattern_neighbours;
+    // Node graph: adjacent nodes of node b (sorted, b included) at adjacency[adjacency_offsets[b] ..].
+    std::vector<std::size_t> adjacency_offsets;
+    std::vector<std::uint32_t> adjacency;
+    // Column (nd b + k2) holds the rows nd a + k of every adjacent a, in order: entry (a k, b k2) sits at
+    // nd (nd offsets[b] + k2 deg(b) + idx_b(a)) + k. scatter[scatter_offsets[p] + m n + m2] holds
+    // nd (nd offsets[b] + idx_b(a)) for the neighbours m (node a) and m2 (node b) of point p.
+    std::vector<std::size_t> scatter_offsets, scatter;
+    std::vector<double> values;         // accumulated Jacobian entries, one per pattern entry
+    std::vector<std::uint8_t> present;  // entry received a non-zero contribution (is in the matrix)
+  };
+  mutable AssemblyCache cache_;
 };
 
 }  // namespace slmsim::otm
