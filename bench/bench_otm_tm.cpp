@@ -6,10 +6,16 @@
 //
 //   ./build/release/bench/slmsim_bench_otm_tm --benchmark_counters_tabular=true
 // Args: {cells per edge, linear solver (0 SparseLU, 1 BiCGSTAB+ILUT)}.
+//
+// BM_OtmTwoDropAssembly: one ThermoMechanicalSolver::evaluate() (residual and, for Arg 1, the
+// Jacobian; constrained as in Newton) of scenarios/otm_two_droplets.toml (728 points, 217 nodes,
+// affine mass, hourglass stabilisation) after one step, at the predictor of the next step.
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
 #include <vector>
 
+#include "slmsim/io/scenario.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/mechanics.hpp"
@@ -62,8 +68,35 @@ void BM_OtmThermoMechanicalStep(benchmark::State& state) {
   state.counters["update_s"] = update / steps;
 }
 
+void BM_OtmTwoDropAssembly(benchmark::State& state) {
+  const auto file =
+      std::filesystem::path(__FILE__).parent_path().parent_path() / "scenarios" / "otm_two_droplets.toml";
+  const io::Scenario sc = io::load_scenario(file.string());
+  const io::OtmDropletSettings& o = sc.otm_droplet;
+  Discretisation d = generate(o.body, o.generator);
+  ThermoMechanicalSolver solver(d, o.material, o.mechanics, o.tm);
+  solver.detect_surface(o.surface, body_surface_area(o.body), d.spacing / o.generator.points_per_edge);
+  solver.step(o.dt);
+  const Eigen::VectorXd x = solver.predictor(o.dt);
+  Eigen::VectorXd r;
+  Eigen::SparseMatrix<double> K;
+  const bool jacobian = state.range(0) != 0;
+  for (auto _ : state) {
+    solver.evaluate(o.dt, x, r, jacobian ? &K : nullptr, {}, true);
+    benchmark::DoNotOptimize(r.data());
+  }
+  state.counters["points"] = static_cast<double>(d.points.size());
+  state.counters["dofs"] = static_cast<double>(solver.dof_count());
+  state.counters["nnz"] = static_cast<double>(K.nonZeros());
+  double n2 = 0.0;  // Σ_p n_p²: the size of the per-point caches (S_p, scatter map)
+  for (std::size_t p = 0; p < solver.shape().size(); ++p)
+    n2 += static_cast<double>(solver.shape().neighbours(p) * solver.shape().neighbours(p));
+  state.counters["sum_n2"] = n2;
+}
+
 }  // namespace
 
+BENCHMARK(BM_OtmTwoDropAssembly)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OtmThermoMechanicalStep)
     ->Args({4, 0})
     ->Args({6, 0})

@@ -207,8 +207,11 @@ void ThermoMechanicalSolver::build_jacobian_pattern() const {
   const std::size_t nn = d_.nodes.size(), np = sf_.size();
   const auto nd = static_cast<std::size_t>(nd_);
   // A rebuild on moved nodes mostly finds the same neighbour lists: the pattern then still holds.
-  c.pattern_valid = true;
-  if (c.pattern_nodes == nn && c.pattern_offsets == sf_.offsets && c.pattern_neighbours == sf_.nodes) return;
+  if (c.pattern_nodes == nn && c.pattern_offsets == sf_.offsets && c.pattern_neighbours == sf_.nodes) {
+    c.pattern_valid = true;
+    return;
+  }
+  c.pattern_nodes = 0;  // until complete
   // Node graph: a and b are adjacent when some point has both as neighbours (removed points too: a
   // superset of the entries is harmless, evaluate() leaves out the ones that receive nothing).
   // Points by node (counting sort), then per node b its adjacent nodes via a stamp array: no sort of
@@ -248,8 +251,9 @@ void ThermoMechanicalSolver::build_jacobian_pattern() const {
     // Scatter entries of column block b: map[m n + m2] of every point p with node b at m2.
     for (std::size_t e = first[b]; e < first[b + 1]; ++e) {
       const std::size_t k2 = entry[e], p = point_of[k2], o = sf_.offsets[p], n = sf_.neighbours(p);
-      std::size_t* map = c.scatter.data() + c.scatter_offsets[p] + (k2 - o);
-      for (std::size_t m = 0; m < n; ++m) map[m * n] = nd * (nd * base + index[sf_.nodes[o + m]]);
+      std::uint32_t* map = c.scatter.data() + c.scatter_offsets[p] + (k2 - o);
+      for (std::size_t m = 0; m < n; ++m)
+        map[m * n] = static_cast<std::uint32_t>(nd * (nd * base + index[sf_.nodes[o + m]]));
     }
   }
   require(nd * nd * c.adjacency.size() <= static_cast<std::size_t>(std::numeric_limits<int>::max()),
@@ -259,6 +263,7 @@ void ThermoMechanicalSolver::build_jacobian_pattern() const {
   c.pattern_nodes = nn;
   c.pattern_offsets = sf_.offsets;
   c.pattern_neighbours = sf_.nodes;
+  c.pattern_valid = true;
 }
 
 void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen::VectorXd& r,
@@ -429,7 +434,7 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
       // (nd a + k, nd b + k2) sits at map[m2] + k + k2 nd deg(b) (build_jacobian_pattern). As with
       // the former triplets, zero contributions are skipped, and an entry is in the matrix once it
       // has received a non-zero one (its sum may still cancel to an explicit 0).
-      const std::size_t* map = cache_.scatter.data() + cache_.scatter_offsets[p];
+      const std::uint32_t* map = cache_.scatter.data() + cache_.scatter_offsets[p];
       for (std::size_t m = 0; m < n; ++m) {
         const std::size_t a = sf_.nodes[o + m];
         const double g0 = sf_.gradients[o + m].x, g1 = sf_.gradients[o + m].y, g2 = sf_.gradients[o + m].z;

@@ -264,9 +264,10 @@ class ThermoMechanicalSolver {
     // Column (nd b + k2) holds the rows nd a + k of every adjacent a, in order: entry (a k, b k2) sits at
     // nd (nd offsets[b] + k2 deg(b) + idx_b(a)) + k. scatter[scatter_offsets[p] + m n + m2] holds
     // nd (nd offsets[b] + idx_b(a)) for the neighbours m (node a) and m2 (node b) of point p.
-    std::vector<std::size_t> scatter_offsets, scatter;
-    std::vector<double> values;         // accumulated Jacobian entries, one per pattern entry
-    std::vector<std::uint8_t> present;  // entry received a non-zero contribution (is in the matrix)
+    std::vector<std::size_t> scatter_offsets;
+    std::vector<std::uint32_t> scatter;  // < 2^31: the pattern has at most INT_MAX entries
+    std::vector<double> values;          // accumulated Jacobian entries, one per pattern entry
+    std::vector<std::uint8_t> present;   // entry received a non-zero contribution (is in the matrix)
   };
   mutable AssemblyCache cache_;
 };
