@@ -1202,6 +1202,7 @@ void ThermoMechanicalSolver::restore(BinaryReader& r) {
   time_ = time;
   settings_.lme.enlarge = enlarge;
   sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, d_.spacing, settings_.lme, removed_);
+  invalidate_assembly_cache();
   update_masses();
 }
 
