@@ -318,9 +318,10 @@ TEST(OtmSurfaceTension, TwoDropsCoalesceToOneDropAtRest) {
   // (≈ 5 l = 2 periods of the merged drop). After t ≈ 4 surface points leave the hull of their
   // dragged nodes; re-seeding the nodes (TmSettings::reseed = on_failure) carries the run on. The
   // drop of the pair's volume has R = 2^{1/3} a (V/V_2)^{1/3} (V_2: two whole spheres; the lens overlap
-  // makes it 0.94 % smaller than 2^{1/3} a). Measured (SI run, same numbers): R from the moments
-  // −0.10 %, axis ratio 1.008, volume −0.82 % (the Laplace compression 2γ/(κ_l R) = −0.80 %), 3 re-seedings,
-  // kinetic energy 3.5e-4 of the surface energy.
+  // makes it 0.94 % smaller than 2^{1/3} a). Nodes under 1 % of the mean nodal mass carry no unknowns
+  // (with all active, Newton stalls on a fringe node at t ≈ 8–9, docs/theory.md §8). Measured: one
+  // re-seeding, R from the moments +0.72 % of the merged sphere, axis ratio 1.0195, volume −0.80 % (the
+  // Laplace compression 2γ/(κ_l R) = −0.80 %), kinetic energy 1.4e-3 of the surface energy; ≈ 12 s.
   const auto mat = material::preset("iron");
   Body two;
   two.spheres = {{{-0.8, 0, 0}, 1.0}, {{0.8, 0, 0}, 1.0}};
@@ -330,6 +331,7 @@ TEST(OtmSurfaceTension, TwoDropsCoalesceToOneDropAtRest) {
   gs.density = 1.0;
   gs.initial_temperature = 2000.0;
   Discretisation d = generate(two, gs);
+  const std::size_t nodes0 = d.nodes.size();
   MechanicsParameters mp = drop_parameters(0.1);
   mp.liquid_bulk_modulus = 200.0;
   TmSettings ts = drop_settings();
@@ -366,8 +368,8 @@ TEST(OtmSurfaceTension, TwoDropsCoalesceToOneDropAtRest) {
       "sphere %.5f, %+.2f %%; 2^(1/3) a = %.5f), axis ratio %.4f, volume %+.2f %% (Laplace %+.2f %%), "
       "E_k/E_s "
       "%.1e\n",
-      d.points.size(), static_cast<std::size_t>(217), d.nodes.size(), solver.reseed_count(), r, r_merged,
-      100 * (r / r_merged - 1.0), std::cbrt(2.0), axis, 100 * dv, -100 * 2.0 / (200.0 * r_merged), ke);
+      d.points.size(), nodes0, d.nodes.size(), solver.reseed_count(), r, r_merged, 100 * (r / r_merged - 1.0),
+      std::cbrt(2.0), axis, 100 * dv, -100 * 2.0 / (200.0 * r_merged), ke);
   EXPECT_GE(solver.reseed_count(), 1u);
   EXPECT_NEAR(r / r_merged, 1.0, 0.01);
   EXPECT_LT(axis, 1.03);
