@@ -212,12 +212,16 @@ TEST(OtmFusionSupport, CheckpointRestoresTheSolverBitIdentically) {
   Eigen::VectorXd x = a->predictor(dt);
   for (std::size_t n = 0; n < da.nodes.size(); ++n)
     if (da.nodes.positions[n].z > 6e-6) x(4 * static_cast<Eigen::Index>(n) + 3) = 3400.0;
+  for (std::size_t n = 0; n < da.nodes.size(); ++n)
+    if (da.nodes.positions[n].z < -15e-6) a->fix_displacement(n);  // kept through the re-seeding
   a->commit(dt, x);
   ASSERT_GT(a->removed_count(), 0u);
   ASSERT_EQ(a->reseed_count(), 1u);
   BinaryWriter w;
   a->serialize(w);
   auto b = make(db);
+  for (std::size_t n = 0; n < db.nodes.size(); ++n)
+    if (db.nodes.positions[n].z < -15e-6) b->fix_displacement(n);
   BinaryReader r(w.bytes().data(), w.bytes().size(), "test");
   b->restore(r);
   EXPECT_TRUE(r.at_end());
@@ -240,4 +244,42 @@ TEST(OtmFusionSupport, CheckpointRestoresTheSolverBitIdentically) {
   auto c = make(db);
   BinaryReader t(w.bytes().data(), w.bytes().size() / 2, "test");
   EXPECT_THROW(c->restore(t), slmsim::Error);
+}
+
+TEST(OtmFusionSupport, ReseedingAfterARemovalDropsTheNodesOfEmptiedCells) {
+  // The lone liquid cell of DistantLiquidPointsAreEjected is ejected and the nodes re-seeded in the
+  // same commit: its 8 corner nodes go, so the node count falls (regression: the per-node loop after
+  // the rebuild used the old count and wrote past the velocities; ASan run). The next step works.
+  const auto mat = material::preset("iron");
+  const double h = 8e-6;
+  GeneratorSettings gs;
+  gs.spacing = h;
+  gs.initial_temperature = 2000.0;
+  Body body = box_body({0, 0, 0}, {2 * h, 2 * h, 2 * h});
+  body.boxes.push_back({{4 * h, 0, 0}, {5 * h, h, h}});
+  Discretisation d = generate(body, gs);
+  TmSettings s;
+  s.lme.gamma = 4.0;
+  s.eject_detached = true;
+  s.detach_distance = 1.5;
+  s.reseed = NodeReseeding::every_step;
+  MechanicsParameters mp = mechanics_parameters(mat);
+  mp.reference_temperature = 2000.0;  // stress-free at the start (no thermal pressure)
+  ThermoMechanicalSolver solver(d, mat, mp, s);
+  std::size_t fixed = 0;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a)
+    if (d.nodes.positions[a].z == 0.0 && d.nodes.positions[a].x <= 2 * h) {
+      solver.fix_displacement(a);
+      ++fixed;
+    }
+  const std::size_t before = d.nodes.size();
+  solver.commit(1e-7, solver.predictor(1e-7));
+  EXPECT_EQ(solver.ejected_count(), 1u);
+  EXPECT_EQ(d.nodes.size(), before - 8);
+  EXPECT_EQ(solver.velocities().size(), d.nodes.size());
+  EXPECT_EQ(solver.nodal_mass().size(), d.nodes.size());
+  const TmStepReport rep = solver.step(1e-7);
+  EXPECT_TRUE(rep.converged);
+  EXPECT_LT(std::abs(solver.ledger().imbalance()), 1e-12 * solver.stored_heat());
+  EXPECT_EQ(fixed, 9u);
 }

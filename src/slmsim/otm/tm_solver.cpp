@@ -792,7 +792,7 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   if (settings_.rebuild_shape_functions)
     rebuild_and_remap(std::move(momentum), std::move(energy));  // may eject
   if (!removed_now_.empty()) extend_surface();
-  for (std::size_t a = 0; a < nn; ++a)
+  for (std::size_t a = 0; a < d_.nodes.size(); ++a)  // (re-seeding may have changed the count)
     if (fixed_u_[a]) velocity_[a] = Vec3{0, 0, 0};
   if (thermal) ledger_.stored = stored_heat() - initial_stored_;
   time_ += dt;
