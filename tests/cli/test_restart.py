@@ -86,7 +86,10 @@ class Restart(unittest.TestCase):
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         deadline = time.time() + 300  # generous: a loaded machine may take minutes
         while time.time() < deadline:  # wait for the second checkpoint to be half written
-            if any(f.endswith(".bin.tmp") for f in os.listdir(out)) if os.path.isdir(out) else False:
+            # (the first one's own atomic write also passes through a .tmp for a moment: wait until
+            # it is complete, or the kill can land inside it)
+            files = os.listdir(out) if os.path.isdir(out) else []
+            if "checkpoint_000000010000.bin" in files and any(f.endswith(".bin.tmp") for f in files):
                 break
             time.sleep(0.05)
         p.send_signal(signal.SIGKILL)
