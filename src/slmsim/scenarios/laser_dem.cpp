@@ -133,8 +133,7 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
   const auto checkpoint_payload = [&](long long step) {
     BinaryWriter w;
-    put_checkpoint_header(w, "laser_dem", scenario_hash);
-    w.put<std::int64_t>(step);
+    put_checkpoint_header(w, "laser_dem", scenario_hash, step);
     if (mechanics)
       system->serialize(w);
     else
@@ -151,10 +150,9 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
     return w.bytes();
   };
   if (opt.resume) {
-    const auto payload = load_newest_checkpoint(opt.out_dir);
-    BinaryReader r(payload.data(), payload.size(), "checkpoint");
-    check_checkpoint_header(r, "laser_dem", scenario_hash, opt.out_dir);
-    first_step = r.get<std::int64_t>();
+    ResumedCheckpoint ck(opt.out_dir, "laser_dem", scenario_hash);
+    BinaryReader& r = ck.in;
+    first_step = ck.step;
     if (mechanics)
       system->restore(r);
     else

@@ -205,8 +205,7 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
   const std::uint64_t scenario_hash = scenario_fingerprint(sc, opt);
   const auto checkpoint_payload = [&](long long step) {
     BinaryWriter w;
-    put_checkpoint_header(w, "otm_thermal", scenario_hash);
-    w.put<std::int64_t>(step);
+    put_checkpoint_header(w, "otm_thermal", scenario_hash, step);
     w.put<std::uint64_t>(np);
     solver.serialize(w);
     if (tracer) tracer->serialize(w);
@@ -230,10 +229,9 @@ io::Summary run_otm_thermal(const io::Scenario& sc, const RunOptions& opt) {
     return w.bytes();
   };
   if (opt.resume) {
-    const auto payload = load_newest_checkpoint(opt.out_dir);
-    BinaryReader r(payload.data(), payload.size(), "checkpoint");
-    check_checkpoint_header(r, "otm_thermal", scenario_hash, opt.out_dir);
-    first_step = r.get<std::int64_t>();
+    ResumedCheckpoint ck(opt.out_dir, "otm_thermal", scenario_hash);
+    BinaryReader& r = ck.in;
+    first_step = ck.step;
     if (r.get<std::uint64_t>() != np) throw Error("checkpoint: the number of material points differs");
     solver.restore(r);
     if (tracer) tracer->restore(r);

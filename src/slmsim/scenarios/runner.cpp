@@ -247,6 +247,19 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
   return s;
 }
 
+void put_checkpoint_header(BinaryWriter& w, const std::string& kind, std::uint64_t fingerprint,
+                           long long step) {
+  put_checkpoint_header(w, kind, fingerprint);
+  w.put<std::int64_t>(step);
+}
+
+ResumedCheckpoint::ResumedCheckpoint(const std::filesystem::path& dir, const std::string& kind,
+                                     std::uint64_t fingerprint)
+    : payload(load_newest_checkpoint(dir)), in(payload.data(), payload.size(), "checkpoint") {
+  check_checkpoint_header(in, kind, fingerprint, dir);
+  step = in.get<std::int64_t>();
+}
+
 std::string load_newest_checkpoint(const std::filesystem::path& dir) {
   const auto files = io::list_checkpoints(dir);
   if (files.empty())

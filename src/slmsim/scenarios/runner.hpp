@@ -99,6 +99,17 @@ void put_checkpoint_header(BinaryWriter& w, const std::string& kind, std::uint64
 /// the scenario was edited after it was written.
 void check_checkpoint_header(BinaryReader& r, const std::string& kind, std::uint64_t fingerprint,
                              const std::filesystem::path& dir);
+/// Header of the runners that resume at a step: kind, fingerprint, then the step written after.
+void put_checkpoint_header(BinaryWriter& w, const std::string& kind, std::uint64_t fingerprint,
+                           long long step);
+/// The newest valid checkpoint of `dir` with that header checked and read; `in` goes on with the
+/// runner's own state.
+struct ResumedCheckpoint {
+  ResumedCheckpoint(const std::filesystem::path& dir, const std::string& kind, std::uint64_t fingerprint);
+  std::string payload;  // (declared before `in`, which points into it)
+  BinaryReader in;
+  long long step = 0;
+};
 
 /// Common summary header (version, scenario, threads).
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);
