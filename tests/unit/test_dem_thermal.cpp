@@ -1,5 +1,5 @@
 // Unit tests of the thermal DEM (src/slmsim/dem/thermal.hpp, conduction.hpp):
-// conductance laws against hand values (physics.md §3.5), parameter checks, the stable-step
+// conductance laws against hand values (docs/reference.md §3.5), parameter checks, the stable-step
 // guard, phases and vaporisation, surface losses (§3.7) and the temperature-dependent stiffness.
 #include <gtest/gtest.h>
 
@@ -39,7 +39,7 @@ Particles pair(double r1, double r2, double overlap, double t1, double t2, doubl
 }  // namespace
 
 TEST(DemThermalConductance, HandValuesFromPhysicsReference) {
-  // physics.md §3.5: Fe, R = 25 µm, δ = 0.01 R, k = 80 W/(m K).
+  // docs/reference.md §3.5: Fe, R = 25 µm, δ = 0.01 R, k = 80 W/(m K).
   const double r = 25e-6, d = 2 * r - 0.01 * r, k = 80.0;
   const double a_geo = std::sqrt(contact_radius_squared(ContactRadiusModel::intersection, r, r, d));
   const double a_hertz = std::sqrt(contact_radius_squared(ContactRadiusModel::hertz, r, r, d));
@@ -54,7 +54,7 @@ TEST(DemThermalConductance, HandValuesFromPhysicsReference) {
   const double h_bo = contact_conductance(ConductanceLaw::batchelor_obrien, I, r, r, d, k, k);
   const double h_lg = contact_conductance(ConductanceLaw::liggghts, I, r, r, d, k, k);
   const double h_rod = contact_conductance(ConductanceLaw::thesis, I, r, r, d, k, k);
-  // physics.md rounds to three digits (H_BO = 3.9950e-4 exactly): 0.2 % tolerance.
+  // docs/reference.md §3.5 quotes three digits (H_BO = 3.9950e-4 exactly): 0.2 % tolerance.
   EXPECT_NEAR(h_bo, 4.00e-4, 0.002 * 4.00e-4);
   EXPECT_NEAR(h_lg, 7.08e-4, 0.002 * 7.08e-4);
   EXPECT_NEAR(h_rod, 3.15e-5, 0.002 * 3.15e-5);

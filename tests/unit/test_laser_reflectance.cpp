@@ -1,4 +1,4 @@
-// Reflectance models against the check tables of physics.md §1.1.
+// Reflectance models against the check tables of docs/reference.md §1.1.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -13,7 +13,7 @@ using namespace slmsim;
 using namespace slmsim::laser;
 
 TEST(LaserVolumetric, ExtinctionCoefficientEq8) {
-  EXPECT_NEAR(extinction_coefficient(0.43, 27e-6), 7.364e4, 5.0);  // physics.md §2.1 (4 digits)
+  EXPECT_NEAR(extinction_coefficient(0.43, 27e-6), 7.364e4, 5.0);  // docs/reference.md §2.1 (4 digits)
   EXPECT_NEAR(extinction_coefficient(0.40, 30e-6), 7.5e4, 1e-6);
   EXPECT_NEAR(extinction_coefficient(0.50, 50e-6), 3.0e4, 1e-6);
   EXPECT_THROW(extinction_coefficient(1.0, 1e-5), Error);

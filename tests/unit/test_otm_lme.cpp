@@ -1,4 +1,4 @@
-// OTM discretisation and LME shape functions (physics.md §5.2 check values; thesis §4.1).
+// OTM discretisation and LME shape functions (docs/reference.md §5.2 check values; thesis §4.1).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Material-point thermo-mechanics (otm/mechanics.hpp; physics.md §5.3): the automatic-differentiation
+// Material-point thermo-mechanics (otm/mechanics.hpp; docs/reference.md §5.3): the automatic-differentiation
 // tangent against central finite differences in the solid, melting and liquid regimes, objectivity
 // under a rigid rotation, the stress-free thermal expansion and the surface-energy force.
 #include <gtest/gtest.h>

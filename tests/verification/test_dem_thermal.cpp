@@ -1,4 +1,4 @@
-// Verification of the thermal DEM against solutions known in closed form (physics.md §3.5–3.6):
+// Verification of the thermal DEM against solutions known in closed form (docs/reference.md §3.5–3.6):
 // two-particle relaxation, the eigenmodes of a chain, the latent-heat plateau, the order of the
 // trapezoidal and explicit updates, the energy ledger of a whole heated and vaporising bed, and
 // bit-identical results for 1 and 2 OpenMP threads.
@@ -148,7 +148,7 @@ TEST(DemThermalVerification, ChainEigenmodesDecayAtDiscreteRates) {
   RecordProperty("chain_max_error_continuous_K", sci(err_continuous));
 }
 
-// Latent heat (thesis §1.3, physics.md §3.6): one iron particle heated at constant power. Without
+// Latent heat (thesis §1.3, docs/reference.md §3.6): one iron particle heated at constant power. Without
 // contacts H_n = H_0 + nPΔt/m, so the time to reach any temperature is t = m[H(Θ) − H(Θ₀)]/P,
 // the melting plateau lasts m[L_f + c̄ΔΘ]/P (L_f plus the sensible heat of the smoothing interval),
 // and the particle is vaporised and removed with its energy m·H.

@@ -1,4 +1,4 @@
-// DEM verification against analytical solutions (physics.md §3.1–3.4).
+// DEM verification against analytical solutions (docs/reference.md §3.1–3.4).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -50,7 +50,7 @@ double oscillator_error(double zeta, double dt, double t_end) {
 
 TEST(GearVerification, UndampedOscillatorConvergesWithFifthOrder) {
   // With consistently initialised higher derivatives the global error falls as Δt^5
-  // for the undamped oscillator (physics.md §3.1).
+  // for the undamped oscillator (docs/reference.md §3.1).
   const double T = 5.0;
   const double e1 = oscillator_error(0.0, 1.0 / 200, T);
   const double e2 = oscillator_error(0.0, 1.0 / 400, T);
@@ -130,7 +130,7 @@ TEST(HertzVerification, UndampedCollisionRestitutionContactTimeMaxOverlap) {
 }
 
 TEST(HertzVerification, DampedRestitutionMatchesTableAndIsVelocityIndependent) {
-  // physics.md §3.3 (a): e(ζ) for the thesis damping, no clipping of attractive force.
+  // docs/reference.md §3.3 (a): e(ζ) for the thesis damping, no clipping of attractive force.
   const std::vector<std::pair<double, double>> table = {
       {0.05, 0.84170}, {0.1, 0.70735}, {0.3, 0.33516}, {0.5, 0.12788}, {0.7, 0.02345}};
   for (const auto& [zeta, e] : table) {

@@ -1,4 +1,4 @@
-// Ray-tracing source: single-sphere absorption against the closed form (physics.md §1.2),
+// Ray-tracing source: single-sphere absorption against the closed form (docs/reference.md §1.2),
 // exact energy ledger on a random bed, thread-count determinism, reduced speed (eq. 11).
 #include <gtest/gtest.h>
 #include <omp.h>

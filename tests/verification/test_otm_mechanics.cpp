@@ -1,9 +1,9 @@
-// Thermo-mechanical OTM (otm/tm_solver.hpp; thesis §4.1; physics.md §5.1, §5.3, §5.4): patch tests
+// Thermo-mechanical OTM (otm/tm_solver.hpp; thesis §4.1; docs/reference.md §5.1, §5.3, §5.4): patch tests
 // (homogeneous deformation reproduced exactly, rigid rotation leaves stresses and volumes unchanged),
 // linear momentum conserved, free thermal expansion against the analytical strain, the coupled
 // Jacobian against finite differences of the residual, quadratic Newton convergence, the thermal
 // energy ledger, and the hourglass mode that the stabilisation removes.
-// Iron data (physics.md §4.1–4.2) on 5 µm cells; bodies of a few cells keep each test well under a second.
+// Iron data (docs/materials.md §1–2) on 5 µm cells; bodies of a few cells keep each test well under a second.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Surface tension of liquid OTM bodies (otm/surface.hpp, otm/tm_solver.hpp; physics.md §4.4, §5.5),
+// Surface tension of liquid OTM bodies (otm/surface.hpp, otm/tm_solver.hpp; docs/reference.md §4.4, §5.5),
 // Nanson surface-energy model: Laplace pressure of a drop, a liquid cube relaxing toward a sphere,
 // the early coalescence of two overlapping drops (volume conserved), the l = 2 oscillation period
 // against Rayleigh's (with the affine mass matrix; the lumped masses' extra inertia is measured). Resolutions
@@ -8,7 +8,8 @@
 // Scaled units: lengths in a (drop radius), γ = 1, ρ = 1, so pressures are in γ/a and times in the
 // capillary time √(ρa³/γ). The dynamics of an isothermal Newtonian drop depend only on the Ohnesorge
 // number Oh = η/√(ργa) and on the compressibility number κ_l a/γ, so a test at Oh = 0.02 stands for
-// a liquid-iron particle of a ≈ 2 µm (physics.md §4.4: Oh = 0.010 at 25 µm, Oh ∝ a^{-1/2}); κ_l a/γ = 1000
+// a liquid-iron particle of a ≈ 2 µm (docs/reference.md §4.4: Oh = 0.010 at 25 µm, Oh ∝ a^{-1/2});
+// κ_l a/γ = 1000
 // keeps the Laplace compression at 0.2 % (liquid iron: κ a/γ ~ 1e6). The liquid is at 2000 K (φ = 1),
 // γ(Θ) constant here (its temperature dependence is in the Jacobian test).
 #include <gtest/gtest.h>

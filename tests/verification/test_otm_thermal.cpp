@@ -1,4 +1,4 @@
-// OTM thermal solver against analytical solutions (thesis §4.1 eq. 51; physics.md §5.3):
+// OTM thermal solver against analytical solutions (thesis §4.1 eq. 51; docs/reference.md §5.3):
 // a 1D-like slab with a fixed-temperature face, and a sphere heated by a uniform surface flux
 // (Carslaw & Jaeger §9.3), with the convergence order measured in time and in space, and the
 // energy ledger closed to solver tolerance.

@@ -1,5 +1,5 @@
 #pragma once
-// Conductance laws between two touching spheres (thesis §3.4 eq. 38–40; physics.md §3.5).
+// Conductance laws between two touching spheres (thesis §3.4 eq. 38–40; docs/reference.md §3.5).
 //
 // Every law is written as H_ij = G_ij · κ(k_i, k_j) with a purely geometric factor G_ij
 // (computed once per step from the positions) and a conductivity combination κ (evaluated

@@ -9,8 +9,8 @@
 // Damping (eq. 22, corrected): d = 2ζ √(2 E* m* a) with a = √(R* δ), i.e. 2ζ√(2E*m*)(R*δ)^{1/4}.
 //   The δ^{1/4} placement in the thesis's eq. 22 is garbled; this form is ζ times the critical
 //   damping of the local tangent stiffness k_t = 2E*a, whose restitution depends only on ζ
-//   (physics.md §3.3 (a)). Alternative: Tsuji et al. (1992) from a target restitution e,
-//   d = √2 α(e) √(m* k_n), k_n = (4/3)E*a (physics.md §3.3 (b)). Both are C·√(E* m* a).
+//   (docs/reference.md §3.3 (a)). Alternative: Tsuji et al. (1992) from a target restitution e,
+//   d = √2 α(e) √(m* k_n), k_n = (4/3)E*a (docs/reference.md §3.3 (b)). Both are C·√(E* m* a).
 // Tangential (eq. 25–28): F_t = −min(γ |v_t|, μ |F_n|) t,  t = v_t/|v_t|, where the relative
 //   velocity at the contact point includes rotation by default,
 //   v_c = v_i − v_j − (l_i ω_i + l_j ω_j) × n,  v_t = v_c − (v_c·n) n.
@@ -170,11 +170,11 @@ class ContactModel {
   double tangential_absolute_ = -1.0;
 };
 
-/// Analytical undamped Hertz collision (physics.md §3.2).
+/// Analytical undamped Hertz collision (docs/reference.md §3.2).
 double hertz_contact_time(double meff, double reff, double eeff, double impact_speed);
 double hertz_max_overlap(double meff, double reff, double eeff, double impact_speed);
-/// Restitution of the thesis damping law: e = exp(−π ζ'/√(1−ζ'²)), ζ' = ζ√(6/5) (physics.md §3.3, fit ≤
-/// 1e-5).
+/// Restitution of the thesis damping law: e = exp(−π ζ'/√(1−ζ'²)), ζ' = ζ√(6/5) (docs/reference.md §3.3,
+/// fit ≤ 1e-5).
 double thesis_damping_restitution(double zeta);
 /// Rayleigh time π R √(ρ/G) / (0.1631 ν + 0.8766).
 double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio);

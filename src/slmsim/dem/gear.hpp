@@ -1,6 +1,6 @@
 #pragma once
 // Gear predictor-corrector, 5-value form (thesis §3.1 eq. 12–14, §3.3 eq. 31–35;
-// physics.md §3.1), for translation and rotation.
+// docs/reference.md §3.1), for translation and rotation.
 //
 // Convention: we store unscaled derivatives (x, ẋ, ẍ, x⁽³⁾, x⁽⁴⁾). In the scaled (Nordsieck)
 // form r_k = Δt^k/k! x^(k) the predictor is the Pascal-triangle matrix and the corrector

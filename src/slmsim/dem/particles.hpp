@@ -4,7 +4,7 @@
 // Translation and rotation are integrated with the 5-value Gear predictor-corrector
 // (thesis §3.1/§3.3). We store the *unscaled* derivatives (x, v, a, x''', x'''') and
 // (φ, ω, ω', ω'', ω''') so that the state does not depend on Δt; the scaled Nordsieck
-// form r_k = Δt^k/k!·x^(k) of physics.md §3.1 is algebraically identical.
+// form r_k = Δt^k/k!·x^(k) of docs/reference.md §3.1 is algebraically identical.
 //
 // Free particles come first, static wall particles (thesis §3.2: "walls are modeled
 // with static particles") last: indices [0, free_count) are integrated.

@@ -1,5 +1,5 @@
 #pragma once
-// Thermal DEM (thesis §3.4, eq. 36–41; §1.3 latent heat; physics.md §3.5–3.7). Full notes:
+// Thermal DEM (thesis §3.4, eq. 36–41; §1.3 latent heat; docs/reference.md §3.5–3.7). Full notes:
 // docs/thermal_dem.md.
 //
 // Energy balance of particle i, written for the specific enthalpy H_i (J/kg) so that the
@@ -8,7 +8,7 @@
 //   m_i dH_i/dt = Σ_j Q_ij + P_i − L_i                                  (eq. 36–37)
 //   Q_ij = H_ij(Θ_i, Θ_j) (Θ_j − Θ_i)        conduction, law in conduction.hpp (eq. 38–40)
 //   P_i                                       absorbed power (W), e.g. Σ_r H_ir of eq. 37
-//   L_i = [h (Θ_i − Θ_env) + εσ (Θ_i⁴ − Θ_env⁴)] πR_i²   surface losses (physics.md §3.7),
+//   L_i = [h (Θ_i − Θ_env) + εσ (Θ_i⁴ − Θ_env⁴)] πR_i²   surface losses (docs/reference.md §3.7),
 //         only for exposed particles and only when enabled (off by default, as in the thesis)
 //   Θ_i = Θ(H_i)                              exact inverse of H(Θ) = ∫ c_app dΘ
 //
@@ -42,7 +42,7 @@ enum class ThermalIntegrator { trapezoidal, explicit_euler };
 
 const char* thermal_integrator_name(ThermalIntegrator integrator);
 
-/// Convection and radiation of exposed ("top-layer") particles, physics.md §3.7.
+/// Convection and radiation of exposed ("top-layer") particles, docs/reference.md §3.7.
 struct SurfaceLossParameters {
   bool enabled = false;                  // the thesis runs without surface losses
   double convection_coefficient = 40.0;  // h, W/(m² K)

@@ -17,7 +17,8 @@ namespace {
 laser::ReflectanceModel read_reflectance(TomlReader& r) {
   const std::string model = r.choice("reflectance", "zohdi", {"zohdi", "static", "fresnel"});
   if (model == "zohdi") {
-    // n̂ = 9 reproduces a flat-surface absorptivity of 0.36 at normal incidence for μ̂ = 1 (physics.md §1.1).
+    // n̂ = 9 reproduces a flat-surface absorptivity of 0.36 at normal incidence for μ̂ = 1
+    // (docs/reference.md §1.1).
     const double n = r.positive("n_ratio", 9.0, "(refractive-index ratio n̂)");
     const double mu = r.positive("mu_ratio", 1.0, "(permeability ratio μ̂)");
     return laser::ZohdiReflectance{n, mu};

@@ -27,7 +27,7 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     p.bulk_modulus *= scale;
     p.liquid_bulk_modulus *= scale;
     p.viscosity =
-        m.positive("viscosity", p.viscosity, "Pa s (liquid; default: liquid iron, physics.md §4.2)");
+        m.positive("viscosity", p.viscosity, "Pa s (liquid; default: liquid iron, docs/materials.md §2)");
     p.liquid_bulk_modulus = m.positive("liquid_bulk_modulus", p.liquid_bulk_modulus,
                                        "Pa (weakly compressible liquid; default: the solid's)");
     p.expansion = m.non_negative("expansion", p.expansion, "1/K (linear thermal expansion α)");

@@ -1,6 +1,6 @@
 #pragma once
 // The laser beam: power P(t), radius R, intensity profile, direction, and the focal point
-// moving along a scan path (thesis §2; physics.md §1.2, §2.3).
+// moving along a scan path (thesis §2; docs/reference.md §1.2, §2.3).
 //
 // Radial profile (thesis eq. 9): I_r(r) = exp(-2 r²/R²) / (π R²/2 · (1 − e^{-2})) for r ≤ R
 // and 0 outside (truncated at the beam radius, so ∫_disc I_r dA = 1). Top-hat:

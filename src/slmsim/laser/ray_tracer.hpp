@@ -1,5 +1,5 @@
 #pragma once
-// Ray-tracing laser source (thesis §2.2, §3.4, §4.2; physics.md §1.2).
+// Ray-tracing laser source (thesis §2.2, §3.4, §4.2; docs/reference.md §1.2).
 //
 // Every Δt_ray a ray set of n parallel rays is created at times t_k = k·Δt_ray. Start points
 // lie in the beam's circular cross-section (radius R, centred on the focal point at t_k),
@@ -16,7 +16,7 @@
 //
 // Rays move at the reduced speed c/k_reduce (eq. 11), so a ray travels c/k_reduce·Δt per
 // step; speed_reduction = 0 selects instantaneous mode (each ray is traced to its end in the
-// step it is created, physics.md §1.2). Collisions are exact along the segment travelled
+// step it is created, docs/reference.md §1.2). Collisions are exact along the segment travelled
 // (analytic ray–sphere intersection in a uniform grid with 3D-DDA), so there is no
 // tunnelling, and a ray may reflect several times in one step. At a hit (eq. 42–48) the ray
 // is mirrored at the tangent plane, the absorber receives (1 − R)E (eq. 37) and the ray

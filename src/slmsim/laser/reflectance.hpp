@@ -1,8 +1,8 @@
 #pragma once
-// Reflectance models for a ray hitting an absorber (thesis §3.4 eq. 37, 48; physics.md §1.1).
+// Reflectance models for a ray hitting an absorber (thesis §3.4 eq. 37, 48; docs/reference.md §1.1).
 //
 //  * static:  R fixed (thesis: "a global static parameter"); give R or the absorptivity 1 − R.
-//  * zohdi:   real index ratio n̂ and permeability ratio μ̂ (Zohdi 2013, physics.md §1.1):
+//  * zohdi:   real index ratio n̂ and permeability ratio μ̂ (Zohdi 2013, docs/reference.md §1.1):
 //               s = sin θ, c = cos θ, q = sqrt(n̂² − s²)
 //               r⊥ = (c − q/μ̂)/(c + q/μ̂),  r∥ = ((n̂²/μ̂)c − q)/((n̂²/μ̂)c + q),  R = (r⊥² + r∥²)/2
 //             and R = 1 when s/n̂ > 1 (total internal reflection, only for n̂ < 1).

@@ -1,5 +1,5 @@
 #pragma once
-// Volumetric Gaussian Beer–Lambert heat source (thesis §2.1, eq. 5–10; physics.md §2).
+// Volumetric Gaussian Beer–Lambert heat source (thesis §2.1, eq. 5–10; docs/reference.md §2).
 //
 //   r(r, z) = α P · I_z(z) · I_r(r)                                       [W/m³]   (eq. 5, 6)
 //   I_z(z)  = e^{-βz} / ((1/β)(1 − e^{-βD}))   for 0 ≤ z ≤ D, else 0       [1/m]    (eq. 7)

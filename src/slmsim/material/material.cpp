@@ -146,16 +146,16 @@ double Material::liquid_fraction(double h) const {
 
 namespace {
 
-// Pure iron. Sources and confidence in physics.md §4.1–4.2 and docs/materials.md.
+// Pure iron. Sources and confidence in docs/materials.md §1–2.
 Material iron() {
   Material m;
   m.name = "iron";
-  m.density = Table(7874.0);  // RT density; DEM masses use it (liquid 7035 at T_m, physics.md §4.2)
+  m.density = Table(7874.0);  // RT density; DEM masses use it (liquid 7035 at T_m, docs/materials.md §2)
   // E(Θ): 211 GPa at RT [V]; the decrease with temperature is an engineering estimate [M]
   // (roughly linear softening to ~40 % at 1200 K and a small residual near T_m).
   m.youngs_modulus = Table({300, 800, 1200, 1600, 1811}, {211e9, 170e9, 120e9, 60e9, 20e9}, "iron E");
   m.poisson_ratio = 0.29;
-  // c_p(Θ) from the NIST Shomate fit evaluated in physics.md §4.1 [V][N]; liquid 835 J/(kg K).
+  // c_p(Θ) from the NIST Shomate fit evaluated in docs/materials.md §1 [V][N]; liquid 835 J/(kg K).
   m.specific_heat = Table({300, 500, 700, 900, 1000, 1040, 1100, 1200, 1500, 1800, 1811, 1812},
                           {450, 532, 620, 770, 973, 1462, 831, 730, 703, 762, 762, 835}, "iron c_p");
   // k(Θ): 80.2 (300 K), 54.7 (600 K), 28.3 (1200 K) [V]; 1800 K and liquid ~ 35-40 W/(m K) [M].
@@ -174,8 +174,8 @@ Material iron() {
   return m;
 }
 
-// AISI 316L: Kim 1975 (ρ, c_p) and Pichler et al. 2022 (k), as in physics.md §4.3; latent heats from ORNL
-// mist.
+// AISI 316L: Kim 1975 (ρ, c_p) and Pichler et al. 2022 (k), as in docs/materials.md §3; latent heats from
+// ORNL mist.
 Material steel_316l() {
   Material m;
   m.name = "316L";

@@ -1,5 +1,5 @@
 #pragma once
-// OTM discretisation (thesis §4.1; physics.md §5.1): nodes carry the primary unknowns
+// OTM discretisation (thesis §4.1; docs/reference.md §5.1): nodes carry the primary unknowns
 // (temperature now, displacement later), material points are the quadrature points that carry
 // mass, volume and density (and later F, stress and internal variables). Separate stores.
 //

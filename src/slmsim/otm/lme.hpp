@@ -1,5 +1,5 @@
 #pragma once
-// Local maximum-entropy (LME) shape functions (Arroyo & Ortiz 2006; physics.md §5.2; thesis §4.1).
+// Local maximum-entropy (LME) shape functions (Arroyo & Ortiz 2006; docs/reference.md §5.2; thesis §4.1).
 //
 //   p_a(x) = exp(−β|x − x_a|² + λ·(x − x_a)) / Z,   Z = Σ_b exp(−β|x − x_b|² + λ·(x − x_b)),
 //   β = γ/h² (h: nodal spacing), λ(x) = argmin log Z, found by Newton on

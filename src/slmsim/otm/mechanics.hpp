@@ -1,12 +1,12 @@
 #pragma once
-// Thermo-mechanics of OTM material points (thesis §4.1 eq. 49–51; physics.md §5.1, §5.3;
+// Thermo-mechanics of OTM material points (thesis §4.1 eq. 49–51; docs/reference.md §5.1, §5.3;
 // docs/otm_mechanics.md). Updated Lagrangian relative to the configuration n of the step start.
 //
 // Kinematics: ΔF = I + Σ_a Δu_a ⊗ ∇ₙN_a(x_p), F = ΔF F_n, J = det F, V = det ΔF V_n.
-// Solid (Miehe/Simo–Miehe free energy, physics.md §5.3):
+// Solid (Miehe/Simo–Miehe free energy, docs/reference.md §5.3):
 //   ψ = U(J) + μ/2 (tr b̄ − 3) − 3α(Θ − Θ₀) U'(J) + thermal part,   U = κ/2 [½(J² − 1) − ln J],
 //   τ_s = J [U'(J) − 3α(Θ − Θ₀) U''(J)] I + μ dev b̄,  b̄ = J^{-2/3} F Fᵀ.
-// Liquid (weakly compressible Newtonian fluid; η of liquid iron, physics.md §4.2):
+// Liquid (weakly compressible Newtonian fluid; η of liquid iron, docs/materials.md §2):
 //   τ_l = J [U_l'(J) − 3α(Θ − Θ₀) U_l''(J)] I + 2 η J dev d,  d = (I − (ΔF ΔFᵀ)⁻¹)/(2Δt)
 //   (backward-Euler rate of the incremental Almansi strain: objective, zero for a rigid increment).
 // Blend over the melting interval with the liquid fraction φ(Θ) (linear from solidus to liquidus):
@@ -32,16 +32,16 @@
 namespace slmsim::otm {
 
 struct MechanicsParameters {
-  // Solid iron (physics.md §4.1): G = 82 GPa, K = 170 GPa, α = 11.8e-6 1/K.
+  // Solid iron (docs/materials.md §1): G = 82 GPa, K = 170 GPa, α = 11.8e-6 1/K.
   double shear_modulus = 82e9;         // μ (Pa)
   double bulk_modulus = 170e9;         // κ (Pa)
   double liquid_bulk_modulus = 170e9;  // κ_l (Pa): weakly compressible liquid (may be reduced: sound speed)
-  double viscosity = 5.85e-3;          // η (Pa s), liquid iron at 1811 K (Assael 2006, physics.md §4.2)
+  double viscosity = 5.85e-3;          // η (Pa s), liquid iron at 1811 K (Assael 2006, docs/materials.md §2)
   double expansion = 11.8e-6;          // α (1/K), linear
   double reference_temperature = 300.0;  // Θ₀ (K): stress-free temperature of the solid
   double solidus = 1806.0;               // K: φ = 0 below
   double liquidus = 1816.0;              // K: φ = 1 above
-  // γ(Θ) = max(γ₀ + dγ/dΘ (Θ − Θ_γ), 0) (Brillo & Egry 2005, physics.md §4.2)
+  // γ(Θ) = max(γ₀ + dγ/dΘ (Θ − Θ_γ), 0) (Brillo & Egry 2005, docs/materials.md §2)
   double surface_tension = 1.92;                 // γ₀ (N/m)
   double surface_tension_slope = -3.97e-4;       // dγ/dΘ (N/(m K))
   double surface_tension_temperature = 1811.15;  // Θ_γ (K)

@@ -1,6 +1,6 @@
 #pragma once
 // Stabilisation of one-point OTM quadrature against zero-energy (hourglass-type) modes
-// (physics.md §5.4; our substitute for Weißenfels & Wriggers 2018, see docs/otm_mechanics.md).
+// (docs/reference.md §5.4; our substitute for Weißenfels & Wriggers 2018, see docs/otm_mechanics.md).
 //
 // For a material point p with neighbour nodes m (shape functions N_m, gradients ∇N_m at x_p, all on
 // the configuration n of the step start) and a nodal increment field u (displacement or

@@ -1,5 +1,5 @@
 #pragma once
-// Surface detection of OTM material points (physics.md §5.5, option (a)) and the analytic surface
+// Surface detection of OTM material points (docs/reference.md §5.5, option (a)) and the analytic surface
 // areas used to calibrate the surface-energy elements (docs/otm_mechanics.md).
 //
 // A point p is a surface point when the volume-weighted centroid of the other points within

@@ -1,6 +1,6 @@
 #pragma once
 // Surface points of an OTM body from the gradient of an LME-interpolated indicator (thesis §5 /
-// Fig. 17 proposal for the ray coupling; physics.md §1.3 and §5.5 option (b); docs/theory.md §6).
+// Fig. 17 proposal for the ray coupling; docs/reference.md §1.3 and §5.5 option (b); docs/theory.md §6).
 //
 // Nodal indicator: the lumped L2 projection of the body's indicator χ onto the LME basis,
 //   c_a = Σ_p N_a(x_p) V_p / h³.

@@ -1,6 +1,6 @@
 #pragma once
 // Implicit OTM thermal solver (thesis §4.1, eq. 51–53 without the mechanical coupling term;
-// physics.md §5.3). Unknowns: nodal temperatures Θ_a; Θ_p = Σ_a N_a(x_p) Θ_a at the material
+// docs/reference.md §5.3). Unknowns: nodal temperatures Θ_a; Θ_p = Σ_a N_a(x_p) Θ_a at the material
 // points, which are the quadrature points. Residual of node a over a step Δt (θ-method):
 //
 //   R_a = [E_a(Θ^{n+1}) − E_a(Θ^n)]/Δt + θ c_a(Θ^{n+1}) + (1 − θ) c_a(Θ^n) − f_a − g_a
@@ -22,7 +22,7 @@
 // converged solution is not affected). A backtracking line search on |R| guards the jumps of
 // c_app at the latent windows. Dirichlet nodes are eliminated.
 //
-// Stabilisation (thermal analogue of the hourglass control of physics.md §5.4; docs/theory.md):
+// Stabilisation (thermal analogue of the hourglass control of docs/reference.md §5.4; docs/theory.md):
 // with smooth LME functions sampled at few material points the conduction matrix has
 // near-zero-energy nodal modes (measured on a 40 µm sphere, h = 5 µm: slowest non-constant
 // mode 10⁻⁵ of the physical l = 1 mode with one point per cell, 0.03 with eight), so the nodes

@@ -1,5 +1,5 @@
 #pragma once
-// Implicit thermo-mechanical OTM solver (thesis §4.1 eq. 49, 51, 53, 54; physics.md §5.1, §5.3–5.5;
+// Implicit thermo-mechanical OTM solver (thesis §4.1 eq. 49, 51, 53, 54; docs/reference.md §5.1, §5.3–5.5;
 // docs/otm_mechanics.md). Unknowns per node a: the displacement increment u_a of the step (m) and,
 // if `thermal`, the temperature Θ_a (K) at the step end. LME data of configuration n are frozen
 // during the Newton iterations of the step n → n+1.

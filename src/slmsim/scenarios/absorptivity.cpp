@@ -7,7 +7,7 @@
 //   3. the same rays (same seed) with absorb_first_hit_only: the single-bounce absorptivity
 //      A_1 of the same material on the same bed; plus two analytical references: the flat
 //      surface at normal incidence 1 − R(0°) and a lone sphere under a collimated beam
-//      ∫₀¹ (1 − R(θ)) d(sin²θ) (physics.md §1.2);
+//      ∫₀¹ (1 − R(θ)) d(sin²θ) (docs/reference.md §1.2);
 //   4. absorbed energy per depth of the particle top below the local surface (CSV + PNG), a VTU of the bed
 //   with the
 //      absorbed energy per particle, optional ray paths (.vtp) of one small diagnostic ray set;
@@ -35,7 +35,7 @@ namespace slmsim::scenarios {
 namespace {
 
 /// Single-bounce absorbed fraction of a lone sphere under a collimated beam,
-/// ∫₀¹ (1 − R(c)) 2c dc with c = cos θ (impact parameters uniform in b², physics.md §1.2).
+/// ∫₀¹ (1 − R(c)) 2c dc with c = cos θ (impact parameters uniform in b², docs/reference.md §1.2).
 double sphere_single_bounce(const laser::ReflectanceModel& model) {
   const int n = 4000;  // composite Simpson; R is smooth apart from the TIR kink (n̂ < 1)
   double s = 0.0;

@@ -12,7 +12,7 @@ scenario    kind                             laser_dem          laser processing
 scenario    kind                             otm_thermal        meshfree OTM thermal solver with LME shape functions (thesis §4)
 source      source                           rays               ray tracer: ray sets, reduced speed (eq. 11), reflection on spheres (eq. 42-48)
 source      source                           volumetric         Gaussian Beer-Lambert volume source (eq. 5-9), volume correction (eq. 10)
-reflectance rays.reflectance                 zohdi              Zohdi's R(theta; n, mu) (eq. 48, physics.md 1.1)
+reflectance rays.reflectance                 zohdi              Zohdi's R(theta; n, mu) (eq. 48, docs/reference.md §1.1)
 reflectance rays.reflectance                 static             constant reflectance R
 reflectance rays.reflectance                 fresnel            Fresnel with a complex refractive index n + i kappa
 conduction  thermal.law                      thesis             Q = A k (T_j - T_i)/d, A the intersection circle (eq. 38-40)
@@ -33,8 +33,8 @@ walls       container.walls                  particles          static wall part
 radii       powder.distribution              uniform            uniform in [r_min, r_max] (thesis)
 radii       powder.distribution              normal             truncated normal (mean, sigma)
 radii       powder.distribution              lognormal          truncated log-normal (mean, sigma) or from d10/d50/d90
-material    material.preset                  iron               pure Fe, tables of c_p(T), k(T), E(T); latent heats (physics.md 4.1)
-material    material.preset                  316L               AISI 316L after Kim 1975 / Pichler 2022 (physics.md 4.3)
+material    material.preset                  iron               pure Fe, tables of c_p(T), k(T), E(T); latent heats (docs/materials.md §1)
+material    material.preset                  316L               AISI 316L after Kim 1975 / Pichler 2022 (docs/materials.md §3)
 integrator  (always)                         gear5              5-value Gear predictor-corrector, c = (19/90, 3/4, 1, 1/2, 1/12) (eq. 12-14, 31-34)
 )";
   return table;
