@@ -27,3 +27,8 @@ foreach(test_file ${SLMSIM_CLI_TESTS})
             --work ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${test_name})
   set_tests_properties(cli.${test_name} PROPERTIES LABELS cli TIMEOUT 600)
 endforeach()
+
+# Documentation tests: citations of docs/*.md sections resolve, none point outside the repository.
+add_test(NAME docs.test_citations
+  COMMAND ${SLMSIM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_citations.py --source ${CMAKE_SOURCE_DIR})
+set_tests_properties(docs.test_citations PROPERTIES LABELS docs TIMEOUT 120)
