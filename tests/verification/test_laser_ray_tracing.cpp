@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "slmsim/core/constants.hpp"
+#include "slmsim/io/ray_paths.hpp"
 #include "slmsim/laser/ray_tracer.hpp"
 #include "slmsim/laser/sphere_bed.hpp"
 
@@ -271,7 +272,7 @@ TEST(LaserRayTracing, RecordsRayPathsAndWritesVtp) {
     points += p.size();
   }
   const std::string file = testing::TempDir() + "/slmsim_rays.vtp";
-  write_ray_paths_vtp(file, paths);
+  io::write_ray_paths_vtp(file, paths);
   std::ifstream in(file);
   std::stringstream ss;
   ss << in.rdbuf();

@@ -116,39 +116,6 @@ std::string vtu_points(const std::vector<Vec3>& points, const std::vector<Field>
   return s;
 }
 
-std::string vtp_polylines(const std::vector<std::vector<Vec3>>& lines, const std::vector<double>& values,
-                          const std::string& value_name) {
-  std::size_t npts = 0;
-  for (const auto& l : lines) npts += l.size();
-  std::string s;
-  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
-       "byte_order=\"LittleEndian\">\n<PolyData>\n";
-  fmt::format_to(std::back_inserter(s), "<Piece NumberOfPoints=\"{}\" NumberOfLines=\"{}\">\n", npts,
-                 lines.size());
-  s += "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const auto& l : lines)
-    for (const Vec3& p : l) fmt::format_to(std::back_inserter(s), "{:.12g} {:.12g} {:.12g}\n", p.x, p.y, p.z);
-  s +=
-      "</DataArray>\n</Points>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  std::size_t k = 0;
-  for (const auto& l : lines) {
-    for (std::size_t i = 0; i < l.size(); ++i) fmt::format_to(std::back_inserter(s), "{} ", k++);
-    s += '\n';
-  }
-  s += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  k = 0;
-  for (const auto& l : lines) fmt::format_to(std::back_inserter(s), "{}\n", k += l.size());
-  s += "</DataArray>\n</Lines>\n";
-  if (!values.empty()) {
-    fmt::format_to(std::back_inserter(s),
-                   "<CellData>\n<DataArray type=\"Float64\" Name=\"{}\" format=\"ascii\">\n", value_name);
-    append_values(s, values, false);
-    s += "</DataArray>\n</CellData>\n";
-  }
-  s += "</Piece>\n</PolyData>\n</VTKFile>\n";
-  return s;
-}
-
 void PvdSeries::write_frame(double time, const std::vector<Vec3>& points, const std::vector<Field>& fields) {
   const std::string name = fmt::format("{}_{:06d}.vtu", base_, times_.size());
   write_file_atomic(dir_ / name, vtu_points(points, fields));

@@ -31,9 +31,6 @@ struct Field {
 
 /// VTK XML UnstructuredGrid with one vertex cell per point (ParaView: "Point Gaussian").
 std::string vtu_points(const std::vector<Vec3>& points, const std::vector<Field>& fields);
-/// VTK XML PolyData with polylines (ray paths).
-std::string vtp_polylines(const std::vector<std::vector<Vec3>>& lines, const std::vector<double>& line_values,
-                          const std::string& value_name);
 
 /// A .pvd collection rewritten after each frame.
 class PvdSeries {

@@ -33,6 +33,7 @@
 // block records its hits (absorber, energy) in ray order and its partial ledger; the deposits
 // are then added in ray order by threads that each own a range of absorbers, and the block
 // partials are combined in block order. Results are bitwise identical for any thread count.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -113,6 +114,56 @@ struct UninitializedAllocator : std::allocator<T> {
   }
 };
 
+namespace detail {
+// Internal types of RayTracer, declared here (not nested) so that the trace loop's free
+// functions in ray_propagate.cpp can take them.
+
+/// One deposit: absorber index and energy (J).
+struct TraceHit {
+  std::uint32_t absorber;
+  double energy;
+};
+/// Neumaier's compensated sum.
+struct CompensatedSum {
+  double sum = 0.0, comp = 0.0;
+  /// One summation step. Both branches are computed and one is selected (no data-dependent
+  /// branch in the hot loops). Inline: the trace loop calls it per hit.
+  void add(double x) {
+    const double t = sum + x;
+    const double a = (sum - t) + x, b = (x - t) + sum;
+    comp += std::fabs(sum) >= std::fabs(x) ? a : b;
+    sum = t;
+  }
+  void add(const CompensatedSum& other) {
+    add(other.sum);
+    add(other.comp);
+  }
+  double value() const { return sum + comp; }
+};
+/// One work block of block_size consecutive rays: its hits in ray order and its partial
+/// ledger (compensated, in ray order); alive rays are compacted to the block's front.
+struct TraceBlock {
+  std::vector<TraceHit> hits;
+  CompensatedSum absorbed, escaped, cut_off;
+  std::uint64_t rays_escaped = 0, rays_cut_off = 0;
+  std::size_t alive = 0;
+};
+/// The set emitted last, not yet written as rays: ray j (in stored order) of the set starts at
+/// focal + e1·u + e2·v (u, v, energy from the sorted start points), moved back to where it enters
+/// the domain. Logically it follows the stored rays; propagate() traces it directly.
+struct PendingSet {
+  std::size_t count = 0;
+  Vec3 focal, e1, e2, d, inv_d;
+  double min_fraction = 0.0;
+};
+/// A start point of the pending set in the beam plane and its ray's energy.
+struct StartPoint {
+  double u, v, energy;
+};
+/// What one propagate call decides before tracing (defined in ray_propagate.cpp).
+struct TracePlan;
+}  // namespace detail
+
 class RayTracer {
  public:
   explicit RayTracer(const RayTracerSettings& settings);
@@ -161,39 +212,25 @@ class RayTracer {
   const std::vector<std::vector<Vec3>>& recorded_paths() const { return paths_; }
 
  private:
-  struct Hit {
-    std::uint32_t absorber;
-    double energy;
-  };
-  struct CompensatedSum {
-    double sum = 0.0, comp = 0.0;
-    void add(double x);
-    void add(const CompensatedSum& other) {
-      add(other.sum);
-      add(other.comp);
-    }
-    double value() const { return sum + comp; }
-  };
-  /// One work block of block_size consecutive rays: its hits in ray order and its partial
-  /// ledger (compensated, in ray order); alive rays are compacted to the block's front.
-  struct Block {
-    std::vector<Hit> hits;
-    CompensatedSum absorbed, escaped, cut_off;
-    std::uint64_t rays_escaped = 0, rays_cut_off = 0;
-    std::size_t alive = 0;
-  };
+  using Hit = detail::TraceHit;
+  using CompensatedSum = detail::CompensatedSum;
+  using Block = detail::TraceBlock;
   template <class Reflectance>
   void propagate_impl(const Reflectance& reflectance, double distance, std::size_t begin,
                       std::span<double> energy_out);
+  /// The trace's set-up (counts, domain and down-map choices, the pending set's start plane).
+  detail::TracePlan plan_trace(double distance, std::size_t begin);
+  /// Deposits the blocks' hits into energy_out in ray order (threads own absorber ranges).
+  void deposit_hits(std::size_t nb, std::span<double> energy_out) const;
+  /// Books the blocks' partial ledgers in block order and moves their live rays together.
+  void gather_blocks(std::size_t begin, std::size_t nb);
   void propagate_from(double distance, std::size_t begin, std::span<double> energy_out);
-  /// The set emitted last, not yet written as rays: ray j (in stored order) of the set starts at
-  /// focal + e1·u + e2·v (u, v, energy from emit_sorted_[j]), moved back to where it enters the
-  /// domain. Logically it follows rays_; propagate() traces it directly.
-  struct PendingSet {
-    std::size_t count = 0;
-    Vec3 focal, e1, e2, d, inv_d;
-    double min_fraction = 0.0;
-  };
+  using PendingSet = detail::PendingSet;
+  /// Step 1 of emit_set: start points in the beam plane, bin keys in the serpentine nb1i × nb1i
+  /// bins of width 1/inv_h, Gaussian weights and their block sums (emit_u_, emit_v_, emit_w_,
+  /// emit_key_, emit_partial_).
+  void draw_start_points(std::size_t n, double R, bool sampled, bool weighted, std::uint64_t set_index,
+                         int nb1i, double inv_h);
   Ray pending_ray(std::size_t j) const;
   /// Appends the pending set to rays_ (for rays(), checkpoints and a second emit_set).
   void materialize() const;
@@ -220,17 +257,11 @@ class RayTracer {
   std::uint64_t down_rays_ = 0;  // rays along −z traced since set_absorbers (builds the down map)
   std::vector<double> emit_u_, emit_v_, emit_w_;  // emission scratch
   std::vector<std::uint32_t> emit_key_;
-  struct StartPoint {
-    double u, v, energy;
-  };
+  using StartPoint = detail::StartPoint;
   std::vector<StartPoint> emit_sorted_;  // the emitted set in stored (coherent) order
   std::vector<std::size_t> emit_bin_;
   std::vector<CompensatedSum> emit_partial_;
   bool started_ = false;
 };
-
-/// Writes polylines as VTK XML PolyData (ASCII .vtp): one line cell per polyline, with a
-/// cell field "ray". Written to "<path>.tmp" and renamed. Throws slmsim::Error on I/O failure.
-void write_ray_paths_vtp(const std::string& path, const std::vector<std::vector<Vec3>>& polylines);
 
 }  // namespace slmsim::laser

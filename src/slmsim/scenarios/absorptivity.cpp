@@ -25,6 +25,7 @@
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/io/output.hpp"
+#include "slmsim/io/ray_paths.hpp"
 #include "slmsim/laser/ray_tracer.hpp"
 #include "slmsim/laser/reflectance.hpp"
 #include "slmsim/laser/volumetric_source.hpp"
@@ -198,7 +199,7 @@ io::Summary run_absorptivity(const io::Scenario& sc, const RunOptions& opt) {
     tracer.emit_set(beam.state(0.0), a.power * a.set_interval, 0);
     tracer.propagate(std::numeric_limits<double>::infinity(), e);
     path_count = tracer.recorded_paths().size();
-    laser::write_ray_paths_vtp((opt.out_dir / "ray_paths.vtp").string(), tracer.recorded_paths());
+    io::write_ray_paths_vtp((opt.out_dir / "ray_paths.vtp").string(), tracer.recorded_paths());
   }
 
   // 5. Summary.
