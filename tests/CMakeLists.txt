@@ -10,7 +10,8 @@ target_link_libraries(slmsim_unit_tests PRIVATE slmsim::slmsim GTest::gtest_main
 gtest_discover_tests(slmsim_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(slmsim_verification_tests ${SLMSIM_VERIFICATION_TESTS})
-target_link_libraries(slmsim_verification_tests PRIVATE slmsim::slmsim GTest::gtest_main slmsim_warnings)
+target_link_libraries(slmsim_verification_tests PRIVATE slmsim::slmsim GTest::gtest_main slmsim_warnings
+  tomlplusplus::tomlplusplus)  # test_scenario_absorptivity reads the raw scenario keys
 target_compile_definitions(slmsim_verification_tests PRIVATE SLMSIM_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios")
 gtest_discover_tests(slmsim_verification_tests PROPERTIES LABELS "unit;verification" DISCOVERY_TIMEOUT 60)
 

@@ -89,6 +89,47 @@ class LaserDem(unittest.TestCase):
         self.assertLess(abs(s["energy"]["balance_error_relative"]), 1e-9)
         self.assertGreater(s["timing"]["mechanics_seconds"], 0)
 
+    def test_conductive_exchange_time_of_a_small_bed(self):
+        """thermal.exchange_time_* (issue 14) against C/ΣH computed here for a chain of three touching
+        iron spheres (r = 25 um, centres 49 um apart) and a fourth, isolated one, at 300 K: rho = 7874
+        kg/m3, c_p = 450 J/(kg K), k = 80.2 W/(m K) (physics.md §4.1)."""
+        import math
+        r, d = 25e-6, 49e-6
+        rows = ["id,x,y,z,radius,wall,material,temperature"]
+        for i, x in enumerate((1e-4, 1e-4 + d, 1e-4 + 2 * d, 4e-4)):
+            rows.append(f"{i},{x!r},1e-4,{r!r},{r!r},0,0,300")
+        bed = write(work_path("chain_bed.csv"), "\n".join(rows) + "\n")
+        text = (f'kind = "laser_dem"\n[bed]\nfile = "{bed}"\n[beam]\npower = 1.0\nradius = 2e-4\n'
+                f'focal_point = [2.5e-4, 1e-4, 2e-4]\n[rays]\nper_set = 10\n[time]\nend = 2e-6\n'
+                f'[output]\nvtu = false\n')
+        path = write(work_path("chain.toml"), text)
+        C = 7874.0 * 4.0 / 3.0 * math.pi * r ** 3 * 450.0
+        cases = {
+            # thesis law (eq. 38-40): H = pi a^2 k / d with the intersection circle a^2 = r^2 - (d/2)^2
+            "thesis": ([], math.pi * (r * r - (d / 2) ** 2) * 80.2 / d, math.sqrt(r * r - (d / 2) ** 2)),
+            # Batchelor-O'Brien with the Hertz radius a = sqrt(R* delta): H = 2 k a
+            "batchelor_obrien": (["--set", "thermal.law=batchelor_obrien", "--set", "thermal.contact_radius=hertz"],
+                                 2 * 80.2 * math.sqrt(r / 2 * (2 * r - d)), math.sqrt(r / 2 * (2 * r - d))),
+        }
+        for law, (extra, H, a) in cases.items():
+            out = work_path("chain_" + law)
+            proc = run(["-q", "run", path, "--out", out] + extra)
+            self.assertEqual(proc.returncode, 0, describe(proc))
+            t = summary(out)["thermal"]
+            ends, middle = C / H, C / (2 * H)  # the middle sphere has two contacts
+            self.assertAlmostEqual(t["exchange_time_median"], ends, delta=1e-9 * ends, msg=law)
+            self.assertAlmostEqual(t["exchange_time_mean"], (2 * ends + middle) / 3, delta=1e-9 * ends, msg=law)
+            self.assertAlmostEqual(t["exchange_time_min"], middle, delta=1e-9 * ends, msg=law)
+            self.assertEqual(t["isolated_particles"], 1)
+            self.assertEqual(t["contacts"], 2)
+            self.assertAlmostEqual(t["contact_radius_median"], a, delta=1e-12 * a, msg=law)
+            print(f"\n{law}: exchange time ends {ends:.4e} s, middle {middle:.4e} s", file=sys.stderr)
+
+    def test_stated_absorptivity_that_disagrees_with_the_reflectance(self):
+        self.bad("stated", self.base("power = 5.0") +
+                 "[rays]\nreflectance = \"zohdi\"\nn_ratio = 9.0\nmu_ratio = 5.0\nstated_absorptivity = 0.36\n",
+                 "rays.stated_absorptivity", "0.918", "n_ratio = 45")
+
     def bad(self, name, text, *needles):
         path = write(work_path(name + ".toml"), text)
         out = work_path("out_" + name)

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "slmsim/io/scenario.hpp"
+#include "slmsim/io/stated_absorptivity.hpp"
 #include "slmsim/io/toml_reader.hpp"
 #include "slmsim/laser/scan_path.hpp"
 
@@ -99,6 +100,7 @@ laser::RayTracerSettings read_rays(TomlReader& r, double pulse_duration, std::ui
   s.min_energy_fraction =
       r.positive("min_energy_fraction", 1e-6, "(ray ends below this fraction of its energy)");
   s.reflectance = read_reflectance(r);
+  check_stated_absorptivity(r, s.reflectance);  // rays.stated_absorptivity (optional)
   return s;
 }
 

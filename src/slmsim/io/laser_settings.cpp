@@ -9,6 +9,7 @@
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/io/scenario.hpp"
+#include "slmsim/io/stated_absorptivity.hpp"
 #include "slmsim/io/toml_reader.hpp"
 #include "slmsim/laser/geometry.hpp"
 #include "slmsim/laser/sphere_grid.hpp"
@@ -162,6 +163,7 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
       const double kappa = m.non_negative("kappa", 4.163, "(extinction coefficient κ, imaginary part)");
       a.reflectance = laser::FresnelReflectance{n, kappa};
     }
+    check_stated_absorptivity(m, a.reflectance);  // reflectance.stated_absorptivity (optional)
     m.finish();
   }
   // --- depth binning -----------------------------------------------------------------------

@@ -29,6 +29,16 @@ void read_otm_geometry(TomlReader& root, OtmThermalSettings& o) {
         "box, at most 0.5)");
     if (o.material.latent_ramp_fraction > 0.5)
       m.fail("latent_ramp_fraction", "must be at most 0.5 (0.5: triangular windows)");
+    // Overrides of the preset's caloric data (issue 14: the thesis's Table 1 data, docs/theory.md).
+    if (const auto c =
+            m.optional_number("specific_heat", "a constant c_p > 0 in J/(kg K) (replaces the table)")) {
+      if (!(*c > 0)) m.fail("specific_heat", "accepted: a constant c_p > 0 in J/(kg K)");
+      o.material.specific_heat = material::Table(*c);
+    }
+    o.material.latent_heat_fusion =
+        m.non_negative("latent_heat_fusion", o.material.latent_heat_fusion, "J/kg (latent heat of melting)");
+    o.material.latent_heat_vaporisation = m.non_negative(
+        "latent_heat_vaporisation", o.material.latent_heat_vaporisation, "J/kg (latent heat of evaporation)");
     o.material.finalise();
     m.finish();
   }

@@ -14,6 +14,7 @@
 #include "slmsim/core/binary.hpp"
 #include "slmsim/core/interrupt.hpp"
 #include "slmsim/core/progress.hpp"
+#include "slmsim/dem/exchange_time.hpp"
 #include "slmsim/dem/system.hpp"
 #include "slmsim/dem/thermal.hpp"
 #include "slmsim/io/checkpoint.hpp"
@@ -71,6 +72,13 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   // 2. Heat source and thermal model. The thermal model books P·Δt as absorbed energy.
   dem::ThermalModel thermal(ld.thermal, {ld.material});
   thermal.initialise(p);
+  // Conductive exchange time C/ΣH of the bed as loaded (issue 14): on which time scale the thermal
+  // DEM conducts at all. From the initial state, so a resumed run reports the same.
+  const dem::ExchangeTimeStatistics exchange = [&] {
+    spatial::VerletList contacts;
+    contacts.build(p.position, p.radius, p.free_count, 0.0);
+    return dem::exchange_time_statistics(p, contacts, ld.thermal, {ld.material});
+  }();
   std::optional<laser::RayTracer> tracer;
   std::optional<laser::VolumetricSource> volumetric;
   if (ld.source == "rays") {
@@ -270,6 +278,15 @@ io::Summary run_laser_dem(const io::Scenario& sc, const RunOptions& opt) {
   s.set("energy.balance_error_relative", L.absorbed > 0 ? L.balance_error() / L.absorbed : 0.0);
   if (tracer) s.set("energy.laser_ledger_relative_imbalance", tracer->ledger().relative_imbalance());
   s.set("energy.effective_absorptivity", emitted > 0 ? L.absorbed / emitted : 0.0);
+  // A₀ of the source in use: 1 − R(0°) of the rays' reflectance, or α of the volumetric source.
+  s.set("energy.flat_surface_absorptivity",
+        tracer ? 1.0 - laser::reflectance(ld.rays.reflectance, 1.0) : ld.volumetric.absorptivity);
+  s.set("thermal.exchange_time_mean", exchange.mean);
+  s.set("thermal.exchange_time_median", exchange.median);
+  s.set("thermal.exchange_time_min", exchange.minimum);
+  s.set("thermal.isolated_particles", exchange.isolated);
+  s.set("thermal.contacts", exchange.contacts);
+  s.set("thermal.contact_radius_median", exchange.contact_radius_median);
   const auto c = thermal.phase_counts(p);
   s.set("result.particles_initial", ld.particles.size());
   s.set("result.particles_final", p.size());
