@@ -85,10 +85,13 @@ void check_variant(const Scenario& sc, const toml::table& raw, const std::string
     ASSERT_TRUE(stated.has_value()) << what << ": no " << table << ".stated_absorptivity (A₀ of its keys is "
                                     << a0 << ")";
   }
-  if (stated) EXPECT_NEAR(*stated, a0, kStatedTolerance) << what << ": stated A₀ vs the keys";
-  if (const auto alpha = raw["volumetric"]["absorptivity"].value<double>())
+  if (stated) {
+    EXPECT_NEAR(*stated, a0, kStatedTolerance) << what << ": stated A₀ vs the keys";
+  }
+  if (const auto alpha = raw["volumetric"]["absorptivity"].value<double>()) {
     EXPECT_NEAR(*alpha, a0, kStatedTolerance)
         << what << ": volumetric.absorptivity must equal the rays' flat-surface absorptivity " << a0;
+  }
 }
 
 TEST(ShippedScenarios, StateTheFlatSurfaceAbsorptivityOfTheirReflectanceKeys) {
