@@ -104,7 +104,7 @@ class OtmTable1(unittest.TestCase):
         # 1 - max R and 1 - min R over 0-60°.
         with open(scenario("otm_table1.toml")) as f:
             text = f.read().replace('reflectance = "static"', 'reflectance = "zohdi"')
-        text = "\n".join(line for line in text.splitlines() if not line.startswith("reflectance_value"))
+        text = "\n".join(line for line in text.splitlines() if not line.startswith(("reflectance_value", "stated_absorptivity")))
         path = work_path("table1_zohdi.toml")
         write(path, text)
         _, s = self.run_source("rays_indicator_zohdi", ["--set", "rays.surface=indicator", "--set",
