@@ -92,7 +92,7 @@ class LaserDem(unittest.TestCase):
     def test_conductive_exchange_time_of_a_small_bed(self):
         """thermal.exchange_time_* (issue 14) against C/ΣH computed here for a chain of three touching
         iron spheres (r = 25 um, centres 49 um apart) and a fourth, isolated one, at 300 K: rho = 7874
-        kg/m3, c_p = 450 J/(kg K), k = 80.2 W/(m K) (physics.md §4.1)."""
+        kg/m3, c_p = 450 J/(kg K), k = 80.2 W/(m K) (docs/materials.md §1)."""
         import math
         r, d = 25e-6, 49e-6
         rows = ["id,x,y,z,radius,wall,material,temperature"]

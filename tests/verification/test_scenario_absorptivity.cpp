@@ -49,7 +49,7 @@ double required(const toml::table& t, const std::string& table, const std::strin
   return v.value_or(std::nan(""));
 }
 
-// A₀ from the raw keys with closed forms of normal incidence (physics.md §1.1, written out here):
+// A₀ from the raw keys with closed forms of normal incidence (docs/reference.md §1.1, written out here):
 //   Zohdi  1 − ((n̂ − μ̂)/(n̂ + μ̂))² = 4 n̂ μ̂/(n̂ + μ̂)²
 //   Fresnel 1 − ((n − 1)² + κ²)/((n + 1)² + κ²) = 4n/((n + 1)² + κ²)
 //   static 1 − R, or the absorptivity given.
