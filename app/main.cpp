@@ -1,9 +1,11 @@
 // slmsim: particle-scale simulation of selective laser melting.
 //
-//   slmsim run [FILE] [--out DIR] [--threads N] [--set key=value ...]   run a scenario (default: built-in
-//   bed) slmsim check FILE [--set key=value ...]                             validate, print the resolved
-//   scenario slmsim list-models                                                  the models and their
-//   keywords slmsim scanpath inspect FILE [--nominal-power W]                    summary of a scan-path file
+//   slmsim run [FILE] [--out DIR] [--threads N] [--set k=v ...] [--unset k ...] [--overwrite]
+//   slmsim check FILE [--set k=v ...] [--unset k ...]     validate, print the resolved scenario
+//   slmsim resume DIR [--threads N]                       continue an interrupted run
+//   slmsim list-models                                    every kind, model and option keyword
+//   slmsim scanpath inspect FILE [--nominal-power W]      summary of a scan-path file
+// -q/--quiet goes before or after the subcommand.
 //
 // Exit status: 0 success, 2 bad input (file, key, line named), 3 a physics guard stopped the run.
 #include <fmt/format.h>
@@ -47,7 +49,8 @@ int main(int argc, char** argv) {
 
   std::string run_file, out_dir = "out", check_file;
   int threads = 0;
-  std::vector<std::string> overrides, check_overrides;
+  std::vector<std::string> overrides, check_overrides, unsets, check_unsets;
+  bool overwrite = false;
   auto* run = app.add_subcommand("run", "run a scenario (without FILE: the built-in default powder bed)");
   run->add_option("file", run_file, "scenario file (TOML, SI units)");
   run->add_option("--out,-o", out_dir, "output folder")->capture_default_str();
@@ -56,11 +59,22 @@ int main(int argc, char** argv) {
       ->expected(1)
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  run->add_option("--unset", unsets,
+                  "remove a key of the file before --set, e.g. --unset reflectance.mu_ratio (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  run->add_flag("--overwrite", overwrite,
+                "replace a complete run in --out (kept in OUT/previous_run/ until the new run is complete)");
 
   auto* check =
       app.add_subcommand("check", "validate a scenario and print the resolved scenario; runs nothing");
   check->add_option("file", check_file, "scenario file")->required();
   check->add_option("--set", check_overrides, "override a key (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  check->add_option("--unset", check_unsets, "remove a key of the file before --set (repeatable)")
       ->expected(1)
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -92,6 +106,10 @@ int main(int argc, char** argv) {
                                "W; needed by 'units mm' files (power given as a fraction)");
   // --- end scanpath subcommand ---
 
+  // -q after the subcommand as well (slmsim run FILE -q).
+  for (auto* sub : {run, check, resume, list, scanpath_inspect})
+    sub->add_flag("-q,--quiet", quiet, "only warnings and errors, no progress line");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -111,7 +129,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*check) {
-      const auto sc = slmsim::io::load_scenario(check_file, check_overrides);
+      const auto sc = slmsim::io::load_scenario(check_file, check_overrides, check_unsets);
+      for (const auto& w : sc.warnings) spdlog::warn("{}", w);
       std::cout << sc.resolved_toml;
       std::cerr << fmt::format("{}: valid {} scenario\n", check_file, sc.kind);
       return 0;
@@ -126,10 +145,11 @@ int main(int argc, char** argv) {
         sc = slmsim::io::load_scenario(
             (std::filesystem::path(resume_dir) / "scenario.resolved.toml").string());
       } else {
-        sc = run_file.empty() ? slmsim::io::default_scenario(overrides)
-                              : slmsim::io::load_scenario(run_file, overrides);
+        sc = run_file.empty() ? slmsim::io::default_scenario(overrides, unsets)
+                              : slmsim::io::load_scenario(run_file, overrides, unsets);
       }
       opt.out_dir = out_dir;
+      opt.overwrite = overwrite;
       opt.threads = threads;
       opt.progress = !quiet;
       opt.stop_at_step = stop_at_step;

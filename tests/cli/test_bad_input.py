@@ -218,8 +218,12 @@ class ParticleFileAndStaleOutputs(BadInputBase):
         fname = os.path.basename(good)
         proc = run(["-q", "run", fname, "--out", out])
         self.assertEqual(proc.returncode, 0, describe(proc))
-        proc = run(["-q", "run", fname, "--out", out, "--set", "time.dt=1e-5", "--set", "time.allow_unstable_dt=true"])
+        # The folder holds a complete run: replacing it needs --overwrite (issue 15), which keeps the
+        # earlier result in previous_run/ since the new run does not complete.
+        proc = run(["-q", "run", fname, "--out", out, "--overwrite", "--set", "time.dt=1e-5", "--set",
+                    "time.allow_unstable_dt=true"])
         self.assertEqual(proc.returncode, 3, "expected exit status 3 (physics guard)" + describe(proc))
+        self.assertTrue(os.path.exists(os.path.join(out, "previous_run", "summary.json")))
         self.assertIn("overlap", proc.stderr)
         # The failing state is kept: a diagnostic frame and a checkpoint.
         self.assertTrue(os.path.exists(os.path.join(out, "diagnostic.vtu")))

@@ -155,9 +155,18 @@ class Restart(unittest.TestCase):
             self.assertEqual(read(os.path.join(full, name)), read(os.path.join(split, name)), name)
 
     def test_resume_without_checkpoint(self):
-        proc = run(["resume", self.full])
+        # A folder with the scenario but no checkpoint (and no summary.json: not a complete run).
+        empty = work_path("no_checkpoint")
+        os.makedirs(empty, exist_ok=True)
+        with open(os.path.join(self.full, "scenario.resolved.toml")) as f:
+            write(os.path.join(empty, "scenario.resolved.toml"), f.read())
+        proc = run(["resume", empty])
         self.assertEqual(proc.returncode, 2, describe(proc))
         self.assertIn("no checkpoint", proc.stderr)
+        # The complete run itself is not resumed (issue 15).
+        proc = run(["resume", self.full])
+        self.assertEqual(proc.returncode, 2, describe(proc))
+        self.assertIn("nothing to resume", proc.stderr)
 
 
 class OtmRestart(unittest.TestCase):

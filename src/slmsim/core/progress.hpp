@@ -13,6 +13,10 @@ class Progress {
   /// Cheap to call every step; prints at most every `interval` seconds of wall time.
   void update(double sim_time, long long step, const std::string& extra = {});
   void finish(double sim_time, long long step);
+  /// Whether the next update() prints (to build an expensive `extra` only then); counts as a call.
+  bool due();
+  /// Replaces "ETA" in the line, e.g. "ETA to time.end" for a run that may stop earlier.
+  void set_eta_label(std::string label) { eta_label_ = std::move(label); }
 
  private:
   void print(double sim_time, long long step, const std::string& extra, bool final_line);
@@ -24,6 +28,8 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_;
   double interval_;
   long long calls_ = 0;
+  bool due_ = false;  // set by due(): the following update() prints
+  std::string eta_label_ = "ETA";
 };
 
 }  // namespace slmsim

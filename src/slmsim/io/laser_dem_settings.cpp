@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "slmsim/io/beam_checks.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
 #include "slmsim/laser/scan_path.hpp"
@@ -15,7 +16,7 @@ namespace slmsim::io {
 namespace {
 
 laser::ReflectanceModel read_reflectance(TomlReader& r) {
-  const std::string model = r.choice("reflectance", "zohdi", {"zohdi", "static", "fresnel"});
+  const std::string model = r.choice("reflectance", "zohdi");
   if (model == "zohdi") {
     // n̂ = 9 reproduces a flat-surface absorptivity of 0.36 at normal incidence for μ̂ = 1 (physics.md §1.1).
     const double n = r.positive("n_ratio", 9.0, "(refractive-index ratio n̂)");
@@ -44,9 +45,8 @@ laser::Beam read_beam(TomlReader& b, const Vec3& default_focal_point, const std:
   beam.power =
       duration > 0 ? laser::PowerSchedule::pulse(power, duration) : laser::PowerSchedule::constant(power);
   beam.radius = b.positive("radius", 100e-6, "m");
-  beam.profile = b.choice("profile", "gaussian", {"gaussian", "top_hat"}) == "gaussian"
-                     ? laser::BeamProfile::gaussian
-                     : laser::BeamProfile::top_hat;
+  beam.profile = b.choice("profile", "gaussian") == "gaussian" ? laser::BeamProfile::gaussian
+                                                               : laser::BeamProfile::top_hat;
   beam.direction = b.vec3("direction", {0, 0, -1});
   if (norm(beam.direction) == 0) b.fail("direction", "must not be the zero vector");
   beam.focal_point = b.vec3("focal_point", default_focal_point);
@@ -93,7 +93,7 @@ laser::RayTracerSettings read_rays(TomlReader& r, double pulse_duration, std::ui
   if (s.speed_reduction > 0 && s.speed_reduction < 1)
     r.fail("speed_reduction", "accepted: 0 (instantaneous) or ≥ 1");
   s.seed = static_cast<std::uint64_t>(r.integer("seed", static_cast<std::int64_t>(seed), 0, INT64_MAX));
-  s.energy_mode = r.choice("energy_mode", "weighted", {"weighted", "sampled"}) == "weighted"
+  s.energy_mode = r.choice("energy_mode", "weighted") == "weighted"
                       ? laser::RayEnergyMode::uniform_positions_weighted
                       : laser::RayEnergyMode::sampled_positions_equal;
   s.min_energy_fraction =
@@ -140,7 +140,7 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
   }
   {
     auto m = root.table("material");
-    ld.material_name = m.choice("preset", "iron", material::preset_names());
+    ld.material_name = m.choice("preset", "iron");
     ld.youngs_modulus_scale = m.positive("youngs_modulus_scale", 1.0, "(factor on E(Θ))");
     ld.material = material::preset(ld.material_name);
     // The scale goes into the E(Θ) table itself, so the temperature-dependent softening of the
@@ -150,7 +150,7 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
     ld.material.youngs_modulus = material::Table(ld.material.youngs_modulus.x(), e, "scaled E");
     m.finish();
   }
-  ld.mode = root.choice("mode", "thermal", {"thermal", "thermo_mechanical"});
+  ld.mode = root.choice("mode", "thermal");
   ld.gravity = root.vec3("gravity", {0, 0, -9.81});
   {
     auto t = root.table("time");
@@ -173,8 +173,10 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
     const Vec3 centre{0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), hi.z + 1e-4};
     ld.beam = read_beam(b, centre, sc.file, &pulse);
     // The beam must hit the bed: its axis through the focal point must cross the bed's footprint.
+    // A scan path or track: every exposure segment over the bed (and a warning if longer than the run).
+    const bool has_path = check_beam_path(b, ld.beam, lo, hi, ld.end_time, "the bed");
     const laser::BeamState s0 = ld.beam.state(0.0);
-    if (std::fabs(s0.direction.z) > 0.5) {
+    if (!has_path && std::fabs(s0.direction.z) > 0.5) {
       const double tz = (hi.z - s0.focal_point.z) / s0.direction.z;
       const Vec3 at = s0.focal_point + tz * s0.direction;
       if (at.x < lo.x - s0.radius || at.x > hi.x + s0.radius || at.y < lo.y - s0.radius ||
@@ -187,7 +189,7 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
     ld.beam_energy = ld.beam.energy(0.0, ld.end_time);
     b.finish();
   }
-  ld.source = root.choice("source", "rays", {"rays", "volumetric"});
+  ld.source = root.choice("source", "rays");
   // Both source tables are read (and validated), so a file can switch with --set source=...
   {
     auto r = root.table("rays");
@@ -202,18 +204,17 @@ void read_laser_dem(TomlReader& root, Scenario& sc) {
   {
     auto t = root.table("thermal");
     auto& tp = ld.thermal;
-    const std::string law = t.choice("law", "thesis", {"thesis", "batchelor_obrien", "liggghts"});
+    const std::string law = t.choice("law", "thesis");
     tp.law = law == "thesis" ? dem::ConductanceLaw::thesis
                              : (law == "liggghts" ? dem::ConductanceLaw::liggghts
                                                   : dem::ConductanceLaw::batchelor_obrien);
-    tp.contact_radius = t.choice("contact_radius", "intersection", {"intersection", "hertz"}) == "hertz"
+    tp.contact_radius = t.choice("contact_radius", "intersection") == "hertz"
                             ? dem::ContactRadiusModel::hertz
                             : dem::ContactRadiusModel::intersection;
-    tp.contact_conductivity = t.choice("contact_conductivity", "particle_temperatures",
-                                       {"particle_temperatures", "mean_temperature"}) == "mean_temperature"
+    tp.contact_conductivity = t.choice("contact_conductivity", "particle_temperatures") == "mean_temperature"
                                   ? dem::ContactConductivity::mean_temperature
                                   : dem::ContactConductivity::particle_temperatures;
-    tp.integrator = t.choice("integrator", "trapezoidal", {"trapezoidal", "explicit_euler"}) == "trapezoidal"
+    tp.integrator = t.choice("integrator", "trapezoidal") == "trapezoidal"
                         ? dem::ThermalIntegrator::trapezoidal
                         : dem::ThermalIntegrator::explicit_euler;
     tp.tolerance = t.positive("tolerance", 1e-9, "K");

@@ -87,9 +87,8 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
     auto b = root.table("beam");
     a.power = b.positive("power", 100.0, "W");
     a.radius = b.positive("radius", 100e-6, "m (beam radius R, eq. 9)");
-    a.profile = b.choice("profile", "gaussian", {"gaussian", "top_hat"}) == "gaussian"
-                    ? laser::BeamProfile::gaussian
-                    : laser::BeamProfile::top_hat;
+    a.profile = b.choice("profile", "gaussian") == "gaussian" ? laser::BeamProfile::gaussian
+                                                              : laser::BeamProfile::top_hat;
     const Vec3 centre{0.5 * (bed_box.lo.x + bed_box.hi.x), 0.5 * (bed_box.lo.y + bed_box.hi.y), bed_box.hi.z};
     a.focal_point = b.vec3("focal_point", centre);
     a.direction = b.vec3("direction", {0.0, 0.0, -1.0});
@@ -125,11 +124,9 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
     a.set_interval = r.positive("set_interval", 1e-6, "s (each ray set carries power × set_interval)");
     a.ray_seed = static_cast<std::uint64_t>(
         r.integer("seed", static_cast<std::int64_t>(sc.seed), 0, std::numeric_limits<std::int64_t>::max()));
-    a.energy_mode =
-        r.choice("energy_mode", "uniform_positions_weighted",
-                 {"uniform_positions_weighted", "sampled_positions_equal"}) == "sampled_positions_equal"
-            ? laser::RayEnergyMode::sampled_positions_equal
-            : laser::RayEnergyMode::uniform_positions_weighted;
+    a.energy_mode = r.choice("energy_mode", "uniform_positions_weighted") == "sampled_positions_equal"
+                        ? laser::RayEnergyMode::sampled_positions_equal
+                        : laser::RayEnergyMode::uniform_positions_weighted;
     a.min_energy_fraction = r.number("min_energy_fraction", 1e-6, "a fraction in [0, 1)");
     if (!(a.min_energy_fraction >= 0.0 && a.min_energy_fraction < 1.0))
       r.fail("min_energy_fraction", "accepted: a fraction in [0, 1) of the ray's initial energy");
@@ -139,7 +136,7 @@ void read_absorptivity(TomlReader& root, Scenario& sc) {
   // --- reflectance -------------------------------------------------------------------------
   {
     auto m = root.table("reflectance");
-    a.reflectance_name = m.choice("model", "zohdi", {"zohdi", "static", "fresnel"});
+    a.reflectance_name = m.choice("model", "zohdi");
     if (a.reflectance_name == "zohdi") {
       const double n = m.positive("n_ratio", 2.0, "(refractive-index ratio n̂)");
       const double mu = m.positive("mu_ratio", 1.0, "(permeability ratio μ̂)");

@@ -15,7 +15,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
   OtmDropletSettings& o = sc.otm_droplet;
   {
     auto m = root.table("material");
-    o.material_name = m.choice("preset", "iron", material::preset_names());
+    o.material_name = m.choice("preset", "iron");
     o.material = material::preset(o.material_name);
     o.material.finalise();
     m.finish();
@@ -23,7 +23,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
   o.mechanics = otm::mechanics_parameters(o.material);
   {
     auto d = root.table("drop");
-    o.shape = d.choice("shape", "sphere", {"sphere", "cube", "two_spheres"});
+    o.shape = d.choice("shape", "sphere");
     o.radius = d.positive("radius", 10e-6, "m (drop radius a; the cube's edge is 2a)");
     o.separation = d.positive("separation", 1.6, "(two_spheres: centre distance / a; 2 = touching)");
     if (o.separation > 2.0) d.fail("separation", "accepted: (0, 2] (the drops must overlap or touch)");
@@ -71,7 +71,7 @@ void read_otm_droplet(TomlReader& root, Scenario& sc) {
         m.positive("surface_threshold", o.surface.threshold,
                    "(|centroid offset| / point spacing above which a point is on the surface)");
     o.tm.stabilisation = m.non_negative("stabilisation", 2.0, "(β of the hourglass control; 0: off)");
-    const std::string mass = m.choice("mass", "affine", {"lumped", "consistent", "affine"});
+    const std::string mass = m.choice("mass", "affine");
     o.tm.mass = mass == "lumped"       ? otm::MassMatrix::lumped
                 : mass == "consistent" ? otm::MassMatrix::consistent
                                        : otm::MassMatrix::affine;

@@ -77,7 +77,7 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     f.tm.residual_tolerance =
         n.positive("residual_tolerance", 1e-10, "(scaled residual / the first one at which Newton stops)");
     f.tm.line_search_steps = static_cast<int>(n.integer("line_search_steps", 10, 0, 60));
-    f.tm.linear_solver = n.choice("linear_solver", "sparse_lu", {"sparse_lu", "bicgstab_ilut"}) == "sparse_lu"
+    f.tm.linear_solver = n.choice("linear_solver", "sparse_lu") == "sparse_lu"
                              ? otm::TmLinearSolver::sparse_lu
                              : otm::TmLinearSolver::bicgstab_ilut;
     f.tm.mass_weighted_convergence = n.boolean("mass_weighted_convergence", true);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "slmsim/io/beam_checks.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/io/toml_reader.hpp"
@@ -15,7 +16,7 @@ namespace slmsim::io {
 void read_otm_geometry(TomlReader& root, OtmThermalSettings& o) {
   {
     auto m = root.table("material");
-    o.material_name = m.choice("preset", "iron", material::preset_names());
+    o.material_name = m.choice("preset", "iron");
     o.material = material::preset(o.material_name);
     // Widths of the latent-heat windows (thesis §1.3, Fig. 1): wider windows smooth the apparent
     // heat capacity, which Newton needs when points cross them in a few steps (docs/otm.md).
@@ -101,10 +102,11 @@ void read_otm_heating(TomlReader& root, const Scenario& sc, OtmThermalSettings& 
     const Vec3 lo = o.body.lower(), hi = o.body.upper();
     const Vec3 centre{0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), hi.z + 1e-4};
     o.beam = read_beam(b, centre, sc.file, &pulse);
+    check_beam_path(b, o.beam, lo, hi, o.end_time, "the body");
     o.beam_energy = o.beam.energy(0.0, o.end_time);
     b.finish();
   }
-  o.source = root.choice("source", "rays", {"rays", "volumetric"});
+  o.source = root.choice("source", "rays");
   {
     auto r = root.table("rays");
     o.rays = read_rays(r, pulse, sc.seed);
@@ -132,10 +134,10 @@ void read_otm_heating(TomlReader& root, const Scenario& sc, OtmThermalSettings& 
         r.positive("detection_radius", o.generator.spacing, "m (r_det of eq. 55; default: the spacing)");
     // A cut cell at a curved surface can hold a sliver point of a few % of a cell's volume; with the
     // same r_det it catches as many rays as a full point and overheats. "volume": r_det (V_p/h_p³)^{1/3}.
-    o.detection_scaling = r.choice("detection_scaling", sc.kind == "otm_fusion" ? "volume" : "none",
-                                   {"none", "volume"}) == "volume";
+    o.detection_scaling =
+        r.choice("detection_scaling", sc.kind == "otm_fusion" ? "volume" : "none") == "volume";
     // Thesis §5 / Fig. 17: surface points from the LME indicator, reflecting at their normal plane.
-    o.ray_surface = r.choice("surface", "detection", {"detection", "indicator"});
+    o.ray_surface = r.choice("surface", "detection");
     if (o.ray_surface == "indicator") {
       o.surface_threshold =
           r.positive("surface_threshold", 0.2, "(|∇c| h above which a point is a surface point)");
@@ -156,18 +158,16 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
   read_otm_geometry(root, o);
   {
     auto s = root.table("solver");
-    o.solver.scheme =
-        s.choice("scheme", "backward_euler", {"backward_euler", "crank_nicolson"}) == "backward_euler"
-            ? otm::TimeScheme::backward_euler
-            : otm::TimeScheme::crank_nicolson;
-    const std::string cap = s.choice("capacity", "lumped", {"lumped", "consistent"});
+    o.solver.scheme = s.choice("scheme", "backward_euler") == "backward_euler"
+                          ? otm::TimeScheme::backward_euler
+                          : otm::TimeScheme::crank_nicolson;
+    const std::string cap = s.choice("capacity", "lumped");
     o.solver.capacity = cap == "lumped" ? otm::CapacityModel::lumped : otm::CapacityModel::consistent;
     if (cap == "consistent" && o.generator.points_per_edge < 2)
       s.fail("capacity",
              "the consistent capacity needs body.points_per_edge ≥ 2 (one point per cell leaves zero-energy "
              "modes)");
-    const std::string ls = s.choice("linear_solver", "matrix_free",
-                                    {"matrix_free", "direct", "cg_diagonal", "cg_incomplete_cholesky"});
+    const std::string ls = s.choice("linear_solver", "matrix_free");
     o.solver.linear_solver = ls == "matrix_free"   ? otm::LinearSolverKind::matrix_free
                              : ls == "direct"      ? otm::LinearSolverKind::direct
                              : ls == "cg_diagonal" ? otm::LinearSolverKind::cg_diagonal
@@ -183,7 +183,7 @@ void read_otm_thermal(TomlReader& root, Scenario& sc) {
 }
 
 void read_node_reseeding(TomlReader& m, otm::TmSettings& tm, const std::string& mode) {
-  tm.reseed = otm::parse_node_reseeding(m.choice("reseed", mode, {"off", "on_failure", "every_step"}));
+  tm.reseed = otm::parse_node_reseeding(m.choice("reseed", mode));
   tm.reseed_margin =
       m.non_negative("reseed_margin", 0.1,
                      "(× h: how far inside the hull of its cell's nodes a re-seeded point lies; < 0.5)");

@@ -9,6 +9,7 @@
 
 #include "slmsim/core/constants.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
+#include "slmsim/io/model_table.hpp"
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
@@ -20,6 +21,9 @@ namespace {
 constexpr std::int64_t kMaxParticles = 1'000'000;
 // Largest container, in cells of one particle diameter (2 r_max) per edge.
 constexpr double kMaxContainerCells = 1e7;
+// Beyond these a value was almost surely meant in µm or mm (units are SI).
+constexpr double kMaxPlausibleRadius = 5e-3;    // m: a powder particle radius
+constexpr double kMaxPlausibleContainer = 0.2;  // m: a container edge
 
 const std::string kDefaultScenario =
     R"(# Built-in default: a small iron powder bed with reduced stiffness (E/1000) that settles
@@ -58,7 +62,7 @@ dem::DampingModel damping_from(const std::string& s) {
 }  // namespace
 
 void read_contact(TomlReader& c, dem::ContactParameters& cp) {
-  cp.damping = damping_from(c.choice("damping", "thesis", {"thesis", "tsuji", "none"}));
+  cp.damping = damping_from(c.choice("damping", "thesis"));
   if (cp.damping == dem::DampingModel::thesis) {
     cp.damping_ratio = c.number("damping_ratio", 0.7, "ζ in [0, 1)");
     if (cp.damping_ratio < 0 || cp.damping_ratio >= 1) c.fail("damping_ratio", "accepted: ζ in [0, 1)");
@@ -74,8 +78,7 @@ void read_contact(TomlReader& c, dem::ContactParameters& cp) {
     cp.tangential_damping_ratio =
         c.non_negative("tangential_damping_ratio", 1.0, "(factor on the normal damping)");
   }
-  cp.rotation_in_relative_velocity =
-      c.choice("tangential_velocity", "contact_point", {"contact_point", "translational"}) == "contact_point";
+  cp.rotation_in_relative_velocity = c.choice("tangential_velocity", "contact_point") == "contact_point";
   cp.clip_attractive = c.boolean("clip_attractive", false);
 }
 
@@ -85,7 +88,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
   PowderBedSettings& pb = sc.powder_bed;
   {
     auto m = root.table("material");
-    pb.material_name = m.choice("preset", "iron", material::preset_names());
+    pb.material_name = m.choice("preset", "iron");
     pb.youngs_modulus_scale = m.positive("youngs_modulus_scale", 1.0, "(dimensionless factor on E(Θ))");
     pb.material = material::preset(pb.material_name);
     m.finish();
@@ -93,7 +96,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
   double r_max_all = 0.0, r_min_all = 0.0;
   {
     auto p = root.table("powder");
-    pb.source = p.choice("source", "generate", {"generate", "file"});
+    pb.source = p.choice("source", "generate");
     if (pb.source == "file") {
       pb.particle_file = p.file_path("file");  // relative to the scenario file's folder
       if (pb.particle_file.empty())
@@ -108,13 +111,15 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     // Bounded before anything is allocated: a bed of a million particles needs about a GiB.
     const std::int64_t count = p.integer("count", 1608, 1, kMaxParticles);
     pb.count = static_cast<std::size_t>(count);
-    const std::string dist = p.choice("distribution", "uniform", {"uniform", "normal", "lognormal"});
+    const std::string dist = p.choice("distribution", "uniform");
     auto& r = pb.radii;
     r.r_min = p.positive("r_min", 60e-6, "m");
+    p.plausible("r_min", r.r_min, 0.0, kMaxPlausibleRadius, "m", "a powder particle radius");
     if (r.r_min < 1e-7)
       p.fail("r_min",
              fmt::format("{:g} m is below 0.1 µm; accepted: a powder radius of at least 1e-7 m", r.r_min));
     r.r_max = p.positive("r_max", 70e-6, "m");
+    p.plausible("r_max", r.r_max, 0.0, kMaxPlausibleRadius, "m", "a powder particle radius");
     if (r.r_min > r.r_max)
       p.fail("r_min", fmt::format("r_min = {:g} m exceeds r_max = {:g} m; accepted: 0 < r_min ≤ r_max",
                                   r.r_min, r.r_max));
@@ -150,6 +155,11 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.container_size = c.vec3("size", {1e-3, 1e-3, 5e-3});
     if (!(pb.container_size.x > 0 && pb.container_size.y > 0 && pb.container_size.z > 0))
       c.fail("size", "all three edge lengths must be positive (m)");
+    const double longest = std::max({pb.container_size.x, pb.container_size.y, pb.container_size.z});
+    const std::string si_hint =
+        longest > kMaxPlausibleContainer
+            ? fmt::format("; an edge of {:g} m is implausible (units are SI: 1 mm = 1e-3)", longest)
+            : std::string{};
     if (std::min(pb.container_size.x, pb.container_size.y) < 2 * r_max_all)
       c.fail("size", "the container must be wider than one particle diameter (2 r_max)");
     // The neighbour grid and the packing analysis bin the container into cells of one particle
@@ -161,10 +171,11 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
         c.fail(
             "size",
             fmt::format("the container is {:.3g} particle diameters (2 r_max = {:g} m) in volume; accepted: "
-                        "at most {:g}",
-                        n, 2.0 * r_max_all, kMaxContainerCells));
+                        "at most {:g}{}",
+                        n, 2.0 * r_max_all, kMaxContainerCells, si_hint));
     }
-    pb.walls = c.choice("walls", "planes", {"planes", "particles"});
+    c.plausible("size", longest, 0.0, kMaxPlausibleContainer, "m", "a container edge");
+    pb.walls = c.choice("walls", "planes");
     if (pb.walls == "particles") {
       pb.wall_particle_radius = c.positive("wall_particle_radius", r_max_all, "m");
       // The floor and four sides are tiled with wall particles: bound their number before allocation.
@@ -267,7 +278,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
   }
 }
 
-Scenario read(const toml::table& table, const std::string& file);
+Scenario read(const toml::table& table, const std::string& file, const std::vector<std::string>& overridden);
 
 std::string where(const std::string& file, const toml::node* n) {
   if (n && n->source().begin.line > 0)
@@ -293,7 +304,8 @@ std::string toml_literal(const toml::node& n) {
 constexpr std::size_t kMaxSweepRuns = 1000;
 
 /// [sweep] key = "a.b", values = [...], columns = ["result.x", ...] (optional).
-void read_sweep(const toml::node& node, const std::string& file, Scenario& sc) {
+void read_sweep(const toml::node& node, const std::string& file, Scenario& sc,
+                const std::vector<std::string>& overridden) {
   const toml::table* st = node.as_table();
   if (!st)
     throw Error(
@@ -356,7 +368,9 @@ void read_sweep(const toml::node& node, const std::string& file, Scenario& sc) {
       fail_key(fmt::format("'{}' is not a key of this scenario ({})", sw.key, e.what()));
     }
     try {
-      sw.runs.push_back(read(t, file).resolved_toml);
+      std::vector<std::string> keys = overridden;
+      keys.push_back(sw.key);
+      sw.runs.push_back(read(t, file, keys).resolved_toml);
     } catch (const Error& e) {
       const std::string msg = e.what();
       bool unknown = false;  // the key itself or one of its tables is unknown
@@ -382,19 +396,23 @@ void read_sweep(const toml::node& node, const std::string& file, Scenario& sc) {
   sc.resolved_toml += ss.str();
 }
 
-Scenario read(const toml::table& table, const std::string& file) {
+Scenario read(const toml::table& table, const std::string& file, const std::vector<std::string>& overridden) {
   if (const toml::node* sweep = table.get("sweep")) {
     toml::table base = table;
     base.erase("sweep");
-    Scenario sc = read(base, file);
-    read_sweep(*sweep, file, sc);
+    Scenario sc = read(base, file, overridden);
+    read_sweep(*sweep, file, sc, overridden);
     return sc;
   }
   Scenario sc;
   sc.file = file;
   toml::table resolved;
+  ReadContext context;
+  context.overridden = overridden;
   TomlReader root(&table, file, "", &resolved);
-  sc.kind = root.choice("kind", "powder_bed", scenario_kinds());
+  root.set_context(&context);
+  sc.kind = root.choice("kind", "powder_bed");
+  context.kind = sc.kind;
   sc.title = root.string("title", "");
   sc.seed = static_cast<std::uint64_t>(root.integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
   {
@@ -414,19 +432,26 @@ Scenario read(const toml::table& table, const std::string& file) {
     sc.checkpoint.on_signal = c.boolean("on_signal", true);
     c.finish();
   }
-  if (sc.kind == "powder_bed")
-    read_powder_bed(root, sc);
-  else if (sc.kind == "absorptivity")
-    read_absorptivity(root, sc);
-  else if (sc.kind == "laser_dem")
-    read_laser_dem(root, sc);
-  else if (sc.kind == "otm_thermal")
-    read_otm_thermal(root, sc);
-  else if (sc.kind == "otm_fusion")
-    read_otm_fusion(root, sc);
-  else if (sc.kind == "otm_droplet")
-    read_otm_droplet(root, sc);
+  try {
+    if (sc.kind == "powder_bed")
+      read_powder_bed(root, sc);
+    else if (sc.kind == "absorptivity")
+      read_absorptivity(root, sc);
+    else if (sc.kind == "laser_dem")
+      read_laser_dem(root, sc);
+    else if (sc.kind == "otm_thermal")
+      read_otm_thermal(root, sc);
+    else if (sc.kind == "otm_fusion")
+      read_otm_fusion(root, sc);
+    else if (sc.kind == "otm_droplet")
+      read_otm_droplet(root, sc);
+  } catch (const Error& e) {
+    const std::string note = root.typo_note();  // a mistyped table left at its defaults
+    if (note.empty()) throw;
+    throw Error(e.what() + note, e.kind());
+  }
   root.finish();
+  sc.warnings.insert(sc.warnings.end(), context.notes.begin(), context.notes.end());
   std::ostringstream ss;
   ss << "# resolved scenario (all defaults filled in), from " << file << "\n"
      << toml::toml_formatter(resolved) << "\n";
@@ -436,9 +461,7 @@ Scenario read(const toml::table& table, const std::string& file) {
 
 }  // namespace
 
-std::vector<std::string> scenario_kinds() {
-  return {"powder_bed", "absorptivity", "laser_dem", "otm_thermal", "otm_fusion", "otm_droplet"};
-}
+std::vector<std::string> scenario_kinds() { return accepted_keywords("kind", ""); }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }
 
@@ -451,23 +474,37 @@ double stable_time_step(const material::Material& m, double scale, double r_min,
   return dem::hertz_contact_time(0.5 * mass, 0.5 * r_min, E / (2.0 * (1.0 - nu * nu)), v) / steps_per_contact;
 }
 
-Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides) {
+namespace {
+
+std::vector<std::string> apply_command_line(toml::table& t, const std::string& file,
+                                            const std::vector<std::string>& overrides,
+                                            const std::vector<std::string>& unsets) {
+  for (const auto& u : unsets) apply_unset(t, u, file);
+  std::vector<std::string> keys;
+  for (const auto& o : overrides) keys.push_back(apply_override(t, o));
+  return keys;
+}
+
+}  // namespace
+
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides,
+                       const std::vector<std::string>& unsets) {
   toml::table t = parse_toml_file(file);
-  for (const auto& o : overrides) apply_override(t, o);
-  return read(t, file);
+  const auto keys = apply_command_line(t, file, overrides, unsets);
+  return read(t, file, keys);
 }
 
 Scenario load_scenario_text(const std::string& text, const std::string& name,
                             const std::vector<std::string>& overrides) {
   toml::table t = parse_toml_text(text, name);
-  for (const auto& o : overrides) apply_override(t, o);
-  return read(t, name);
+  const auto keys = apply_command_line(t, name, overrides, {});
+  return read(t, name, keys);
 }
 
-Scenario default_scenario(const std::vector<std::string>& overrides) {
+Scenario default_scenario(const std::vector<std::string>& overrides, const std::vector<std::string>& unsets) {
   toml::table t = toml::parse(std::string_view(kDefaultScenario), std::string_view("<built-in default>"));
-  for (const auto& o : overrides) apply_override(t, o);
-  return read(t, "<built-in default>");
+  const auto keys = apply_command_line(t, "<built-in default>", overrides, unsets);
+  return read(t, "<built-in default>", keys);
 }
 
 }  // namespace slmsim::io

@@ -91,16 +91,23 @@ struct Scenario {
   OtmDropletSettings otm_droplet;     // kind = "otm_droplet"
   SweepSettings sweep;                // the base scenario above runs once per sweep value
   std::string resolved_toml;
+  /// Accepted but probably not meant (e.g. a scan path longer than time.end): printed on stderr by
+  /// `check` and `run`, and listed under "warnings" in summary.json.
+  std::vector<std::string> warnings;
 };
 
-/// Reads and validates a scenario file; `overrides` are "key=value" strings (--set).
-Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
+/// Reads and validates a scenario file; `overrides` are "key=value" strings (--set), `unsets` dotted
+/// keys removed from the file first (--unset). A model chosen by --set drops the keys of the file's
+/// other model with a note in Scenario::warnings.
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {},
+                       const std::vector<std::string>& unsets = {});
 /// Same, from TOML text already in memory; `name` stands for the file in messages and relative
 /// paths (powder.file, bed.file) are resolved against its folder. Used by the fuzz targets.
 Scenario load_scenario_text(const std::string& text, const std::string& name,
                             const std::vector<std::string>& overrides = {});
 /// The built-in default scenario (a small powder bed that settles in about a minute).
-Scenario default_scenario(const std::vector<std::string>& overrides = {});
+Scenario default_scenario(const std::vector<std::string>& overrides = {},
+                          const std::vector<std::string>& unsets = {});
 const std::string& default_scenario_text();
 /// Scenario kinds the program runs.
 std::vector<std::string> scenario_kinds();

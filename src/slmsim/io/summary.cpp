@@ -54,6 +54,18 @@ void Summary::set(const std::string& path, const std::string& v) {
   impl_->parent(path, leaf).insert_or_assign(leaf, v);
 }
 
+void Summary::list(const std::string& path) {
+  std::string leaf;
+  auto& parent = impl_->parent(path, leaf);
+  if (!parent.contains(leaf)) parent.insert(leaf, toml::array{});
+}
+
+void Summary::append(const std::string& path, const std::string& value) {
+  list(path);
+  std::string leaf;
+  if (auto* a = impl_->parent(path, leaf).get_as<toml::array>(leaf)) a->push_back(value);
+}
+
 std::string Summary::json() const {
   std::ostringstream ss;
   ss << toml::json_formatter(impl_->root) << "\n";

@@ -21,6 +21,10 @@ class Summary {
   void set(const std::string& path, bool value);
   void set(const std::string& path, const std::string& value);
   void set(const std::string& path, const char* value) { set(path, std::string(value)); }
+  /// Appends `value` to the array at `path` (created empty by the first call; see list()).
+  void append(const std::string& path, const std::string& value);
+  /// Creates an empty array at `path` unless it exists.
+  void list(const std::string& path);
   std::string json() const;
   void write(const std::filesystem::path& file) const;
 

@@ -8,9 +8,22 @@
 #include <fstream>
 #include <sstream>
 
+#include "slmsim/io/model_table.hpp"
+#include "slmsim/io/suggest.hpp"
+
 namespace slmsim::io {
 
 namespace {
+// A resolved value for messages: "uniform" with quotes, numbers as written.
+std::string toml_value_text(const toml::node* n) {
+  if (!n) return "(not set)";
+  if (auto s = n->value_exact<std::string>()) return '"' + *s + '"';
+  if (auto d = n->value_exact<double>()) return fmt::format("{:g}", *d);
+  if (auto i = n->value_exact<std::int64_t>()) return fmt::format("{}", *i);
+  if (auto b = n->value_exact<bool>()) return *b ? "true" : "false";
+  return "(a table or array)";
+}
+
 const char* type_name(const toml::node& n) {
   switch (n.type()) {
     case toml::node_type::string:
@@ -54,6 +67,14 @@ const toml::node* TomlReader::node(const std::string& key) {
 }
 
 bool TomlReader::has(const std::string& key) const { return table_->contains(key); }
+
+void TomlReader::plausible(const std::string& key, double value, double lo, double hi,
+                           const std::string& unit, const std::string& what) const {
+  if (value >= lo && value <= hi) return;
+  fail(key, fmt::format("{:g} {} is implausible for {} (accepted: {:g} to {:g} {}); units are SI: write "
+                        "lengths in m (30 µm = 30e-6, 1 mm = 1e-3), times in s, powers in W",
+                        value, unit, what, lo, hi, unit));
+}
 
 double TomlReader::number(const std::string& key, double fallback, const std::string& accepted) {
   const toml::node* n = node(key);
@@ -154,9 +175,17 @@ std::string TomlReader::file_path(const std::string& key) {
 std::string TomlReader::choice(const std::string& key, const std::string& fallback,
                                const std::vector<std::string>& accepted) {
   std::string v = string(key, fallback);
+  if (std::find(choices_.begin(), choices_.end(), key) == choices_.end()) choices_.push_back(key);
   if (std::find(accepted.begin(), accepted.end(), v) == accepted.end())
-    fail(key, fmt::format("'{}' is not accepted; accepted: {}", v, fmt::join(accepted, ", ")));
+    fail(key, fmt::format("'{}' is not accepted; accepted: {}{}", v, fmt::join(accepted, ", "),
+                          did_you_mean(v, accepted)));
   return v;
+}
+
+std::string TomlReader::choice(const std::string& key, const std::string& fallback) {
+  const auto accepted = accepted_keywords(path(key), context_ ? context_->kind : std::string{});
+  if (accepted.empty()) throw Error(fmt::format("internal: '{}' has no row in the model table", path(key)));
+  return choice(key, fallback, accepted);
 }
 
 std::vector<double> TomlReader::numbers(const std::string& key, const std::vector<double>& fallback) {
@@ -199,18 +228,65 @@ TomlReader TomlReader::table(const std::string& key) {
     (void)inserted;
     sub = it->second.as_table();
   }
-  return TomlReader(n ? n->as_table() : nullptr, file_, path(key), sub);
+  TomlReader r(n ? n->as_table() : nullptr, file_, path(key), sub);
+  r.set_context(context_);
+  return r;
 }
 
 void TomlReader::finish() const {
+  std::vector<std::string> unknown;
   for (const auto& [k, v] : *table_) {
     const std::string key(k.str());
-    if (std::find(used_.begin(), used_.end(), key) == used_.end()) {
-      throw Error(
-          fmt::format("{}: unknown key '{}'{}", where(&v), path(key),
-                      used_.empty() ? "" : fmt::format("; accepted here: {}", fmt::join(used_, ", "))));
-    }
+    if (std::find(used_.begin(), used_.end(), key) == used_.end()) unknown.push_back(key);
   }
+  // A model chosen on the command line (--set rays.reflectance=static, a sweep over models): the
+  // keys of the file's other model are dropped with a note instead of being refused.
+  if (context_ && !unknown.empty()) {
+    std::vector<std::string> kept;
+    const auto& o = context_->overridden;
+    for (const auto& u : unknown) {
+      const ModeKey* m = find_mode_key(prefix_, u);
+      const bool chosen = m && std::find(choices_.begin(), choices_.end(), m->needs) != choices_.end() &&
+                          std::find(o.begin(), o.end(), path(m->needs)) != o.end();
+      if (!chosen) {
+        kept.push_back(u);
+        continue;
+      }
+      context_->notes.push_back(fmt::format(
+          "{}: ignored key '{}' of the file: it belongs to {} = {}, and {} = {} was set by --set or [sweep]",
+          file_, path(u), path(m->needs), fmt::join(m->values, " or "), path(m->needs),
+          resolved_ ? toml_value_text(resolved_->get(m->needs)) : "?"));
+    }
+    unknown = kept;
+  }
+  if (unknown.empty()) return;
+  const std::string& key = unknown.front();
+  const toml::node* n = table_->get(key);
+  if (const ModeKey* m = find_mode_key(prefix_, key);
+      m && std::find(used_.begin(), used_.end(), m->needs) != used_.end()) {
+    std::vector<std::string> quoted;
+    for (const auto& v : m->values) quoted.push_back('"' + v + '"');
+    const toml::node* mode = resolved_ ? resolved_->get(m->needs) : nullptr;
+    throw Error(fmt::format("{}: key '{}' is valid only with {} = {} (here {} = {}); set {} or remove '{}'",
+                            where(n), path(key), path(m->needs), fmt::join(quoted, " or "), path(m->needs),
+                            toml_value_text(mode), path(m->needs), path(key)));
+  }
+  throw Error(fmt::format("{}: unknown key '{}'{}{}", where(n), path(key), did_you_mean(key, used_),
+                          used_.empty() ? "" : fmt::format("; accepted here: {}", fmt::join(used_, ", "))));
+}
+
+std::string TomlReader::typo_note() const {
+  for (const auto& [k, v] : *table_) {
+    const std::string key(k.str());
+    if (std::find(used_.begin(), used_.end(), key) != used_.end()) continue;
+    const std::string near = nearest(key, used_);
+    if (!near.empty())
+      return fmt::format(
+          "\n  note: {}: unknown key '{}'; did you mean '{}'? (so '{}' was read with its defaults, "
+          "which may be the cause of the error above)",
+          where(&v), path(key), near, path(near));
+  }
+  return {};
 }
 
 toml::table parse_toml_file(const std::string& path) {
@@ -240,7 +316,7 @@ toml::table parse_toml_text(const std::string& text, const std::string& name) {
   }
 }
 
-void apply_override(toml::table& root, const std::string& assignment) {
+std::string apply_override(toml::table& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw Error(fmt::format("--set '{}': expected key=value, e.g. --set time.dt=1e-8", assignment));
@@ -266,12 +342,36 @@ void apply_override(toml::table& root, const std::string& assignment) {
         t->insert_or_assign(part, *v);
       else
         t->insert_or_assign(part, value);
-      return;
+      return key;
     }
     auto [it, inserted] = t->insert(part, toml::table{});
     (void)inserted;
     t = it->second.as_table();
     if (!t) throw Error(fmt::format("--set '{}': '{}' is not a table", assignment, part));
+    start = dot + 1;
+  }
+}
+
+void apply_unset(toml::table& root, const std::string& key, const std::string& file) {
+  toml::table* t = &root;
+  std::size_t start = 0;
+  std::string done;
+  while (true) {
+    const auto dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (part.empty()) throw Error(fmt::format("--unset '{}': empty key component", key));
+    std::vector<std::string> present;
+    for (const auto& [k, v] : *t) present.emplace_back(k.str());
+    if (!t->contains(part))
+      throw Error(fmt::format("--unset '{}': {} has no key '{}'{}", key, file,
+                              done.empty() ? part : done + "." + part, did_you_mean(part, present)));
+    if (dot == std::string::npos) {
+      t->erase(part);
+      return;
+    }
+    t = t->get_as<toml::table>(part);
+    if (!t) throw Error(fmt::format("--unset '{}': '{}' is not a table", key, part));
+    done += (done.empty() ? "" : ".") + part;
     start = dot + 1;
   }
 }

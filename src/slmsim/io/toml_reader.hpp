@@ -16,9 +16,20 @@
 
 namespace slmsim::io {
 
+/// What a whole scenario read shares between its tables: the keys set on the command line (--set,
+/// a sweep's key) and the notes for the user (Scenario::warnings).
+struct ReadContext {
+  std::vector<std::string> overridden;  // dotted keys
+  std::vector<std::string> notes;
+  std::string kind;  // the scenario kind, once read (selects the rows of io/model_table.cpp)
+};
+
 class TomlReader {
  public:
   TomlReader(const toml::table* table, std::string file, std::string prefix, toml::table* resolved);
+  /// Shared by the tables opened from this one (table()); may be null.
+  void set_context(ReadContext* context) { context_ = context; }
+  ReadContext* context() const { return context_; }
 
   double number(const std::string& key, double fallback, const std::string& accepted = "a number");
   double positive(const std::string& key, double fallback, const std::string& unit);
@@ -32,13 +43,24 @@ class TomlReader {
   std::string file_path(const std::string& key);
   std::string choice(const std::string& key, const std::string& fallback,
                      const std::vector<std::string>& accepted);
+  /// A model or option keyword: the accepted values are the rows of io/model_table.cpp for this
+  /// key and the scenario's kind (the table `slmsim list-models` prints).
+  std::string choice(const std::string& key, const std::string& fallback);
   Vec3 vec3(const std::string& key, const Vec3& fallback);
   std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback);
+  /// Fails unless `value` (read from `key`) lies in [lo, hi]: a value off by an SI factor (a radius
+  /// of 30 meant as 30 µm, a container in mm) is named with its key and "units are SI".
+  void plausible(const std::string& key, double value, double lo, double hi, const std::string& unit,
+                 const std::string& what) const;
   bool has(const std::string& key) const;
   /// A nested table (an empty one if absent).
   TomlReader table(const std::string& key);
   /// Throws for every key of this table that was not read.
   void finish() const;
+  /// For an error raised before finish(): a note on a key of this table not read so far that is
+  /// near one that was (a mistyped table such as [powdr] leaves [powder] at its defaults, which may
+  /// be what failed). Empty if there is none.
+  std::string typo_note() const;
 
   [[noreturn]] void fail(const std::string& key, const std::string& message) const;
   std::string path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
@@ -50,6 +72,8 @@ class TomlReader {
   std::string file_, prefix_;
   toml::table* resolved_;
   std::vector<std::string> used_;
+  std::vector<std::string> choices_;  // keys read with choice()
+  ReadContext* context_ = nullptr;
   toml::table empty_;
 };
 
@@ -62,7 +86,9 @@ toml::table parse_toml_file(const std::string& path);
 toml::table parse_toml_text(const std::string& text, const std::string& name);
 /// Largest scenario file accepted (bytes).
 inline constexpr std::size_t kMaxScenarioBytes = std::size_t{64} << 20;
-/// Applies "a.b.c=value" overrides (value parsed as TOML, else taken as a string).
-void apply_override(toml::table& root, const std::string& assignment);
+/// Applies "a.b.c=value" overrides (value parsed as TOML, else taken as a string); returns the key.
+std::string apply_override(toml::table& root, const std::string& assignment);
+/// Removes the dotted key (--unset); throws slmsim::Error if the scenario has no such key.
+void apply_unset(toml::table& root, const std::string& key, const std::string& file);
 
 }  // namespace slmsim::io

@@ -111,6 +111,15 @@ std::string lower(std::string_view s) {
   return r;
 }
 
+// A column header line: six words, the first "Mode", none a number (AdditiveFOAM's first line).
+bool is_column_header(const std::vector<std::string_view>& tokens) {
+  if (tokens.size() != 6 || lower(tokens[0]) != "mode") return false;
+  double v = 0.0;
+  for (const auto& t : tokens)
+    if (parse_double(t, v)) return false;
+  return true;
+}
+
 }  // namespace
 
 ScanPath parse_scan_path(const std::string& text, const std::string& name, double nominal_power) {
@@ -119,6 +128,7 @@ ScanPath parse_scan_path(const std::string& text, const std::string& name, doubl
   int line_no = 0;
   bool millimetre = false;
   bool seen_header = false;
+  bool seen_column_header = false;
   std::vector<ScanSegment> segments;
   auto fail = [&](const std::string& msg) { throw Error(fmt::format("{}:{}: {}", name, line_no, msg)); };
   while (std::getline(in, raw)) {
@@ -141,6 +151,12 @@ ScanPath parse_scan_path(const std::string& text, const std::string& name, doubl
       if (millimetre && !(nominal_power > 0.0 && std::isfinite(nominal_power)))
         fail("'units mm' gives power as a fraction of the nominal power: pass a nominal power > 0 W");
       seen_header = true;
+      continue;
+    }
+    if (segments.empty() && is_column_header(tokens)) {
+      // AdditiveFOAM writes "Mode X Y Z Power Param" (or with units, "X(m) ... tParam") without '#'.
+      if (seen_column_header) fail("a second column header line");
+      seen_column_header = true;
       continue;
     }
     if (tokens.size() != 6)

@@ -10,7 +10,9 @@
 //     units si      (default)  X Y Z in m, Power in W, speed in m/s, dwell in s
 //     units mm                 X Y Z in mm, Power as a fraction 0..1 of the nominal power,
 //                              speed in mm/s, dwell in s
-// '#' starts a comment (to the end of the line); blank lines are ignored. The first row must
+// '#' starts a comment (to the end of the line); blank lines are ignored. A column header line
+// before the first row (six words starting with "Mode", e.g. AdditiveFOAM's "Mode X Y Z Power
+// Param") is skipped. The first row must
 // be a spot (mode 1): it fixes the start point. Any malformed row throws slmsim::Error with
 // "file:line: message".
 #include <cstddef>

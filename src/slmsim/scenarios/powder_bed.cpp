@@ -20,6 +20,7 @@
 #include "slmsim/io/particle_file.hpp"
 #include "slmsim/scenarios/dem_common.hpp"
 #include "slmsim/scenarios/runner.hpp"
+#include "slmsim/scenarios/settle_eta.hpp"
 
 namespace slmsim::scenarios {
 
@@ -95,6 +96,9 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
     return interval > 0 && std::floor(t / interval + 1e-9) > std::floor(t_prev / interval + 1e-9);
   };
   Progress progress("powder_bed", pb.end_time, opt.progress && sc.output.progress);
+  if (pb.settle) progress.set_eta_label("ETA to time.end");  // the run ends earlier when settled
+  SettleEta settle_eta(pb.settle_kinetic_energy, pb.settle_hold_time);
+  const double loop_t0 = system.time();
   bool settled = false;
   double settle_time = 0.0;
   const auto loop_start = std::chrono::steady_clock::now();
@@ -144,6 +148,7 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
           system.diagnostics().kinetic_energy / static_cast<double>(std::max<std::size_t>(p.free_count, 1));
       if (ke < pb.settle_kinetic_energy) {
         if (quiet_since < 0) quiet_since = t;
+        settle_eta.sample(t, ke, quiet_since);
         if (t - quiet_since >= pb.settle_hold_time) {
           if (soft_stage) {
             // End of the soft stage: ramp the modulus up to the real one geometrically over
@@ -163,12 +168,22 @@ io::Summary run_powder_bed(const io::Scenario& sc, const RunOptions& opt) {
         }
       } else {
         quiet_since = -1.0;
+        settle_eta.sample(t, ke, quiet_since);
       }
     }
     // Checkpoints: every N steps, every T seconds of wall time, and on SIGINT/SIGTERM.
     checkpoints.save_if_due(s, system.time(), opt.out_dir, series, progress,
                             [&] { return checkpoint_payload(); });
-    progress.update(system.time(), s, fmt::format("{} contacts", system.statistics().contacts));
+    if (progress.due()) {
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+      const std::string eta = pb.settle && ramp_start < 0 && !soft_stage
+                                  ? settle_eta.text(t, t > loop_t0 ? wall / (t - loop_t0) : 0.0)
+                                  : std::string{};
+      progress.update(
+          system.time(), s,
+          fmt::format("{} contacts{}{}", system.statistics().contacts, eta.empty() ? "" : ", ", eta));
+    }
   }
   progress.finish(system.time(), system.step_count());
   const double loop_seconds =

@@ -21,22 +21,16 @@
 #include "slmsim/core/interrupt.hpp"
 #include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
+#include "slmsim/scenarios/run_folder.hpp"
 #include "slmsim/version.hpp"
 
 extern char** environ;
 
 namespace slmsim::scenarios {
 
-io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
-  if (options.threads > 0) omp_set_num_threads(options.threads);
-  io::prepare_output_directory(options.out_dir);
-  if (!options.resume) {
-    io::remove_previous_outputs(options.out_dir);
-    io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
-  } else {
-    std::error_code ec;
-    std::filesystem::remove(options.out_dir / "summary.json", ec);
-  }
+namespace {
+
+io::Summary dispatch(const io::Scenario& scenario, const RunOptions& options) {
   if (scenario.sweep.active()) return run_sweep(scenario, options);
   if (scenario.kind == "powder_bed") return run_powder_bed(scenario, options);
   if (scenario.kind == "absorptivity") return run_absorptivity(scenario, options);
@@ -45,6 +39,29 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   if (scenario.kind == "otm_fusion") return run_otm_fusion(scenario, options);
   if (scenario.kind == "otm_droplet") return run_otm_droplet(scenario, options);
   throw Error("scenario kind '" + scenario.kind + "' has no runner");
+}
+
+}  // namespace
+
+io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  io::prepare_output_directory(options.out_dir);
+  // A complete result (summary.json) is neither resumed nor replaced by accident (run_folder.hpp).
+  guard_complete_result(options);
+  if (!options.resume) {
+    io::remove_previous_outputs(options.out_dir);
+    io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
+  }
+  for (const auto& w : scenario.warnings) spdlog::warn("{}", w);
+  io::Summary summary;
+  try {
+    summary = dispatch(scenario, options);
+  } catch (const Error&) {
+    drop_previous_result(options.out_dir);  // only if this run wrote its summary (a failed result)
+    throw;
+  }
+  drop_previous_result(options.out_dir);
+  return summary;
 }
 
 namespace {
@@ -174,6 +191,7 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
       spdlog::info("sweep: run {} finished earlier; its summary is reused", i);
     } else {
       o.resume = options.resume && !io::list_checkpoints(o.out_dir).empty();
+      o.overwrite = !o.resume;  // the sweep as a whole was checked (a run_NNN of it is replaced)
       try {
         run(sub, o);
       } catch (const Error& e) {
@@ -326,6 +344,8 @@ void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions
   s.set("scenario.seed", static_cast<std::int64_t>(scenario.seed));
   s.set("run.threads", omp_get_max_threads());
   if (!options.command_line.empty()) s.set("run.command_line", options.command_line);
+  s.list("warnings");
+  for (const auto& w : scenario.warnings) s.append("warnings", w);
 }
 
 bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv,

@@ -23,6 +23,7 @@ struct RunOptions {
   bool progress = true;
   std::string command_line;     // echoed into summary.json
   bool resume = false;          // continue from the newest valid checkpoint in out_dir
+  bool overwrite = false;       // run: replace a complete result in out_dir (kept until the new one is)
   long long stop_at_step = -1;  // test hook: behave as if interrupted after this step
 };
 
