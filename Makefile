@@ -49,7 +49,7 @@ build: deps
 	cmake --build $(BUILD) -j $(JOBS)
 
 run: build
-	$(BUILD)/slmsim run --out $(OUT)
+	$(BUILD)/slmsim run --out $(OUT) --overwrite
 
 test: build
 	ctest --test-dir $(BUILD) -j $(JOBS) --output-on-failure

@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 UNIT_SUFFIXES = [("temperature", "K"), ("_seconds", "s"), ("seconds", "s"), ("time", "s"), ("duration", "s"),
                  ("interval", "s"), ("dt", "s"), ("power", "W"), ("per_second", "1/s"), ("speed", "m/s"),
                  ("fraction", "-"), ("relative", "-"), ("ratio", "-"), ("absorptivity", "-"), ("reflectance", "-"),
-                 ("factor", "-"), ("enlarge", "-"), ("radius", "m"), ("spacing", "m"), ("_z", "m"), ("depth", "m"),
+                 ("factor", "-"), ("enlarge", "-"), ("radius", "m"), ("spacing", "m"), ("height", "m"), ("length", "m"), ("_z", "m"), ("depth", "m"),
                  ("volume", "m³"), ("count", "count"), ("points", "count"), ("particles", "count"),
                  ("iterations", "count"), ("steps", "count"), ("runs", "count"), ("failed", "1 = failed"),
                  ("energy", "J"), ("emitted", "J"), ("absorbed", "J"), ("reflected_out", "J"), ("imbalance", "J"),
