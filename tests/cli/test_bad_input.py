@@ -163,12 +163,10 @@ class TomlAndSchema(BadInputBase):
 
 
 class ParticleFileAndStaleOutputs(BadInputBase):
-    # BUG (src/slmsim/scenarios/dem_common.cpp:22, build_dem_system -> io::read_particle_file):
-    # the particle file of powder.source = "file" is only opened when the run starts, after
-    # runner.cpp:18-19 created the out folder and wrote scenario.resolved.toml. So `slmsim check`
-    # accepts a scenario whose powder.file is missing or malformed (exit 0), `slmsim run` leaves
-    # scenario.resolved.toml behind, and the message names neither the key 'powder.file' nor the
-    # scenario file. These tests assert the documented behaviour and fail until that is fixed.
+    # Regression tests of a fixed bug: the particle file of powder.source = "file" was opened only
+    # when the run started, after the out folder had been created, so `slmsim check` accepted a
+    # missing or malformed powder.file, `slmsim run` left scenario.resolved.toml behind, and the
+    # message named neither the key nor the scenario file. The file is now read at validation.
     def file_scenario(self, name, particle_file):
         text = tiny_scenario().replace('distribution = "uniform"',
                                        f'distribution = "uniform"\nsource = "file"\nfile = "{particle_file}"')
@@ -212,7 +210,7 @@ class ParticleFileAndStaleOutputs(BadInputBase):
             self.assertEqual(f.read(), summary_before)
 
     def test_physics_guard_exit_3_does_not_leave_a_stale_summary(self):
-        # Same BUG as above with a physics guard (exit 3): an unstable Δt explicitly allowed.
+        # The same regression with a physics guard (exit 3): an unstable Δt explicitly allowed.
         out = work_path("out_rerun_physics")
         good = self.scenario("rerun_physics", tiny_scenario())
         fname = os.path.basename(good)
@@ -303,10 +301,9 @@ class CommandLine(BadInputBase):
         self.assertFalse(os.path.exists(out), "the out folder was created for a scenario that does not exist")
 
     def test_scenario_path_is_a_folder(self):
-        # BUG (src/slmsim/io/toml_reader.cpp:173-174, parse_toml_file): std::ifstream opens a folder
-        # without error on Linux, reading it yields no text, and the empty text parses as an empty
-        # table, so `slmsim check DIR` reports "valid powder_bed scenario" (exit 0) and `slmsim run DIR`
-        # starts the all-defaults bed. Expected: exit 2, "DIR: cannot open/read the scenario file".
+        # Regression test of a fixed bug: std::ifstream opens a folder without error on Linux and
+        # reads no text, which parsed as an empty table, so `slmsim check DIR` called a folder a valid
+        # powder_bed scenario. Expected: exit 2, "DIR: cannot open/read the scenario file".
         os.makedirs(work_path("a_folder.toml"), exist_ok=True)
         proc = run(["check", "a_folder.toml"])
         self.assertEqual(proc.returncode, 2, describe(proc))

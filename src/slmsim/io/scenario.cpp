@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "slmsim/core/constants.hpp"
+#include "slmsim/dem/time_step.hpp"
 #include "slmsim/io/laser_dem_settings.hpp"
 #include "slmsim/io/model_table.hpp"
 #include "slmsim/io/particle_file.hpp"
@@ -218,7 +219,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.end_time = t.positive("end", 0.1, "s");
     pb.steps_per_contact = t.positive("steps_per_contact", 20.0, "(Hertz contact time / Δt, minimum)");
     pb.allow_unstable_dt = t.boolean("allow_unstable_dt", false);
-    pb.stable_dt = stable_time_step(pb.material, pb.youngs_modulus_scale, r_min_all, pb.container_size.z,
+    pb.stable_dt = dem::stable_time_step(pb.material, pb.youngs_modulus_scale, r_min_all, pb.container_size.z,
                                     norm(pb.gravity), pb.steps_per_contact);
     if (pb.dt > pb.stable_dt && !pb.allow_unstable_dt)
       t.fail("dt",
@@ -244,7 +245,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
       s.fail("presettle_youngs_modulus_scale", "accepted: 0 (off) or a factor in (0, 1)");
     // Read (and validate) the soft-stage keys even when the stage is off, so a file can switch it with --set.
     const double soft_scale = pb.presettle_scale > 0 ? pb.presettle_scale : 1e-3;
-    const double limit = stable_time_step(pb.material, pb.youngs_modulus_scale * soft_scale, r_min_all,
+    const double limit = dem::stable_time_step(pb.material, pb.youngs_modulus_scale * soft_scale, r_min_all,
                                           pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
     pb.presettle_dt =
         s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
@@ -464,15 +465,6 @@ Scenario read(const toml::table& table, const std::string& file, const std::vect
 std::vector<std::string> scenario_kinds() { return accepted_keywords("kind", ""); }
 
 const std::string& default_scenario_text() { return kDefaultScenario; }
-
-double stable_time_step(const material::Material& m, double scale, double r_min, double height, double g,
-                        double steps_per_contact) {
-  const double E = m.youngs_modulus(m.reference_temperature) * scale;
-  const double nu = m.poisson_ratio;
-  const double mass = m.density(m.reference_temperature) * 4.0 / 3.0 * constants::pi * r_min * r_min * r_min;
-  const double v = std::max(std::sqrt(2.0 * g * height), 0.05);
-  return dem::hertz_contact_time(0.5 * mass, 0.5 * r_min, E / (2.0 * (1.0 - nu * nu)), v) / steps_per_contact;
-}
 
 namespace {
 

@@ -112,9 +112,4 @@ const std::string& default_scenario_text();
 /// Scenario kinds the program runs.
 std::vector<std::string> scenario_kinds();
 
-/// Estimated largest stable time step of the Hertz contact: t_c(v)/steps_per_contact for the
-/// smallest pair at the free-fall impact speed over the container height (docs/reference.md §3.2).
-double stable_time_step(const material::Material& m, double youngs_scale, double r_min,
-                        double container_height, double gravity, double steps_per_contact);
-
 }  // namespace slmsim::io
