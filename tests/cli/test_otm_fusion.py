@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Thermo-mechanical OTM fusion scenario (kind = "otm_fusion", issue 6; thesis §4.5).
 
+- the same, insulated (dirichlet.enabled = false): energy.dirichlet is exactly 0 and the Newton
+  residual rounding-sized (issue 14: light fringe nodes were a heat sink).
 - scenarios/otm_fusion.toml, one power, cut to 4 steps of 5 us: the run finishes; the thermal
   ledger (stored = absorbed + Dirichlet - structural) closes to 1e-10 of the absorbed energy, the
   laser ledger to 1e-12; the bed is held (rigid and Dirichlet nodes), the particles absorb and
@@ -69,6 +71,26 @@ class OtmFusion(unittest.TestCase):
         for field in ("temperature", "liquid_fraction", "displacement", "pressure", "surface"):
             self.assertIn(field, m.point_data)
         self.assertAlmostEqual(max(m.point_data["temperature"]), r["end_temperature_max"], delta=1e-6)
+
+    def test_an_insulated_run_has_no_boundary_flux(self):
+        # Issue 14: the fusion geometry without the Dirichlet bottom (and no other losses): no heat may
+        # leave. Light fringe nodes (newton.inactive_mass_fraction = 0.1) used to keep their
+        # temperature fixed and drained heat, booked as "Dirichlet" (6.6 % of the absorbed energy at 4 W
+        # over 0.3 ms). The beam starts over the left particle so that the 4 steps heat it.
+        out = work_path("fusion_insulated")
+        proc = run(["-q", "run", scenario(), "--out", out] + SHORT +
+                   ["--set", "dirichlet.enabled=false", "--set", "output.vtu=false",
+                    "--set", "beam.focal_point=[-18e-6, 0.0, 1e-4]"], timeout=600)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        s = summary(os.path.join(out, "run_000"))
+        e, d = s["energy"], s["discretisation"]
+        self.assertEqual(d["dirichlet_nodes"], 0)
+        self.assertGreater(e["absorbed"], 1e-6)
+        self.assertEqual(e["dirichlet"], 0.0)
+        self.assertLess(abs(e["newton_residual"]), 1e-10 * e["absorbed"])
+        self.assertLess(abs(e["balance_error_relative"]), 1e-10)
+        # All heat stays: stored = absorbed − structural (no vapour, no spatter in 20 us).
+        self.assertAlmostEqual(e["stored_change"], e["absorbed"] - e["structural"], delta=1e-10 * e["absorbed"])
 
     def test_a_failed_run_is_recorded_and_the_sweep_goes_on(self):
         out = work_path("fusion_failure")

@@ -194,3 +194,26 @@ TEST(OtmMechanics, SurfaceDetectionOnALatticeBlock) {
   EXPECT_NEAR(area, 96.0, 1e-9);         // calibrated to the exact area 6·4²
   EXPECT_NEAR(sp.raw_area, 56.0, 1e-9);  // V_p/h = 1 per surface point
 }
+
+TEST(OtmMechanics, SolidModuliAndLiquidViscosityFollowTheMaterialTables) {
+  // Simple shear γ = 1e-6 from F_n = I: τ₁₂ = μ(Θ) γ in the solid with μ(Θ) = E(Θ)/(2(1 + ν)) from the
+  // iron table (E(1200 K) = 120 GPa, not the 211 GPa at 300 K), and τ₁₂ = η(Θ) γ/Δt in the liquid with
+  // Assael's log₁₀(η/mPa s) = −0.7209 + 2694.85/Θ.
+  const auto mat = material::preset("iron");
+  const MechanicsParameters p = mechanics_parameters(mat);
+  const double g = 1e-6, dt = 1e-6;
+  Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
+  dF(0, 1) = g;
+  for (const double theta : {300.0, 1000.0, 1200.0, 1700.0}) {
+    const double mu = mat.youngs_modulus(theta) / (2.0 * (1.0 + mat.poisson_ratio));
+    const Eigen::Matrix3d tau = kirchhoff_stress(p, Eigen::Matrix3d::Identity(), dF, theta, dt);
+    EXPECT_NEAR(tau(0, 1) / g, mu, 1e-4 * mu) << theta;
+    EXPECT_NEAR(shear_modulus(p, theta), mu, 1e-12 * mu) << theta;
+  }
+  for (const double theta : {1900.0, 2000.0, 2400.0}) {
+    const double eta = 1e-3 * std::pow(10.0, -0.7209 + 2694.85 / theta);
+    const Eigen::Matrix3d tau = kirchhoff_stress(p, Eigen::Matrix3d::Identity(), dF, theta, dt);
+    EXPECT_NEAR(tau(0, 1) * dt / g, eta, 2e-4 * eta) << theta;
+    EXPECT_NEAR(viscosity(p, theta), eta, 2e-4 * eta) << theta;
+  }
+}

@@ -28,6 +28,10 @@ void read_otm_fusion(TomlReader& root, Scenario& sc) {
     p.liquid_bulk_modulus *= scale;
     p.viscosity =
         m.positive("viscosity", p.viscosity, "Pa s (liquid; default: liquid iron, physics.md §4.2)");
+    p.viscosity_activation =
+        m.non_negative("viscosity_activation", p.viscosity_activation,
+                       "K (B of η(Θ) = η 10^{B(1/Θ − 1/Θ_m)}, η the viscosity at melting; 0: constant η)");
+    if (!m.boolean("temperature_dependent_moduli", true)) p.modulus_factor = material::Table(1.0);
     p.liquid_bulk_modulus = m.positive("liquid_bulk_modulus", p.liquid_bulk_modulus,
                                        "Pa (weakly compressible liquid; default: the solid's)");
     p.expansion = m.non_negative("expansion", p.expansion, "1/K (linear thermal expansion α)");

@@ -168,6 +168,7 @@ Material iron() {
   m.boiling_interval = 10.0;
   m.thermal_expansion = 11.8e-6;
   m.liquid_viscosity = 5.85e-3;
+  m.liquid_viscosity_activation = 2694.85;  // log10(η/mPa s) = −0.7209 + 2694.85/Θ (Assael 2006)
   m.surface_tension = 1.92;
   m.surface_tension_slope = -3.97e-4;
   m.finalise();

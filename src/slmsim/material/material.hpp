@@ -64,6 +64,10 @@ struct Material {
   double surface_tension_slope = 0.0;     // dγ/dΘ, N/(m K)
   double reference_temperature = 300.0;   // K
 
+  // B (K) of η(Θ) = η_m 10^{B (1/Θ − 1/Θ_m)} (Assael et al. 2006 form; η_m = liquid_viscosity at the
+  // melting temperature Θ_m); 0: η constant.
+  double liquid_viscosity_activation = 0.0;
+
   /// Builds the apparent heat capacity from the fields above; call after editing them.
   void finalise();
   const ApparentHeatCapacity& apparent_heat_capacity() const { return apparent_; }

@@ -63,6 +63,23 @@ S gamma_of(const MechanicsParameters& p, const S& theta) {
   return g;
 }
 
+// E(Θ)/E(Θ₀) (1 without a table), with its derivative for the tangent.
+template <class S>
+S modulus_factor_of(const MechanicsParameters& p, const S& theta) {
+  if (p.modulus_factor.is_constant()) return S(p.modulus_factor(value_of(theta)));
+  double f0, f1;
+  table_value_slope(p.modulus_factor, value_of(theta), f0, f1);
+  return S(f0) + S(f1) * (theta - S(value_of(theta)));
+}
+
+template <class S>
+S viscosity_of(const MechanicsParameters& p, const S& theta) {
+  using std::exp;
+  if (p.viscosity_activation == 0.0) return S(p.viscosity);
+  return S(p.viscosity) * exp(S(std::log(10.0) * p.viscosity_activation) *
+                              (S(1.0) / theta - S(1.0 / p.viscosity_temperature)));
+}
+
 // Kirchhoff stress of the blend; also returns U_b''(J) (blended) for the heating term.
 template <class S>
 M3<S> tau_of(const MechanicsParameters& p, const M3<S>& F, const M3<S>& dF, const S& J, const S& theta,
@@ -71,7 +88,8 @@ M3<S> tau_of(const MechanicsParameters& p, const M3<S>& F, const M3<S>& dF, cons
   const S phi = phi_of(p, theta);
   const S dth = theta - p.reference_temperature;
   const M3<S> I = M3<S>::Identity();
-  const S ks = S(0.5 * p.bulk_modulus), kl = S(0.5 * p.liquid_bulk_modulus);
+  const S ef = modulus_factor_of(p, theta);
+  const S ks = S(0.5 * p.bulk_modulus) * ef, kl = S(0.5 * p.liquid_bulk_modulus);
   const S inv_j = S(1.0) / J;
   const S up_s = ks * (J - inv_j), upp_s = ks * (S(1.0) + inv_j * inv_j);
   const S up_l = kl * (J - inv_j), upp_l = kl * (S(1.0) + inv_j * inv_j);
@@ -84,7 +102,7 @@ M3<S> tau_of(const MechanicsParameters& p, const M3<S>& F, const M3<S>& dF, cons
     const S trb = (b(0, 0) + b(1, 1) + b(2, 2)) / S(3.0);
     M3<S> dev = b;
     for (int i = 0; i < 3; ++i) dev(i, i) -= trb;
-    const M3<S> ts = (J * (up_s - three_a * dth * upp_s)) * I + (p.shear_modulus * jm23) * dev;
+    const M3<S> ts = (J * (up_s - three_a * dth * upp_s)) * I + (S(p.shear_modulus) * ef * jm23) * dev;
     tau += (S(1.0) - phi) * ts;
   }
   if (phiv > 0.0) {
@@ -93,7 +111,7 @@ M3<S> tau_of(const MechanicsParameters& p, const M3<S>& F, const M3<S>& dF, cons
     M3<S> d = (I - bdi) / S(2.0 * dt);
     const S trd = (d(0, 0) + d(1, 1) + d(2, 2)) / S(3.0);
     for (int i = 0; i < 3; ++i) d(i, i) -= trd;
-    const M3<S> tl = (J * (up_l - three_a * dth * upp_l)) * I + (S(2.0 * p.viscosity) * J) * d;
+    const M3<S> tl = (J * (up_l - three_a * dth * upp_l)) * I + (S(2.0) * viscosity_of(p, theta) * J) * d;
     tau += phi * tl;
   }
   upp_blend = (S(1.0) - phi) * upp_s + phi * upp_l;
@@ -134,7 +152,15 @@ void response(const MechanicsParameters& p, const LocalContext& c, const Eigen::
   }
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) w(3 * i + j) = P(i, j);
-  w(9) = S(V0 * 3.0 * p.expansion / c.dt) * theta * upp * (J - S(Jn));
+  // Structural heating −3αΘ V ṗ (the form that belongs to an enthalpy with c_p, docs/theory.md): with
+  // p ≈ −U''(J)(J − J_f(Θ)), ṗ ≈ −U''(J̇ − J_f'(Θ) Θ̇); J_f' from J(J² − 1) = e(J² + 1), e = 3α(Θ − Θ₀).
+  S jdot = J - S(Jn);
+  if (std::isfinite(c.theta_n)) {
+    const S e = S(3.0 * p.expansion) * (theta - S(p.reference_temperature));
+    const S djf = S(3.0 * p.expansion) * (J * J + S(1.0)) / (S(3.0) * J * J - S(1.0) - S(2.0) * e * J);
+    jdot -= djf * (theta - S(c.theta_n));
+  }
+  w(9) = S(V0 * 3.0 * p.expansion / c.dt) * theta * upp * jdot;
   if (c.conductivity) {
     double k0, k1;
     table_value_slope(*c.conductivity, value_of(theta), k0, k1);
@@ -169,6 +195,15 @@ MechanicsParameters mechanics_parameters(const material::Material& m) {
   if (m.liquid_viscosity > 0.0) p.viscosity = m.liquid_viscosity;
   if (m.thermal_expansion > 0.0) p.expansion = m.thermal_expansion;
   p.reference_temperature = m.reference_temperature;
+  if (!m.youngs_modulus.is_constant() && !m.youngs_modulus.x().empty()) {
+    std::vector<double> f(m.youngs_modulus.y());
+    for (double& v : f) v /= E;
+    p.modulus_factor = material::Table(m.youngs_modulus.x(), f, m.name + " E/E0");
+  }
+  if (m.liquid_viscosity_activation > 0.0) {
+    p.viscosity_activation = m.liquid_viscosity_activation;
+    p.viscosity_temperature = m.melting_temperature;
+  }
   p.solidus = m.melting_temperature - 0.5 * m.melting_interval;
   p.liquidus = m.melting_temperature + 0.5 * m.melting_interval;
   if (m.surface_tension > 0.0) {
@@ -181,6 +216,10 @@ MechanicsParameters mechanics_parameters(const material::Material& m) {
 
 double liquid_fraction(const MechanicsParameters& p, double theta) { return phi_of<double>(p, theta); }
 double surface_tension(const MechanicsParameters& p, double theta) { return gamma_of<double>(p, theta); }
+double shear_modulus(const MechanicsParameters& p, double theta) {
+  return p.shear_modulus * modulus_factor_of<double>(p, theta);
+}
+double viscosity(const MechanicsParameters& p, double theta) { return viscosity_of<double>(p, theta); }
 
 LocalVector local_variables(const Eigen::Matrix3d& dF, double theta, const Eigen::Vector3d& G) {
   LocalVector z;

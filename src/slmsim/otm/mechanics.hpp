@@ -15,7 +15,9 @@
 // all linear in the nodal unknowns, and 13 local "forces" w(z) such that the nodal residuals are
 // R = Σ_p Bᵀ_p w_p and the tangent is Σ_p Bᵀ_p (∂w/∂z) B_p:
 //   w[0..8]  = V₀ τ ΔF^{-T}  (+ γ(Θ) ∂a/∂ΔF on surface points)    → R^u_a = w_F ∇ₙN_a  (N)
-//   w[9]     = V₀ 3α Θ U_b''(J) (J − J_n)/Δt  (structural heating, eq. 51 first term)  → R^Θ_a += N_a w_9 (W)
+//   w[9]     = V₀ 3α Θ U_b''(J) [(J − J_n) − J_f'(Θ)(Θ − Θ_n)]/Δt  (structural heating, eq. 51 first
+//              term, in the form that goes with the c_p table: −3αΘ V ṗ, the free expansion J_f(Θ)
+//              subtracted, docs/theory.md)  → R^Θ_a += N_a w_9 (W)
 //   w[10..12]= V_n det ΔF k(Θ) ΔF⁻¹ΔF^{-T} G  (conduction on the current configuration) → R^Θ_a += ∇ₙN_a·w_G
 //   (W)
 // ∂w/∂z is the exact (consistent) tangent, computed by forward-mode automatic differentiation of the
@@ -25,6 +27,7 @@
 // Units: SI (Pa, Pa s, 1/K, K, m, m^3, N/m, W/(m K)).
 #include <Eigen/Dense>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "slmsim/material/material.hpp"
@@ -45,6 +48,14 @@ struct MechanicsParameters {
   double surface_tension = 1.92;                 // γ₀ (N/m)
   double surface_tension_slope = -3.97e-4;       // dγ/dΘ (N/(m K))
   double surface_tension_temperature = 1811.15;  // Θ_γ (K)
+  // Temperature dependence (docs/otm_mechanics.md, "Temperature-dependent solid and liquid"):
+  // μ(Θ) = μ E(Θ)/E(Θ₀), κ(Θ) = κ E(Θ)/E(Θ₀) (ν constant) with this table of E(Θ)/E(Θ₀); empty: the
+  // moduli above at every temperature (a constant table: that factor).
+  material::Table modulus_factor{1.0};
+  // η(Θ) = η 10^{B (1/Θ − 1/Θ_m)} (Arrhenius form of Assael et al. 2006) with B this (K) and Θ_m =
+  // viscosity_temperature; 0: η constant.
+  double viscosity_activation = 0.0;
+  double viscosity_temperature = 1811.0;
 };
 
 /// Iron-like parameters from a material (E, ν at the reference temperature; η, γ, α, melting interval).
@@ -53,6 +64,9 @@ MechanicsParameters mechanics_parameters(const material::Material& m);
 /// Liquid fraction φ(Θ) in [0, 1] (linear between solidus and liquidus).
 double liquid_fraction(const MechanicsParameters& p, double theta);
 double surface_tension(const MechanicsParameters& p, double theta);
+/// μ(Θ) = μ E(Θ)/E(Θ₀) of the solid and η(Θ) of the liquid (Pa, Pa s).
+double shear_modulus(const MechanicsParameters& p, double theta);
+double viscosity(const MechanicsParameters& p, double theta);
 
 /// Per-point mechanical state that the thermal store does not hold.
 struct PointMechanics {
@@ -75,6 +89,9 @@ struct LocalContext {
   Eigen::Matrix3d F_n = Eigen::Matrix3d::Identity();
   double volume_n = 0.0;  // V_n (m^3)
   double dt = 1.0;        // s
+  // Θ_p at the step start (K): the structural heating is −3αΘ V ṗ with ṗ relative to free thermal
+  // expansion, which needs Θ̇ = (Θ − Θ_n)/Δt; NaN: Θ̇ taken as 0 (the pure 3αΘ U'' J̇ term).
+  double theta_n = std::numeric_limits<double>::quiet_NaN();
   bool surface = false;
   double area_n = 0.0;
   Eigen::Vector3d normal_n = Eigen::Vector3d::UnitZ();

@@ -169,8 +169,11 @@ void ThermoMechanicalSolver::update_masses() {
   weights(settings_.deposit_mass_fraction, deposit_weight_);
   if (settings_.deposit_mass_fraction <= 0.0) deposit_weight_.clear();  // plain N_a: no weights
   active_.assign(mass_.size(), 0);
-  for (std::size_t a = 0; a < mass_.size(); ++a)
+  thermal_active_.assign(mass_.size(), 0);
+  for (std::size_t a = 0; a < mass_.size(); ++a) {
     active_[a] = mass_[a] > 0.0 && mass_[a] > settings_.inactive_mass_fraction * mean ? 1 : 0;
+    thermal_active_[a] = mass_[a] > 0.0 ? 1 : 0;
+  }
   weights(settings_.mass_weighted_convergence ? 1.0 : 0.0, convergence_weight_);
 }
 
@@ -288,9 +291,10 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
           "ThermoMechanicalSolver: one power per material point expected");
   const bool thermal = nd_ == 4;
   r.setZero(ndof);
+  // Light nodes (TmSettings::inactive_mass_fraction) lose only their displacement unknowns; the
+  // temperature of every node that carries mass stays an unknown.
   auto is_fixed = [&](std::size_t a, int k) {
-    if (!active_[a]) return true;
-    return k < 3 ? fixed_u_[a] != 0 : fixed_t_[a] != 0;
+    return k < 3 ? !active_[a] || fixed_u_[a] != 0 : !thermal_active_[a] || fixed_t_[a] != 0;
   };
   // The Jacobian is accumulated straight into the values of a per-step sparsity pattern (see
   // build_jacobian_pattern) instead of a triplet list and setFromTriplets: each entry receives its
@@ -361,6 +365,7 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
     ctx.F_n = pm_.F[p];
     ctx.volume_n = d_.points.volume[p];
     ctx.dt = dt;
+    ctx.theta_n = d_.points.temperature[p];
     ctx.surface = !pm_.surface.empty() && pm_.surface[p];
     if (ctx.surface) {
       ctx.area_n = pm_.area[p];
@@ -391,7 +396,7 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
       const double V = d_.points.volume[p];
       if (stab_u) {
         const double phi = liquid_fraction(mp_, thn);
-        const double mu = (1.0 - phi) * mp_.shear_modulus + phi * mp_.viscosity / dt;
+        const double mu = (1.0 - phi) * shear_modulus(mp_, thn) + phi * viscosity(mp_, thn) / dt;
         cs = settings_.stabilisation * mu * V / (h * h);
         ui.resize(static_cast<Eigen::Index>(n));
         for (int i = 0; i < 3; ++i) {
@@ -720,11 +725,13 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   if (thermal) {
     Eigen::VectorXd ru;
     evaluate(dt, x, ru, nullptr, power, false);
-    double qd = 0.0;
+    // By cause: the reaction of the Dirichlet rows is heat supplied through the boundary; what is
+    // left on the free rows is the Newton residual (heat the discrete balance did not place).
+    double qd = 0.0, qr = 0.0;
     for (std::size_t a = 0; a < nn; ++a)
-      if (fixed_t_[a] || !active_[a])
-        qd += ru(static_cast<Eigen::Index>(nd_ * a + 3));  // reaction = heat supplied
+      (fixed_t_[a] ? qd : qr) += ru(static_cast<Eigen::Index>(nd_ * a + 3));
     ledger_.dirichlet += qd * dt;
+    ledger_.residual += qr * dt;
     for (std::size_t p = 0; p < power.size(); ++p)
       if (!removed_[p]) ledger_.absorbed += power[p] * dt;  // removed points take no power (evaluate)
   }
@@ -751,6 +758,7 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
       ctx.F_n = pm_.F[p];
       ctx.volume_n = d_.points.volume[p];
       ctx.dt = dt;
+      ctx.theta_n = d_.points.temperature[p];
       local_response(mp_, ctx, local_variables(dF, th, G), w, nullptr);
       ledger_.structural += w(9) * dt;
     }
@@ -833,51 +841,32 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
     ejected_count_ += failed.size();
     sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_);
   }
-  // Totals before the rebuild: momentum of the free nodes, enthalpy of the free and of the Dirichlet ones.
+  // Totals before the rebuild: momentum of the free nodes; the points' specific enthalpies on the old
+  // LME functions (what the local enthalpy remap conserves point by point).
   Vec3 p_old{0, 0, 0};
-  double s_old = 0.0, s_fixed_old = 0.0;
-  for (std::size_t a = 0; a < d_.nodes.size(); ++a) {
+  for (std::size_t a = 0; a < d_.nodes.size(); ++a)
     if (!fixed_u_[a]) p_old += momentum[a];
-    if (thermal) (fixed_t_[a] ? s_fixed_old : s_old) += energy[a];
-  }
+  const std::vector<double> h_old = thermal ? point_enthalpies() : std::vector<double>{};
   sf_ = reseed ? reseed_nodes() : std::move(sf);
   invalidate_assembly_cache();
   update_masses();
-  // Nodal velocities and temperatures are kept (or projected, after a re-seeding); the total momentum
-  // and the total enthalpy of the free nodes are restored by a uniform shift (bounded even where a
-  // node's mass drops sharply, unlike v = p_a/M_a'). Dirichlet nodes: the enthalpy change goes to the
-  // Dirichlet ledger.
+  // Nodal velocities and temperatures are kept (or projected, after a re-seeding). The total momentum
+  // of the free nodes is restored by a uniform velocity shift (bounded even where a node's mass drops
+  // sharply, unlike v = p_a/M_a'); the enthalpy by the local remap of tm_remap.cpp.
   const std::size_t nn = d_.nodes.size();
   Vec3 p_new{0, 0, 0};
-  double m_u = 0.0, s_new = 0.0, m_t = 0.0;
-  for (std::size_t a = 0; a < nn; ++a) {
-    const double M = mass_[a];
+  double m_u = 0.0;
+  for (std::size_t a = 0; a < nn; ++a)
     if (!fixed_u_[a]) {
-      p_new += M * velocity_[a];
-      m_u += M;
+      p_new += mass_[a] * velocity_[a];
+      m_u += mass_[a];
     }
-    if (thermal) {
-      if (fixed_t_[a]) {
-        ledger_.dirichlet += M * material_.enthalpy(fixed_value_t_[a]);
-      } else {
-        s_new += M * material_.enthalpy(d_.nodes.temperature[a]);
-        m_t += M;
-      }
-    }
-  }
-  if (thermal) ledger_.dirichlet -= s_fixed_old;
   if (m_u > 0.0) {
     const Vec3 dv = (p_old - p_new) / m_u;
     for (std::size_t a = 0; a < nn; ++a)
       if (!fixed_u_[a] && mass_[a] > 0.0) velocity_[a] += dv;
   }
-  if (thermal && m_t > 0.0) {
-    const double dh = (s_old - s_new) / m_t;
-    for (std::size_t a = 0; a < nn; ++a)
-      if (!fixed_t_[a] && mass_[a] > 0.0)
-        d_.nodes.temperature[a] =
-            material_.temperature_from_enthalpy(material_.enthalpy(d_.nodes.temperature[a]) + dh);
-  }
+  if (thermal) remap_enthalpy(h_old);
   for (std::size_t p = 0; p < np; ++p)
     if (!removed_[p]) d_.points.temperature[p] = sf_.interpolate(p, d_.nodes.temperature);
 }
@@ -1116,7 +1105,7 @@ std::vector<M> unflatten(const std::vector<double>& f, std::size_t count) {
 }  // namespace
 
 void ThermoMechanicalSolver::serialize(BinaryWriter& w) const {
-  w.put_string("otm_thermo_mechanical_solver");
+  w.put_string("otm_thermo_mechanical_solver_2");  // 2: the ledger books the Newton residual (issue 14)
   w.put<std::uint64_t>(d_.points.size());
   w.put_vector(d_.nodes.positions);
   w.put_vector(d_.nodes.reference_positions);
@@ -1147,8 +1136,10 @@ void ThermoMechanicalSolver::serialize(BinaryWriter& w) const {
 }
 
 void ThermoMechanicalSolver::restore(BinaryReader& r) {
-  if (r.get_string() != "otm_thermo_mechanical_solver")
-    throw Error("checkpoint: no OTM thermo-mechanical solver state");
+  if (r.get_string() != "otm_thermo_mechanical_solver_2")
+    throw Error(
+        "checkpoint: no OTM thermo-mechanical solver state of this version (checkpoints written before issue "
+        "14 cannot be resumed)");
   const std::size_t np = d_.points.size();
   if (r.get<std::uint64_t>() != np)
     throw Error("checkpoint: the OTM discretisation differs from the scenario's");

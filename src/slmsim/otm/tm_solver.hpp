@@ -16,8 +16,9 @@
 // After convergence: points move with the shape functions, F ← ΔF F, V ← det ΔF V, ρ = m/V, surface
 // areas and normals by Nanson, nodes move by u; the LME functions are rebuilt on the moved nodes.
 // Across the rebuild the nodes keep their velocities and temperatures; a uniform shift of the
-// velocities and of the specific enthalpies restores the total momentum and the total enthalpy, so
-// both are conserved exactly by the remap (docs/otm_mechanics.md).
+// velocities restores the total momentum, and each point's enthalpy mismatch between the old and the
+// new LME functions goes back to that point's own nodes (local remap), so both totals are conserved
+// exactly and heat does not move across the body (docs/otm_mechanics.md).
 // Units: SI.
 #include <Eigen/Sparse>
 #include <cstddef>
@@ -63,8 +64,10 @@ struct TmSettings {
   // almost no mass (and energy) need not converge tighter than a typical one, and its nearly singular
   // row otherwise keeps max |δΘ| at rounding noise (docs/otm_mechanics.md). false: unweighted.
   bool mass_weighted_convergence = false;
-  // Nodes whose lumped mass is at most this fraction of the mean are left out of the unknowns like
-  // massless ones (u = 0, Θ kept; heat through them is booked as Dirichlet heat). 0: only massless.
+  // Nodes whose lumped mass is at most this fraction of the mean are left out of the mechanical
+  // unknowns (u = 0 for the step); their temperature stays an unknown, so they keep exchanging heat
+  // with their points and no heat leaves through them (docs/otm_mechanics.md). Massless nodes carry
+  // no unknowns at all. 0: only massless ones.
   double inactive_mass_fraction = 0.0;
   // Capacity term of the Jacobian: false: the exact c_app(Θ_a) (quadratic convergence); true: the
   // secant [H(Θ_a) − H(Θ_a^n)]/(Θ_a − Θ_a^n), which converges (linearly) even when nodes cross the
@@ -120,15 +123,21 @@ struct TmStepReport {
 
 /// Cumulative energies (J) since the start.
 struct TmLedger {
-  double stored = 0.0;          // Σ_a M_a H(Θ_a) − initial
-  double absorbed = 0.0;        // Σ P_p Δt
-  double dirichlet = 0.0;       // heat in through Dirichlet temperature nodes
+  double stored = 0.0;     // Σ_a M_a H(Θ_a) − initial
+  double absorbed = 0.0;   // Σ P_p Δt
+  double dirichlet = 0.0;  // heat in through Dirichlet temperature nodes (the only boundary flux)
+  // Heat of the Newton residual left on the free temperature rows (Σ_a r^Θ_a Δt over the nodes that are
+  // not Dirichlet nodes): not a boundary flux but the solver's tolerance, booked so the ledger closes;
+  // rounding-sized when Newton has converged.
+  double residual = 0.0;
   double structural = 0.0;      // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
   double vaporised = 0.0;       // enthalpy carried away by removed (vaporised) points
   double vaporised_mass = 0.0;  // kg removed
   double ejected = 0.0;         // enthalpy carried away by ejected (detached liquid) points
   double ejected_mass = 0.0;    // kg
-  double imbalance() const { return stored - (absorbed + dirichlet - structural - vaporised - ejected); }
+  double imbalance() const {
+    return stored - (absorbed + dirichlet + residual - structural - vaporised - ejected);
+  }
 };
 
 /// Thrown when the state update after a converged step (or a rebuild) fails, e.g. the LME functions
@@ -220,6 +229,14 @@ class ThermoMechanicalSolver {
   void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
                 double& booked_energy, double& booked_mass);
   void update_masses();
+  /// Specific enthalpy h_p = Σ_a N_a H(Θ_a) of every point on the current LME functions (0 for
+  /// removed points); m_p h_p is the point's share of the nodal enthalpy (Σ_p m_p h_p = Σ_a M_a H_a).
+  std::vector<double> point_enthalpies() const;
+  /// Local conservative enthalpy remap after a rebuild (tm_remap.cpp): each point's enthalpy mismatch
+  /// m_p (h_p,old − h_p,new) goes to its own free nodes with weights N_a (renormalised over them); a
+  /// point with Dirichlet nodes only books it as Dirichlet heat. Total enthalpy exact to rounding; a
+  /// region whose temperature is uniform is left unchanged.
+  void remap_enthalpy(const std::vector<double>& h_old);
   /// Replaces the free nodes by the lattice nodes around the points and projects the nodal
   /// velocities and temperatures onto them (TmSettings::reseed); returns the new LME functions.
   ShapeFunctions reseed_nodes();
@@ -250,9 +267,10 @@ class ThermoMechanicalSolver {
   PointMechanics pm_;
   std::vector<Vec3> velocity_;
   std::vector<double> mass_;
-  std::vector<double> deposit_weight_;      // w_a of TmSettings::deposit_mass_fraction
-  std::vector<double> convergence_weight_;  // min(1, M_a / mean M) or 1
-  std::vector<std::uint8_t> active_;        // node carries unknowns (mass above the floor)
+  std::vector<double> deposit_weight_;        // w_a of TmSettings::deposit_mass_fraction
+  std::vector<double> convergence_weight_;    // min(1, M_a / mean M) or 1
+  std::vector<std::uint8_t> active_;          // node carries displacement unknowns (mass above the floor)
+  std::vector<std::uint8_t> thermal_active_;  // node carries a temperature unknown (mass > 0)
   std::vector<std::uint8_t> fixed_u_, fixed_t_;
   std::vector<double> fixed_value_t_;
   TmLedger ledger_;

@@ -394,6 +394,7 @@ io::Summary run_otm_fusion(const io::Scenario& sc, const RunOptions& opt) {
     s.set("energy.in_flight", tracer ? tracer->ledger().in_flight : 0.0);
     s.set("energy.stored_change", L.stored);
     s.set("energy.dirichlet", L.dirichlet);
+    s.set("energy.newton_residual", L.residual);
     s.set("energy.structural", L.structural);
     s.set("energy.vaporised", L.vaporised);
     s.set("energy.ejected", L.ejected);
