@@ -27,9 +27,8 @@ using slmsim::io::Scenario;
 const fs::path kScenarios = SLMSIM_SCENARIO_DIR;
 // Stated to two decimals: the reader accepts ±0.005 (io/stated_absorptivity.hpp).
 constexpr double kStatedTolerance = 5e-3;
-// Files another branch owns that do not state A₀ yet (issue 14 point 2/3 work on otm_fusion.toml);
-// their A₀ is still recomputed both ways. Remove the entry once the file states it.
-const std::set<std::string> kNotYetStated = {"otm_fusion.toml"};
+// Files allowed not to state A₀ (none: every shipped scenario with a laser states it).
+const std::set<std::string> kNotYetStated = {};
 
 bool has_laser(const std::string& kind) {
   return kind == "absorptivity" || kind == "laser_dem" || kind == "otm_thermal" || kind == "otm_fusion";
