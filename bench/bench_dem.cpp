@@ -1,5 +1,6 @@
 // DEM kernels: one Gear step of the settled thesis bed (1608 particles, ~3500 contacts),
-// the contact-force kernel alone, and the integrator alone; 1 and 2 threads.
+// the contact-force kernel alone (also on the baseline path without AVX2), and the integrator
+// alone; 1 and 2 threads.
 // Reports particle-steps per second ("items_per_second").
 //   build/release/bench/slmsim_bench_dem --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
@@ -47,6 +48,17 @@ void BM_ContactForces(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<long>(s.particles().free_count));
 }
 BENCHMARK(BM_ContactForces)->Arg(1)->Arg(2)->UseRealTime();
+
+// The contact forces on one thread with the baseline (plain-loop) path instead of the AVX2 fast
+// path (System::set_simd_variant): what the fast path gains.
+void BM_ContactForcesBaseline(benchmark::State& state) {
+  omp_set_num_threads(1);
+  auto s = thesis_bed();
+  s.set_simd_variant(dem::SimdVariant::baseline);
+  for (auto _ : state) s.evaluate_forces();
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(s.particles().free_count));
+}
+BENCHMARK(BM_ContactForcesBaseline)->UseRealTime();
 
 void BM_GearPredictCorrect(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));

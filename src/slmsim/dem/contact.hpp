@@ -1,7 +1,8 @@
 #pragma once
 // Contact law between two spheres (thesis §3.2, eq. 16–30), composed of parts in the
 // LAMMPS-granular spirit: Hertz normal spring + nonlinear damping + friction-limited
-// tangential damping with its torque. The constructor turns user parameters into
+// tangential damping with its torque. The parts are written once in contact_law.hpp and shared
+// with the batched kernels (contact_kernel.hpp). The constructor turns user parameters into
 // coefficients once; the per-pair function is pure (no I/O, no allocation).
 //
 // Normal (eq. 20–21):  F_n = (4/3) E* √R* δ^{3/2} + d δ̇,   1/R* = 1/R_i + 1/R_j,
@@ -25,6 +26,7 @@
 #include <cmath>
 
 #include "slmsim/core/vec3.hpp"
+#include "slmsim/dem/contact_law.hpp"
 
 namespace slmsim::dem {
 
@@ -62,21 +64,8 @@ class ContactModel {
   inline bool sphere_sphere(const Vec3& xi, const Vec3& xj, double ri, double rj, const Vec3& vi,
                             const Vec3& vj, const Vec3& wi, const Vec3& wj, double inv_mi, double inv_mj,
                             double compliance_i, double compliance_j, PairForce& out) const {
-    const Vec3 d = xi - xj;
-    const double dist2 = norm2(d);
-    const double rsum = ri + rj;
-    if (dist2 >= rsum * rsum) return false;
-    const double dist = std::sqrt(dist2);
-    const double inv_dist = 1.0 / dist;
-    const Vec3 n = d * inv_dist;
-    const double overlap = rsum - dist;
-    const double reff = ri * rj / rsum;
-    const double eeff = 1.0 / (compliance_i + compliance_j);
-    const double meff = 1.0 / (inv_mi + inv_mj);
-    const double lever_i = 0.5 * (dist - (rj * rj - ri * ri) * inv_dist);
-    const double lever_j = dist - lever_i;
-    evaluate(n, overlap, reff, eeff, meff, lever_i, lever_j, vi - vj, wi, wj, out);
-    return true;
+    return sphere_sphere(pair_constants(ri, rj, inv_mi, inv_mj, compliance_i, compliance_j), xi, xj, vi, vj,
+                         wi, wj, out);
   }
 
   /// Per-pair constants that do not change between neighbour-list builds.
@@ -93,26 +82,19 @@ class ContactModel {
             rj * rj - ri * ri,
             1.0 / (ri < rj ? ri : rj)};
   }
-  /// The coefficients of the law, for batched (SIMD) evaluation (contact_kernel.hpp).
-  struct Coefficients {
-    double damping_prefactor, rotation_factor, friction, tangential_ratio, tangential_absolute;
-    bool clip_attractive;
-  };
+  /// The coefficients of the law, for the parts of contact_law.hpp and the batched kernels.
+  using Coefficients = law::Coefficients;
   Coefficients coefficients() const {
     return {damping_prefactor_, rotation_factor_,     friction_,
             tangential_ratio_,  tangential_absolute_, params_.clip_attractive};
   }
-  /// Same law as sphere_sphere() with the pair constants precomputed (the hot loop).
+  /// Same law as sphere_sphere() with the pair constants precomputed.
   inline bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi,
                             const Vec3& vj, const Vec3& wi, const Vec3& wj, PairForce& out) const {
     const Vec3 d = xi - xj;
-    const double dist2 = norm2(d);
-    if (dist2 >= c.radius_sum * c.radius_sum) return false;
-    const double dist = std::sqrt(dist2);
-    const double inv_dist = 1.0 / dist;
-    const double lever_i = 0.5 * (dist - c.radius_sq_diff * inv_dist);
-    evaluate(d * inv_dist, c.radius_sum - dist, c.reff, c.eeff, c.meff, lever_i, dist - lever_i, vi - vj, wi,
-             wj, out);
+    if (norm2(d) >= c.radius_sum * c.radius_sum) return false;
+    const law::Geometry g = law::sphere_geometry(d.x, d.y, d.z, c.radius_sum, c.radius_sq_diff);
+    evaluate(g, c.reff, c.eeff, c.meff, vi - vj, wi, wj, out);
     return true;
   }
 
@@ -122,44 +104,27 @@ class ContactModel {
                            PairForce& out) const {
     const double dist = dot(xi - point, normal);
     if (dist >= ri) return false;
-    const double overlap = ri - dist;
     const double eeff = 1.0 / (compliance_i + compliance_wall);
-    evaluate(normal, overlap, ri, eeff, 1.0 / inv_mi, dist, 0.0, vi, wi, Vec3{}, out);
+    evaluate(law::plane_geometry(normal.x, normal.y, normal.z, dist, ri), ri, eeff, 1.0 / inv_mi, vi, wi,
+             Vec3{}, out);
     return true;
   }
 
   /// Local damping coefficient d(δ) of the normal law (kg/s), for tests and the time-step estimate.
   double normal_damping(double overlap, double reff, double eeff, double meff) const {
-    return damping_prefactor_ * std::sqrt(eeff * meff * std::sqrt(reff * overlap));
+    return law::normal_damping(coefficients(), eeff, meff, law::hertz_contact_radius(reff, overlap));
   }
 
  private:
-  inline void evaluate(const Vec3& n, double overlap, double reff, double eeff, double meff, double lever_i,
-                       double lever_j, const Vec3& vrel, const Vec3& wi, const Vec3& wj,
-                       PairForce& out) const {
-    const double a = std::sqrt(reff * overlap);               // Hertz contact radius
-    const double elastic = (4.0 / 3.0) * eeff * a * overlap;  // (4/3) E* √R* δ^{3/2}
-    const double overlap_rate = -dot(vrel, n);                // δ̇ > 0 while approaching (eq. 23)
-    const double damping = damping_prefactor_ * std::sqrt(eeff * meff * a);
-    double normal = elastic + damping * overlap_rate;
-    if (params_.clip_attractive && normal < 0.0) normal = 0.0;
-    // Relative velocity at the contact point and its tangential part.
-    const Vec3 spin = (lever_i * wi + lever_j * wj) * rotation_factor_;
-    const Vec3 vc = vrel - cross(spin, n);
-    const Vec3 vt = vc - dot(vc, n) * n;
-    const double vt_norm = std::sqrt(norm2(vt));
-    Vec3 ft{};
-    if (vt_norm > 0.0) {
-      const double gamma = tangential_absolute_ >= 0.0 ? tangential_absolute_ : tangential_ratio_ * damping;
-      const double viscous = gamma * vt_norm, limit = friction_ * std::fabs(normal);
-      const double magnitude = viscous < limit ? viscous : limit;
-      ft = vt * (-magnitude / vt_norm);
-    }
-    const Vec3 nxft = cross(n, ft);
-    out.force = normal * n + ft;
-    out.torque_i = -lever_i * nxft;
-    out.torque_j = -lever_j * nxft;
-    out.overlap = overlap;
+  inline void evaluate(const law::Geometry& g, double reff, double eeff, double meff, const Vec3& vrel,
+                       const Vec3& wi, const Vec3& wj, PairForce& out) const {
+    law::PairHistory history;
+    const law::Result r = law::evaluate_law(coefficients(), g, reff, eeff, meff, vrel.x, vrel.y, vrel.z, wi.x,
+                                            wi.y, wi.z, wj.x, wj.y, wj.z, history);
+    out.force = {r.fx, r.fy, r.fz};
+    out.torque_i = {r.tix, r.tiy, r.tiz};
+    out.torque_j = {r.tjx, r.tjy, r.tjz};
+    out.overlap = g.overlap;
   }
 
   ContactParameters params_;

@@ -2,14 +2,17 @@
 
 #include <cmath>
 
+#include "slmsim/core/error.hpp"
+#include "slmsim/dem/contact_law.hpp"
+
 namespace slmsim::dem {
 
-#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-double
-evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
-                      const ContactModel::Coefficients& c) {
+namespace {
+
+// The loops are written once and instantiated per variant by the wrappers below (the law's
+// parts are inlined into each, then vectorised with that variant's instructions).
+[[gnu::always_inline]] inline double contact_pack_loop(double* data, std::size_t stride, std::size_t count,
+                                                       const law::Coefficients& c) {
   using P = ContactPack;
   const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
   const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };
@@ -40,65 +43,31 @@ evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
   double* __restrict TJX = out(P::tjx);
   double* __restrict TJY = out(P::tjy);
   double* __restrict TJZ = out(P::tjz);
-  const double damping_prefactor = c.damping_prefactor, rotation_factor = c.rotation_factor;
-  const double friction = c.friction, tangential_ratio = c.tangential_ratio;
-  const double tangential_absolute = c.tangential_absolute;
-  const bool absolute = tangential_absolute >= 0.0;
-  const double clip = c.clip_attractive ? 0.0 : -HUGE_VAL;
+  const law::Coefficients k = c;
   double max_ratio = 0.0;
 #pragma omp simd reduction(max : max_ratio)
   for (std::size_t m = 0; m < count; ++m) {
-    // Same operations in the same order as ContactModel::sphere_sphere/evaluate.
-    const double dx = DX[m], dy = DY[m], dz = DZ[m];
-    const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-    const double inv_dist = 1.0 / dist;
-    const double nx = dx * inv_dist, ny = dy * inv_dist, nz = dz * inv_dist;
-    const double lever_i = 0.5 * (dist - RD[m] * inv_dist);
-    const double lever_j = dist - lever_i;
-    const double overlap = RS[m] - dist;
-    const double a = std::sqrt(RE[m] * overlap);
-    const double elastic = (4.0 / 3.0) * EE[m] * a * overlap;
-    const double vrx = VX[m], vry = VY[m], vrz = VZ[m];
-    const double overlap_rate = -(vrx * nx + vry * ny + vrz * nz);
-    const double damping = damping_prefactor * std::sqrt(EE[m] * ME[m] * a);
-    double normal = elastic + damping * overlap_rate;
-    normal = normal < clip ? 0.0 : normal;
-    const double sx = (lever_i * WIX[m] + lever_j * WJX[m]) * rotation_factor;
-    const double sy = (lever_i * WIY[m] + lever_j * WJY[m]) * rotation_factor;
-    const double sz = (lever_i * WIZ[m] + lever_j * WJZ[m]) * rotation_factor;
-    const double vcx = vrx - (sy * nz - sz * ny);
-    const double vcy = vry - (sz * nx - sx * nz);
-    const double vcz = vrz - (sx * ny - sy * nx);
-    const double vcn = vcx * nx + vcy * ny + vcz * nz;
-    const double vtx = vcx - vcn * nx, vty = vcy - vcn * ny, vtz = vcz - vcn * nz;
-    const double vt_norm = std::sqrt(vtx * vtx + vty * vty + vtz * vtz);
-    const double gamma = absolute ? tangential_absolute : tangential_ratio * damping;
-    const double viscous = gamma * vt_norm, limit = friction * std::fabs(normal);
-    const double magnitude = viscous < limit ? viscous : limit;
-    const double safe_norm = vt_norm > 0.0 ? vt_norm : 1.0;
-    const double scale = vt_norm > 0.0 ? -magnitude / safe_norm : 0.0;
-    const double ftx = vtx * scale, fty = vty * scale, ftz = vtz * scale;
-    const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
-    FX[m] = normal * nx + ftx;
-    FY[m] = normal * ny + fty;
-    FZ[m] = normal * nz + ftz;
-    TIX[m] = -lever_i * cx;
-    TIY[m] = -lever_i * cy;
-    TIZ[m] = -lever_i * cz;
-    TJX[m] = -lever_j * cx;
-    TJY[m] = -lever_j * cy;
-    TJZ[m] = -lever_j * cz;
-    const double ratio = overlap * IR[m];
+    const law::Geometry g = law::sphere_geometry(DX[m], DY[m], DZ[m], RS[m], RD[m]);
+    law::PairHistory history;
+    const law::Result r = law::evaluate_law(k, g, RE[m], EE[m], ME[m], VX[m], VY[m], VZ[m], WIX[m], WIY[m],
+                                            WIZ[m], WJX[m], WJY[m], WJZ[m], history);
+    FX[m] = r.fx;
+    FY[m] = r.fy;
+    FZ[m] = r.fz;
+    TIX[m] = r.tix;
+    TIY[m] = r.tiy;
+    TIZ[m] = r.tiz;
+    TJX[m] = r.tjx;
+    TJY[m] = r.tjy;
+    TJZ[m] = r.tjz;
+    const double ratio = g.overlap * IR[m];
     max_ratio = ratio > max_ratio ? ratio : max_ratio;
   }
   return max_ratio;
 }
 
-#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-double
-evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, const ContactModel::Coefficients& c) {
+[[gnu::always_inline]] inline double wall_pack_loop(double* data, std::size_t stride, std::size_t count,
+                                                    const law::Coefficients& c) {
   using P = WallPack;
   const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
   const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };
@@ -121,55 +90,92 @@ evaluate_wall_pack(double* data, std::size_t stride, std::size_t count, const Co
   double* __restrict TX = out(P::tx);
   double* __restrict TY = out(P::ty);
   double* __restrict TZ = out(P::tz);
-  const double damping_prefactor = c.damping_prefactor, rotation_factor = c.rotation_factor;
-  const double friction = c.friction, tangential_ratio = c.tangential_ratio;
-  const double tangential_absolute = c.tangential_absolute;
-  const bool absolute = tangential_absolute >= 0.0;
-  const double clip = c.clip_attractive ? 0.0 : -HUGE_VAL;
+  const law::Coefficients k = c;
   double max_ratio = 0.0;
 #pragma omp simd reduction(max : max_ratio)
   for (std::size_t m = 0; m < count; ++m) {
-    // Same operations in the same order as ContactModel::sphere_plane/evaluate (the plane is the
-    // second body: lever_j = 0, w_j = 0).
-    const double nx = NX[m], ny = NY[m], nz = NZ[m];
-    const double dist = DI[m], ri = RA[m];
-    const double overlap = ri - dist;
-    const double eeff = EF[m];  // 1/(compliance + wall compliance), as in sphere_plane
-    const double meff = MF[m];  // 1/inverse mass
-    const double lever_i = dist, lever_j = 0.0;
-    const double a = std::sqrt(ri * overlap);
-    const double elastic = (4.0 / 3.0) * eeff * a * overlap;
-    const double vrx = VX[m], vry = VY[m], vrz = VZ[m];
-    const double overlap_rate = -(vrx * nx + vry * ny + vrz * nz);
-    const double damping = damping_prefactor * std::sqrt(eeff * meff * a);
-    double normal = elastic + damping * overlap_rate;
-    normal = normal < clip ? 0.0 : normal;
-    const double sx = (lever_i * WX[m] + lever_j * 0.0) * rotation_factor;
-    const double sy = (lever_i * WY[m] + lever_j * 0.0) * rotation_factor;
-    const double sz = (lever_i * WZ[m] + lever_j * 0.0) * rotation_factor;
-    const double vcx = vrx - (sy * nz - sz * ny);
-    const double vcy = vry - (sz * nx - sx * nz);
-    const double vcz = vrz - (sx * ny - sy * nx);
-    const double vcn = vcx * nx + vcy * ny + vcz * nz;
-    const double vtx = vcx - vcn * nx, vty = vcy - vcn * ny, vtz = vcz - vcn * nz;
-    const double vt_norm = std::sqrt(vtx * vtx + vty * vty + vtz * vtz);
-    const double gamma = absolute ? tangential_absolute : tangential_ratio * damping;
-    const double viscous = gamma * vt_norm, limit = friction * std::fabs(normal);
-    const double magnitude = viscous < limit ? viscous : limit;
-    const double safe_norm = vt_norm > 0.0 ? vt_norm : 1.0;
-    const double scale = vt_norm > 0.0 ? -magnitude / safe_norm : 0.0;
-    const double ftx = vtx * scale, fty = vty * scale, ftz = vtz * scale;
-    const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
-    FX[m] = normal * nx + ftx;
-    FY[m] = normal * ny + fty;
-    FZ[m] = normal * nz + ftz;
-    TX[m] = -lever_i * cx;
-    TY[m] = -lever_i * cy;
-    TZ[m] = -lever_i * cz;
-    const double ratio = overlap / ri;
+    // The plane is the second body: l_j = 0, ω_j = 0; the sphere's radius is R*.
+    const law::Geometry g = law::plane_geometry(NX[m], NY[m], NZ[m], DI[m], RA[m]);
+    law::PairHistory history;
+    const law::Result r = law::evaluate_law(k, g, RA[m], EF[m], MF[m], VX[m], VY[m], VZ[m], WX[m], WY[m],
+                                            WZ[m], 0.0, 0.0, 0.0, history);
+    FX[m] = r.fx;
+    FY[m] = r.fy;
+    FZ[m] = r.fz;
+    TX[m] = r.tix;
+    TY[m] = r.tiy;
+    TZ[m] = r.tiz;
+    const double ratio = g.overlap / RA[m];
     max_ratio = ratio > max_ratio ? ratio : max_ratio;
   }
   return max_ratio;
+}
+
+double contact_pack_baseline(double* data, std::size_t stride, std::size_t count,
+                             const law::Coefficients& c) {
+  return contact_pack_loop(data, stride, count, c);
+}
+double wall_pack_baseline(double* data, std::size_t stride, std::size_t count, const law::Coefficients& c) {
+  return wall_pack_loop(data, stride, count, c);
+}
+#ifdef SLMSIM_DEM_HAVE_AVX2
+__attribute__((target("avx2"))) double contact_pack_avx2(double* data, std::size_t stride, std::size_t count,
+                                                         const law::Coefficients& c) {
+  return contact_pack_loop(data, stride, count, c);
+}
+__attribute__((target("avx2"))) double wall_pack_avx2(double* data, std::size_t stride, std::size_t count,
+                                                      const law::Coefficients& c) {
+  return wall_pack_loop(data, stride, count, c);
+}
+#endif
+
+}  // namespace
+
+bool simd_variant_available(SimdVariant v) {
+  if (v == SimdVariant::baseline) return true;
+#ifdef SLMSIM_DEM_HAVE_AVX2
+  static const bool avx2 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return avx2;
+#else
+  return false;
+#endif
+}
+
+SimdVariant best_simd_variant() {
+  static const SimdVariant best =
+      simd_variant_available(SimdVariant::avx2) ? SimdVariant::avx2 : SimdVariant::baseline;
+  return best;
+}
+
+double evaluate_contact_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
+                             const ContactModel::Coefficients& c) {
+#ifdef SLMSIM_DEM_HAVE_AVX2
+  if (v == SimdVariant::avx2) return contact_pack_avx2(data, stride, count, c);
+#endif
+  require(v == SimdVariant::baseline, "contact kernel: SIMD variant not compiled");
+  return contact_pack_baseline(data, stride, count, c);
+}
+
+double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
+                             const ContactModel::Coefficients& c) {
+  return evaluate_contact_pack(best_simd_variant(), data, stride, count, c);
+}
+
+double evaluate_wall_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
+                          const ContactModel::Coefficients& c) {
+#ifdef SLMSIM_DEM_HAVE_AVX2
+  if (v == SimdVariant::avx2) return wall_pack_avx2(data, stride, count, c);
+#endif
+  require(v == SimdVariant::baseline, "wall kernel: SIMD variant not compiled");
+  return wall_pack_baseline(data, stride, count, c);
+}
+
+double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count,
+                          const ContactModel::Coefficients& c) {
+  return evaluate_wall_pack(best_simd_variant(), data, stride, count, c);
 }
 
 }  // namespace slmsim::dem

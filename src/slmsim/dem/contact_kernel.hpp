@@ -1,15 +1,27 @@
 #pragma once
-// Batched evaluation of the sphere–sphere contact law (contact.hpp) on packed,
-// structure-of-arrays data, so that GCC vectorises it (4 contacts per AVX2 instruction).
-// The law is a long dependency chain (4 square roots, 2 divisions) that a scalar loop
-// cannot overlap; measured 2-3x faster than the scalar loop. The kernel is compiled for AVX2
-// and for baseline x86-64 and chosen at load time; no FMA is used, so both clones and the
-// scalar ContactModel::sphere_sphere give bit-identical results (tested).
+// Batched evaluation of the contact law (contact_law.hpp, the same parts as the scalar
+// ContactModel) on packed, structure-of-arrays data, so that GCC vectorises it (4 contacts per
+// AVX2 instruction). The law is a long dependency chain (4 square roots, 2 divisions) that a
+// scalar loop cannot overlap; measured 2-3x faster than the scalar loop. Each kernel is compiled
+// for baseline x86-64 and, where the compiler targets x86-64, for AVX2 (SimdVariant); the plain
+// entry points take the best variant the CPU runs. No FMA is used, so every variant and the
+// scalar ContactModel give bit-identical results (tests/unit/test_dem_contact_reference.cpp).
 #include <cstddef>
 
 #include "slmsim/dem/contact.hpp"
 
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define SLMSIM_DEM_HAVE_AVX2 1
+#endif
+
 namespace slmsim::dem {
+
+/// The compiled instruction-set variants of the batched kernels (and of System's pair pipeline).
+enum class SimdVariant { baseline, avx2 };
+/// Whether `v` was compiled and the CPU runs it.
+bool simd_variant_available(SimdVariant v);
+/// The fastest available variant (chosen once per process).
+SimdVariant best_simd_variant();
 
 /// Field offsets in a packed batch of `stride` contacts: input field f of contact m is
 /// data[f * stride + m]; outputs follow the inputs.
@@ -41,6 +53,9 @@ struct ContactPack {
 /// Evaluates contacts [0, count) of the pack; returns the largest overlap / min radius.
 double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
                              const ContactModel::Coefficients& c);
+/// The same with a given variant (which must be available).
+double evaluate_contact_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
+                             const ContactModel::Coefficients& c);
 
 /// Field offsets in a packed batch of sphere–plane contacts (same layout rule as ContactPack):
 /// the plane's unit normal, the centre's distance to the plane, the sphere's radius, the pair's
@@ -54,6 +69,8 @@ struct WallPack {
 /// Evaluates sphere–plane contacts [0, count) of the pack with the operations of
 /// ContactModel::sphere_plane (bit-identical); returns the largest overlap / radius.
 double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count,
+                          const ContactModel::Coefficients& c);
+double evaluate_wall_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
                           const ContactModel::Coefficients& c);
 
 }  // namespace slmsim::dem

@@ -4,14 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#include <immintrin.h>
-#define SLMSIM_DEM_AVX2_SCATTER 1
-#endif
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/fpu.hpp"
-#include "slmsim/dem/contact_kernel.hpp"
+#include "slmsim/dem/pair_pipeline.hpp"
 
 namespace slmsim::dem {
 
@@ -21,234 +17,11 @@ namespace {
 constexpr std::size_t kParallelThreshold = 256;
 // Number of fixed pair chunks (each with its own force accumulators).
 constexpr std::size_t kPairChunks = 16;
-// Contacts per packed batch: 27 fields x 128 x 8 B = 27 KB, so a batch stays in L1.
-constexpr std::size_t kBatch = 128;
-static_assert(kBatch % 4 == 0, "batches are padded to whole AVX2 vectors");
+using detail::kBatch;
 
 // The contact candidates are the Verlet pairs whose gap is below this fraction of the skin;
 // refiltered (O(pairs)) when some particle moved more than half of that since the last filtering.
 constexpr double kCandidateSkinFraction = 0.125;
-}  // namespace
-
-namespace detail {
-using P = ContactPack;
-
-// Adds a packed batch's forces and torques into the chunk accumulators, contact after contact:
-// particle i's slot (6 doubles) gets (F, T_i), j's slot gets (−F, T_j), or the discarded slot
-// `window` where j is static.
-inline void scatter_batch(const double* __restrict pack, std::size_t count, const std::int32_t* __restrict li,
-                          const std::int32_t* __restrict lj, std::size_t lo, std::size_t window,
-                          std::size_t nfree, double* __restrict acc) {
-  const double* FX = pack + P::fx * kBatch;
-  const double* FY = pack + P::fy * kBatch;
-  const double* FZ = pack + P::fz * kBatch;
-  const double* TIX = pack + P::tix * kBatch;
-  const double* TIY = pack + P::tiy * kBatch;
-  const double* TIZ = pack + P::tiz * kBatch;
-  const double* TJX = pack + P::tjx * kBatch;
-  const double* TJY = pack + P::tjy * kBatch;
-  const double* TJZ = pack + P::tjz * kBatch;
-  for (std::size_t m = 0; m < count; ++m) {
-    const auto i = static_cast<std::size_t>(li[m]), j = static_cast<std::size_t>(lj[m]);
-    double* ai = acc + 6 * (i - lo);
-    double* aj = acc + 6 * (j < nfree ? j - lo : window);
-    ai[0] += FX[m];
-    ai[1] += FY[m];
-    ai[2] += FZ[m];
-    aj[0] -= FX[m];
-    aj[1] -= FY[m];
-    aj[2] -= FZ[m];
-    ai[3] += TIX[m];
-    ai[4] += TIY[m];
-    ai[5] += TIZ[m];
-    aj[3] += TJX[m];
-    aj[4] += TJY[m];
-    aj[5] += TJZ[m];
-  }
-}
-
-#ifdef SLMSIM_DEM_AVX2_SCATTER
-// The same with AVX2: four contacts' outputs are transposed into per-contact rows (F, T_i) and
-// (−F, T_j), each added to its slot with one 4-wide and one 2-wide add, still contact after
-// contact (a − b and a + (−b) are the same IEEE operation: identical results).
-__attribute__((target("avx2"))) inline void transpose4(__m256d a, __m256d b, __m256d c, __m256d d,
-                                                       __m256d* r) {
-  const __m256d t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
-  const __m256d t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
-  r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
-}
-
-__attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict pack, std::size_t count,
-                                                        const std::int32_t* __restrict li,
-                                                        const std::int32_t* __restrict lj, std::size_t lo,
-                                                        std::size_t window, std::size_t nfree,
-                                                        double* __restrict acc) {
-  const std::size_t full = count & ~std::size_t{3};
-  const __m256d sign = _mm256_set1_pd(-0.0);
-  for (std::size_t m = 0; m < full; m += 4) {
-    const double* base = pack + m;
-    const __m256d fx = _mm256_load_pd(base + P::fx * kBatch), fy = _mm256_load_pd(base + P::fy * kBatch),
-                  fz = _mm256_load_pd(base + P::fz * kBatch);
-    const __m256d nfx = _mm256_xor_pd(fx, sign), nfy = _mm256_xor_pd(fy, sign), nfz = _mm256_xor_pd(fz, sign);
-    const __m256d tix = _mm256_load_pd(base + P::tix * kBatch), tiy = _mm256_load_pd(base + P::tiy * kBatch),
-                  tiz = _mm256_load_pd(base + P::tiz * kBatch);
-    const __m256d tjx = _mm256_load_pd(base + P::tjx * kBatch), tjy = _mm256_load_pd(base + P::tjy * kBatch),
-                  tjz = _mm256_load_pd(base + P::tjz * kBatch);
-    // 4x4 transposes: rows [fx fy fz tix] and [-fx -fy -fz tjx] of contacts m..m+3.
-    __m256d ri[4], rj[4];
-    transpose4(fx, fy, fz, tix, ri);
-    transpose4(nfx, nfy, nfz, tjx, rj);
-    // Pairs [tiy tiz] and [tjy tjz]: contacts 0, 2 in ui0's halves, 1, 3 in ui1's.
-    const __m256d ui0 = _mm256_unpacklo_pd(tiy, tiz), ui1 = _mm256_unpackhi_pd(tiy, tiz);
-    const __m256d uj0 = _mm256_unpacklo_pd(tjy, tjz), uj1 = _mm256_unpackhi_pd(tjy, tjz);
-    const __m128d ti[4] = {_mm256_castpd256_pd128(ui0), _mm256_castpd256_pd128(ui1),
-                           _mm256_extractf128_pd(ui0, 1), _mm256_extractf128_pd(ui1, 1)};
-    const __m128d tj[4] = {_mm256_castpd256_pd128(uj0), _mm256_castpd256_pd128(uj1),
-                           _mm256_extractf128_pd(uj0, 1), _mm256_extractf128_pd(uj1, 1)};
-    for (int k = 0; k < 4; ++k) {
-      const auto i = static_cast<std::size_t>(li[m + static_cast<std::size_t>(k)]);
-      const auto j = static_cast<std::size_t>(lj[m + static_cast<std::size_t>(k)]);
-      double* ai = acc + 6 * (i - lo);
-      double* aj = acc + 6 * (j < nfree ? j - lo : window);
-      _mm256_storeu_pd(ai, _mm256_add_pd(_mm256_loadu_pd(ai), ri[k]));
-      _mm_storeu_pd(ai + 4, _mm_add_pd(_mm_loadu_pd(ai + 4), ti[k]));
-      _mm256_storeu_pd(aj, _mm256_add_pd(_mm256_loadu_pd(aj), rj[k]));
-      _mm_storeu_pd(aj + 4, _mm_add_pd(_mm_loadu_pd(aj + 4), tj[k]));
-    }
-  }
-  // The last count % 4 contacts: the scalar loop on the fields shifted by `full`.
-  if (full < count) scatter_batch(pack + full, count - full, li + full, lj + full, lo, window, nfree, acc);
-}
-
-// Compaction tables: for a 4-bit mask of touching lanes, the lanes in order (as pairs of 32-bit
-// indices for doubles, and as 32-bit indices for ints), the rest don't-care.
-struct CompactionTables {
-  alignas(32) std::int32_t doubles[16][8];
-  alignas(32) std::int32_t ints[16][8];
-};
-constexpr CompactionTables make_compaction_tables() {
-  CompactionTables t{};
-  for (int mask = 0; mask < 16; ++mask) {
-    int k = 0;
-    for (int lane = 0; lane < 4; ++lane)
-      if (mask & (1 << lane)) {
-        t.doubles[mask][2 * k] = 2 * lane;
-        t.doubles[mask][2 * k + 1] = 2 * lane + 1;
-        t.ints[mask][k] = lane;
-        ++k;
-      }
-  }
-  return t;
-}
-constexpr CompactionTables kCompaction = make_compaction_tables();
-
-__attribute__((target("avx2"))) inline __m256d compact(__m256d v, __m256i permutation) {
-  return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), permutation));
-}
-__attribute__((target("avx2"))) inline __m128i compact_ints(__m128i v, __m256i permutation) {
-  return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(v), permutation));
-}
-
-// Pass 1 of process_pair_chunk (screening) four candidates at a time, while q + 4 <= end and the
-// batch has room for four more: the separations of four pairs are loaded as rows (x, y, z, -),
-// transposed to columns, and |d|² = (dx² + dy²) + dz² < cut² is evaluated as in the scalar loop
-// (identical results); the touching pairs' separations and indices are compacted to slot
-// `count` with a permutation. Returns the new count; advances q.
-__attribute__((target("avx2"))) std::size_t screen_avx2(
-    const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-    const double* __restrict cut2, std::size_t& q, std::size_t end, const Vec3* __restrict x,
-    double* __restrict pack, std::int32_t* __restrict list, std::int32_t* __restrict list_i,
-    std::int32_t* __restrict list_j) {
-  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);  // a Vec3 without reading past it
-  std::size_t count = 0;
-  std::size_t k = q;
-  for (; k + 4 <= end && count + 4 <= kBatch; k += 4) {
-    __m256d d[4];
-    for (int l = 0; l < 4; ++l) {
-      const double* xi = &x[first[k + static_cast<std::size_t>(l)]].x;
-      const double* xj = &x[second[k + static_cast<std::size_t>(l)]].x;
-      d[l] = _mm256_sub_pd(_mm256_maskload_pd(xi, xyz), _mm256_maskload_pd(xj, xyz));
-    }
-    __m256d c[4];
-    transpose4(d[0], d[1], d[2], d[3], c);
-    const __m256d n2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(c[0], c[0]), _mm256_mul_pd(c[1], c[1])),
-                                     _mm256_mul_pd(c[2], c[2]));
-    const int mask = _mm256_movemask_pd(_mm256_cmp_pd(n2, _mm256_loadu_pd(cut2 + k), _CMP_LT_OQ));
-    const __m256i pd = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompaction.doubles[mask]));
-    const __m256i pi = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompaction.ints[mask]));
-
-    _mm256_storeu_pd(pack + P::dx * kBatch + count, compact(c[0], pd));
-    _mm256_storeu_pd(pack + P::dy * kBatch + count, compact(c[1], pd));
-    _mm256_storeu_pd(pack + P::dz * kBatch + count, compact(c[2], pd));
-
-    const auto index = static_cast<std::int32_t>(k);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(list + count),
-                     compact_ints(_mm_setr_epi32(index, index + 1, index + 2, index + 3), pi));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(list_i + count),
-                     compact_ints(_mm_loadu_si128(reinterpret_cast<const __m128i*>(first + k)), pi));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(list_j + count),
-                     compact_ints(_mm_loadu_si128(reinterpret_cast<const __m128i*>(second + k)), pi));
-    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
-  }
-  q = k;
-  return count;
-}
-
-// Pass 2 of process_pair_chunk four contacts at a time (contacts [0, count & ~3)): each contact's
-// v_i − v_j, ω_i, ω_j and constants are loaded as rows and transposed into the pack's columns
-// (the same subtraction as the scalar loop: identical results). Returns the number packed.
-__attribute__((target("avx2"))) std::size_t pack_avx2(const std::int32_t* __restrict list,
-                                                      const std::int32_t* __restrict list_i,
-                                                      const std::int32_t* __restrict list_j,
-                                                      std::size_t count,
-                                                      const ContactModel::PairConstants* __restrict constants,
-                                                      const Vec3* __restrict v, const Vec3* __restrict w,
-                                                      double* __restrict pack) {
-  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
-  const std::size_t full = count & ~std::size_t{3};
-  for (std::size_t m = 0; m < full; m += 4) {
-    __m256d dv[4], wi[4], wj[4], ca[4];
-    __m128d cb[4];
-    for (std::size_t l = 0; l < 4; ++l) {
-      const std::int32_t i = list_i[m + l], j = list_j[m + l];
-      dv[l] = _mm256_sub_pd(_mm256_maskload_pd(&v[i].x, xyz), _mm256_maskload_pd(&v[j].x, xyz));
-      wi[l] = _mm256_maskload_pd(&w[i].x, xyz);
-      wj[l] = _mm256_maskload_pd(&w[j].x, xyz);
-      const double* c = &constants[list[m + l]].radius_sum;
-      ca[l] = _mm256_loadu_pd(c);   // radius_sum, reff, eeff, meff
-      cb[l] = _mm_loadu_pd(c + 4);  // radius_sq_diff, inv_min_radius
-    }
-    static_assert(sizeof(ContactModel::PairConstants) == 6 * sizeof(double), "six packed doubles");
-    __m256d r[4];
-    double* s = pack + m;
-    transpose4(dv[0], dv[1], dv[2], dv[3], r);
-    _mm256_store_pd(s + P::vx * kBatch, r[0]);
-    _mm256_store_pd(s + P::vy * kBatch, r[1]);
-    _mm256_store_pd(s + P::vz * kBatch, r[2]);
-    transpose4(wi[0], wi[1], wi[2], wi[3], r);
-    _mm256_store_pd(s + P::wix * kBatch, r[0]);
-    _mm256_store_pd(s + P::wiy * kBatch, r[1]);
-    _mm256_store_pd(s + P::wiz * kBatch, r[2]);
-    transpose4(wj[0], wj[1], wj[2], wj[3], r);
-    _mm256_store_pd(s + P::wjx * kBatch, r[0]);
-    _mm256_store_pd(s + P::wjy * kBatch, r[1]);
-    _mm256_store_pd(s + P::wjz * kBatch, r[2]);
-    transpose4(ca[0], ca[1], ca[2], ca[3], r);
-    _mm256_store_pd(s + P::radius_sum * kBatch, r[0]);
-    _mm256_store_pd(s + P::reff * kBatch, r[1]);
-    _mm256_store_pd(s + P::eeff * kBatch, r[2]);
-    _mm256_store_pd(s + P::meff * kBatch, r[3]);
-    _mm256_store_pd(s + P::radius_sq_diff * kBatch,
-                    _mm256_set_m128d(_mm_unpacklo_pd(cb[2], cb[3]), _mm_unpacklo_pd(cb[0], cb[1])));
-    _mm256_store_pd(s + P::inv_min_radius * kBatch,
-                    _mm256_set_m128d(_mm_unpackhi_pd(cb[2], cb[3]), _mm_unpackhi_pd(cb[0], cb[1])));
-  }
-  return full;
-}
-#endif
 
 // Neighbour-list displacement test of free particles [i0, i1): bit 0 where some particle moved more
 // than sqrt(limit2) from `reference`, bit 1 more than sqrt(candidate_limit2) from
@@ -281,169 +54,7 @@ int displacement_flags(const Vec3* __restrict x, const Vec3* __restrict referenc
              (norm2(x[i] - candidate_reference[i]) > candidate_limit2 ? 2 : 0);
   return flags;
 }
-
-// Adds the wall contacts of free particles [i0, i1) to their forces and torques, particle after
-// particle, each in wall order; returns their number. Candidates are screened and packed without
-// branches (like the pairs) and evaluated kBatch at a time.
-std::size_t add_wall_forces(const std::int32_t* __restrict offset, const std::int32_t* __restrict candidates,
-                            const std::int32_t* __restrict owners, const double* __restrict eeff,
-                            const double* __restrict meff, const PlaneWall* __restrict walls, std::size_t i0,
-                            std::size_t i1, Particles& p, const ContactModel::Coefficients& coefficients,
-                            double& max_ratio) {
-  using W = WallPack;
-  alignas(64) double pack[static_cast<std::size_t>(W::field_count) * kBatch];
-  std::int32_t owner[kBatch], candidate[kBatch];
-  std::size_t count = 0, contacts = 0;
-  const auto flush = [&] {
-    if (count == 0) return;
-    for (std::size_t m = 0; m < count; ++m) {  // the touching ones' particle data
-      const auto i = static_cast<std::size_t>(owner[m]);
-      double* s = pack + m;
-      s[W::radius * kBatch] = p.radius[i];
-      const auto e = static_cast<std::size_t>(candidate[m]);
-      s[W::eeff * kBatch] = eeff[e];
-      s[W::meff * kBatch] = meff[e];
-      s[W::vx * kBatch] = p.velocity[i].x;
-      s[W::vy * kBatch] = p.velocity[i].y;
-      s[W::vz * kBatch] = p.velocity[i].z;
-      s[W::wx * kBatch] = p.angular_velocity[i].x;
-      s[W::wy * kBatch] = p.angular_velocity[i].y;
-      s[W::wz * kBatch] = p.angular_velocity[i].z;
-    }
-    max_ratio = std::max(max_ratio, evaluate_wall_pack(pack, kBatch, count, coefficients));
-    const double* FX = pack + W::fx * kBatch;
-    const double* FY = pack + W::fy * kBatch;
-    const double* FZ = pack + W::fz * kBatch;
-    const double* TX = pack + W::tx * kBatch;
-    const double* TY = pack + W::ty * kBatch;
-    const double* TZ = pack + W::tz * kBatch;
-    for (std::size_t m = 0; m < count; ++m) {
-      const auto i = static_cast<std::size_t>(owner[m]);
-      p.force[i] += Vec3{FX[m], FY[m], FZ[m]};
-      p.torque[i] += Vec3{TX[m], TY[m], TZ[m]};
-    }
-    contacts += count;
-    count = 0;
-  };
-  const auto end = static_cast<std::size_t>(offset[i1]);
-  for (auto e = static_cast<std::size_t>(offset[i0]); e < end;) {
-    // One flat loop over the candidates (particle after particle), kBatch at most per batch.
-    const std::size_t stop = std::min(end, e + kBatch);
-    for (; e < stop; ++e) {
-      const std::int32_t i = owners[e];
-      const PlaneWall& w = walls[candidates[e]];
-      const double dist = dot(p.position[static_cast<std::size_t>(i)] - w.point, w.normal);
-      double* s = pack + count;
-      s[W::nx * kBatch] = w.normal.x;
-      s[W::ny * kBatch] = w.normal.y;
-      s[W::nz * kBatch] = w.normal.z;
-      s[W::dist * kBatch] = dist;
-      owner[count] = i;
-      candidate[count] = static_cast<std::int32_t>(e);
-      count += dist < p.radius[static_cast<std::size_t>(i)] ? 1 : 0;
-    }
-    flush();
-  }
-  return contacts;
-}
-
-// One pair chunk: screens candidate pairs [begin, end) on positions, packs the touching ones
-// (ContactPack layout, stride kBatch) into batches of up to kBatch contacts, evaluates each batch
-// with the vectorised kernel and adds its forces, in pair order, into the chunk's accumulators
-// (6 doubles per particle of [lo, lo + window); slot `window` takes the static particles' side).
-// Raw pointers keep every address in a register. Branch-free compaction: every pair is written at
-// slot `count`, which only advances for touching pairs (in no predictable pattern); only the
-// touching pairs' velocities and constants are then packed. Compiled for AVX2 and baseline
-// x86-64 (no FMA in either: identical results).
-#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-void process_pair_chunk(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-                        const ContactModel::PairConstants* __restrict constants,
-                        const double* __restrict cut2, std::size_t begin,
-                        std::size_t end, const Vec3* __restrict x, const Vec3* __restrict v,
-                        const Vec3* __restrict w, std::size_t lo, std::size_t window, std::size_t nfree,
-                        double* __restrict acc, const ContactModel::Coefficients& coefficients,
-                        std::size_t& contacts, double& max_ratio) {
-  alignas(64) double pack[static_cast<std::size_t>(P::field_count) * kBatch];
-  std::int32_t list[kBatch], list_i[kBatch], list_j[kBatch];
-#ifdef SLMSIM_DEM_AVX2_SCATTER
-  static const bool has_avx2 = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
-  }();
-#endif
-  for (std::size_t q = begin; q < end;) {
-    std::size_t count = 0;
-    // Pass 1: screen (positions only) up to kBatch pairs, keep the separation of every touching pair
-    // (four at a time with AVX2, the rest one at a time).
-#ifdef SLMSIM_DEM_AVX2_SCATTER
-    if (has_avx2) count = screen_avx2(first, second, cut2, q, end, x, pack, list, list_i, list_j);
-#endif
-    const std::size_t stop = std::min(end, q + (kBatch - count));
-    for (; q < stop; ++q) {
-      const std::int32_t i = first[q], j = second[q];
-      const Vec3 d = x[i] - x[j];
-      double* s = pack + count;
-      s[P::dx * kBatch] = d.x;
-      s[P::dy * kBatch] = d.y;
-      s[P::dz * kBatch] = d.z;
-      list[count] = static_cast<std::int32_t>(q);
-      list_i[count] = i;
-      list_j[count] = j;
-      count += norm2(d) < cut2[q] ? 1 : 0;
-    }
-    if (count == 0) continue;
-    // Pass 2: pack the rest of the touching pairs' data (four at a time with AVX2).
-    std::size_t packed = 0;
-#ifdef SLMSIM_DEM_AVX2_SCATTER
-    if (has_avx2) packed = pack_avx2(list, list_i, list_j, count, constants, v, w, pack);
-#endif
-    for (std::size_t m = packed; m < count; ++m) {
-      const ContactModel::PairConstants& pc = constants[list[m]];
-      const std::int32_t i = list_i[m], j = list_j[m];
-      const Vec3 dv = v[i] - v[j];
-      const Vec3& wi = w[i];
-      const Vec3& wj = w[j];
-      double* s = pack + m;
-      s[P::vx * kBatch] = dv.x;
-      s[P::vy * kBatch] = dv.y;
-      s[P::vz * kBatch] = dv.z;
-      s[P::wix * kBatch] = wi.x;
-      s[P::wiy * kBatch] = wi.y;
-      s[P::wiz * kBatch] = wi.z;
-      s[P::wjx * kBatch] = wj.x;
-      s[P::wjy * kBatch] = wj.y;
-      s[P::wjz * kBatch] = wj.z;
-      s[P::radius_sum * kBatch] = pc.radius_sum;
-      s[P::reff * kBatch] = pc.reff;
-      s[P::eeff * kBatch] = pc.eeff;
-      s[P::meff * kBatch] = pc.meff;
-      s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
-      s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
-    }
-    // Pad to a multiple of 4 with copies of the last contact (ignored below), so that the kernel
-    // never runs its scalar remainder loop.
-    const std::size_t padded = (count + 3) & ~std::size_t{3};
-    for (std::size_t m = count; m < padded; ++m)
-      for (int f = 0; f < P::input_count; ++f)
-        pack[static_cast<std::size_t>(f) * kBatch + m] =
-            pack[static_cast<std::size_t>(f) * kBatch + count - 1];
-    max_ratio = std::max(max_ratio, evaluate_contact_pack(pack, kBatch, padded, coefficients));
-#ifdef SLMSIM_DEM_AVX2_SCATTER
-    if (has_avx2)
-      scatter_batch_avx2(pack, count, list_i, list_j, lo, window, nfree, acc);
-    else
-#endif
-      scatter_batch(pack, count, list_i, list_j, lo, window, nfree, acc);
-    contacts += count;
-  }
-}
-}  // namespace detail
-
-std::vector<PlaneWall> open_box_walls(const Vec3& lo, const Vec3& hi) {
-  return {{lo, {0, 0, 1}}, {lo, {1, 0, 0}}, {hi, {-1, 0, 0}}, {lo, {0, 1, 0}}, {hi, {0, -1, 0}}};
-}
+}  // namespace
 
 System::System(Particles particles, const ContactModel& contact, std::vector<PlaneWall> walls,
                double wall_compliance, const Vec3& gravity, double dt, double skin,
@@ -462,6 +73,11 @@ System::System(Particles particles, const ContactModel& contact, std::vector<Pla
 
 void System::initialise_accelerations() {
   for (std::size_t i = 0; i < particles_.free_count; ++i) particles_.acceleration[i] = gravity_;
+}
+
+void System::set_simd_variant(SimdVariant v) {
+  require(simd_variant_available(v), "DEM: SIMD variant not available on this CPU");
+  simd_ = v;
 }
 
 void System::set_dt(double dt) {
@@ -635,7 +251,7 @@ void System::force_loops(ForceStatistics& stats) {
     // (never read) is cleared here.
     std::fill_n(acc + 6 * static_cast<std::size_t>(chunk_window_[c]), 6, 0.0);
     detail::process_pair_chunk(
-        candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
+        simd_, candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
         candidate_cut2_.data(), candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
         p.velocity.data(), p.angular_velocity.data(), static_cast<std::size_t>(chunk_lo_[c]),
         static_cast<std::size_t>(chunk_window_[c]), nfree, acc, coefficients_, contacts, max_ratio);
@@ -668,7 +284,7 @@ void System::force_loops(ForceStatistics& stats) {
     }
     if (i0 < std::min(i1, nfree))
       wall_contacts += detail::add_wall_forces(
-          wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(), wall_eeff_.data(),
+          simd_, wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(), wall_eeff_.data(),
           wall_meff_.data(), walls_.data(), i0, std::min(i1, nfree), p, coefficients_, max_ratio);
   }
   // Integer sums and maxima are exact: the result does not depend on the thread count.
@@ -725,9 +341,8 @@ void System::step() {
       const std::size_t blocks = (nfree + kBatch - 1) / kBatch;
 #pragma omp for schedule(static)
       for (std::size_t b = 0; b < blocks; ++b)
-        local |= detail::displacement_flags(p.position.data(), reference.data(), candidate_reference.data(),
-                                            b * kBatch, std::min(nfree, (b + 1) * kBatch), limit2,
-                                            candidate_limit2);
+        local |= displacement_flags(p.position.data(), reference.data(), candidate_reference.data(),
+                                    b * kBatch, std::min(nfree, (b + 1) * kBatch), limit2, candidate_limit2);
       if (local) {
 #pragma omp atomic update
         moved |= local;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "slmsim/dem/contact.hpp"
+#include "slmsim/dem/contact_kernel.hpp"
 #include "slmsim/dem/gear.hpp"
 #include "slmsim/dem/particles.hpp"
 #include "slmsim/spatial/verlet_list.hpp"
@@ -78,6 +79,11 @@ class System {
   void refresh_pair_constants();
   /// Call after particles were added or removed.
   void invalidate_neighbours() { list_ = spatial::VerletList{}; }
+  /// The instruction-set variant of the contact pipelines (pair screening, packing, kernel,
+  /// scattering; walls): the best one the CPU runs by default. Every variant gives bit-identical
+  /// results; the baseline is the plain-loop path the tests compare the AVX2 fast path with.
+  SimdVariant simd_variant() const { return simd_; }
+  void set_simd_variant(SimdVariant v);
 
  private:
   void prepare_neighbours(const std::vector<Vec3>* reference = nullptr);
@@ -119,6 +125,7 @@ class System {
   // constants, refreshed by refresh_pair_constants() after the particles' properties changed).
   std::vector<double> wall_eeff_, wall_meff_;
   ContactModel::Coefficients coefficients_{};
+  SimdVariant simd_ = best_simd_variant();
   ForceStatistics stats_;
   double time_ = 0.0;
   long long steps_ = 0;

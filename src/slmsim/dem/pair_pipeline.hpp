@@ -1,0 +1,42 @@
+#pragma once
+// Internal to System (system.cpp): the contact pipelines that turn contact candidates into
+// forces. Pairs (pair_pipeline.cpp): screen a chunk's candidate pairs on positions, pack the
+// touching ones into batches (ContactPack), evaluate each batch with the contact kernel and
+// scatter its forces into the chunk's accumulators. Walls (walls.cpp): the same for sphere–plane
+// candidates (WallPack). Each runs with a SimdVariant: AVX2 screening, packing and scattering plus
+// the AVX2 kernel, or the baseline loops and kernel; both give bit-identical forces (no FMA).
+#include <cstddef>
+#include <cstdint>
+
+#include "slmsim/dem/contact.hpp"
+#include "slmsim/dem/contact_kernel.hpp"
+#include "slmsim/dem/particles.hpp"
+#include "slmsim/dem/system.hpp"
+
+namespace slmsim::dem::detail {
+
+// Contacts per packed batch: 27 fields x 128 x 8 B = 27 KB, so a batch stays in L1.
+constexpr std::size_t kBatch = 128;
+static_assert(kBatch % 4 == 0, "batches are padded to whole AVX2 vectors");
+
+/// One pair chunk: screens candidate pairs [begin, end) (first/second particle, constants, squared
+/// touching distance cut2), evaluates the touching ones and adds their forces and torques, in pair
+/// order, into `acc` (6 doubles per particle of [lo, lo + window); slot `window` takes the static
+/// particles' side). Adds the number of contacts to `contacts` and raises `max_ratio` to the largest
+/// overlap / min radius.
+void process_pair_chunk(SimdVariant simd, const std::int32_t* first, const std::int32_t* second,
+                        const ContactModel::PairConstants* constants, const double* cut2, std::size_t begin,
+                        std::size_t end, const Vec3* x, const Vec3* v, const Vec3* w, std::size_t lo,
+                        std::size_t window, std::size_t nfree, double* acc,
+                        const ContactModel::Coefficients& coefficients, std::size_t& contacts,
+                        double& max_ratio);
+
+/// Adds the wall contacts of free particles [i0, i1) to their forces and torques, particle after
+/// particle, each in wall order (wall candidates in CSR form: offset per particle, wall index,
+/// owning particle, E* and m* per candidate); returns their number and raises `max_ratio`.
+std::size_t add_wall_forces(SimdVariant simd, const std::int32_t* offset, const std::int32_t* candidates,
+                            const std::int32_t* owners, const double* eeff, const double* meff,
+                            const PlaneWall* walls, std::size_t i0, std::size_t i1, Particles& p,
+                            const ContactModel::Coefficients& coefficients, double& max_ratio);
+
+}  // namespace slmsim::dem::detail
