@@ -220,7 +220,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     pb.steps_per_contact = t.positive("steps_per_contact", 20.0, "(Hertz contact time / Δt, minimum)");
     pb.allow_unstable_dt = t.boolean("allow_unstable_dt", false);
     pb.stable_dt = dem::stable_time_step(pb.material, pb.youngs_modulus_scale, r_min_all, pb.container_size.z,
-                                    norm(pb.gravity), pb.steps_per_contact);
+                                         norm(pb.gravity), pb.steps_per_contact);
     if (pb.dt > pb.stable_dt && !pb.allow_unstable_dt)
       t.fail("dt",
              fmt::format(
@@ -246,7 +246,7 @@ void read_powder_bed(TomlReader& root, Scenario& sc) {
     // Read (and validate) the soft-stage keys even when the stage is off, so a file can switch it with --set.
     const double soft_scale = pb.presettle_scale > 0 ? pb.presettle_scale : 1e-3;
     const double limit = dem::stable_time_step(pb.material, pb.youngs_modulus_scale * soft_scale, r_min_all,
-                                          pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
+                                               pb.container_size.z, norm(pb.gravity), pb.steps_per_contact);
     pb.presettle_dt =
         s.positive("presettle_dt", std::min(limit, 50 * pb.dt), "s (time step of the soft stage)");
     if (pb.presettle_scale > 0 && pb.presettle_dt > limit && !pb.allow_unstable_dt)

@@ -41,9 +41,9 @@ struct TracePlan {
 
 namespace {
 
-using detail::TraceBlock;
 using detail::PendingSet;
 using detail::StartPoint;
+using detail::TraceBlock;
 using detail::TracePlan;
 
 /// A ray set along −z exactly (the usual beam), which the grid's down map serves.

@@ -39,8 +39,8 @@ struct MechanicsParameters {
   double shear_modulus = 82e9;         // μ (Pa)
   double bulk_modulus = 170e9;         // κ (Pa)
   double liquid_bulk_modulus = 170e9;  // κ_l (Pa): weakly compressible liquid (may be reduced: sound speed)
-  double viscosity = 5.85e-3;          // η (Pa s), liquid iron at 1811 K (Assael 2006, docs/materials.md §2)
-  double expansion = 11.8e-6;          // α (1/K), linear
+  double viscosity = 5.85e-3;  // η (Pa s), liquid iron at 1811 K (Assael 2006, docs/materials.md §2)
+  double expansion = 11.8e-6;  // α (1/K), linear
   double reference_temperature = 300.0;  // Θ₀ (K): stress-free temperature of the solid
   double solidus = 1806.0;               // K: φ = 0 below
   double liquidus = 1816.0;              // K: φ = 1 above
