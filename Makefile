@@ -20,9 +20,13 @@ DEB_PACKAGES := build-essential cmake git pkg-config libtomlplusplus-dev libcli1
 FUZZ_PACKAGES := clang-14 libfuzzer-14-dev libclang-rt-14-dev libomp-14-dev
 LINT_PACKAGES := clang-tidy-14 cppcheck
 FUZZ_SECONDS ?= 60
-# Tests left out of the sanitizer run (a ctest regex): the l = 2 drop oscillation (≈ 20 s in Release,
-# 41 implicit steps of 408 points; its code paths are covered by the other surface-tension tests).
-ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOneDropAtRest)
+# Tests left out of the sanitizer run (a ctest regex; all of them run in the release suite): the
+# longest verification loops, 12-40 s each under ASan, whose code paths the shorter tests of the same
+# solvers cover: the l = 2 drop oscillation and the drop coalescence (LaplacePressureOfADrop and
+# LiquidCubeRelaxesTowardASphere stay), the unstabilised one-point-per-cell case, the slab time
+# convergence (SphereTimeConvergence stays), the radiating sphere (LedgerClosesWithAllFluxesOn
+# stays), the deposit-weighting ledger (the other OtmFusionSupport cases stay).
+ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOneDropAtRest|TwoDropsStartToCoalesceWithVolumeConserved)|OtmThermalVerification\.(UnstabilisedOnePointPerCellDoesNotEquilibrate|SlabTimeConvergence)|OtmSurfaceFluxes\.IsolatedSphereCoolsByRadiationAlongTheLumpedSolution|OtmFusionSupport\.DepositWeightingKeepsTheThermalLedgerClosed
 # Tests run without LeakSanitizer (still with ASan and UBSan): PETSc and Open MPI keep their
 # initialisation-time allocations until exit by design, and their stacks (no frame pointers) are too
 # short for a suppression file to match.
