@@ -156,6 +156,8 @@ struct PhaseThresholds {
   }
 };
 
+struct ThermalStepContext;  // thermal.cpp: the pointers and results of one step
+
 class ThermalModel {
  public:
   /// `materials[k]` is the material of particles with Particles::material == k.
@@ -208,6 +210,14 @@ class ThermalModel {
   void check_particles(const Particles& p) const;
   void exposure(const Particles& p, std::span<const std::uint8_t> exposed,
                 std::vector<std::uint8_t>& out) const;
+  // The stages of step(): checks, surface-loss flags, scratch and context, failure, ledger.
+  void check_step_inputs(const Particles& p, const spatial::VerletList& list, std::span<const double> power,
+                         double dt) const;
+  void update_exposed(const Particles& p, std::span<const std::uint8_t> exposed);
+  void bind_step(ThermalStepContext& c, Particles& p, const spatial::VerletList& list,
+                 std::span<const double> power, double dt);
+  void throw_step_failure(const ThermalStepContext& c, const Particles& p, double dt) const;
+  void book_step(const Particles& p, std::span<const double> power, double dt);
   ThermalParameters parameters_;
   std::vector<material::Material> materials_;
   std::vector<double> vaporised_enthalpy_;  // per material
