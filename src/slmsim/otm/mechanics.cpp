@@ -2,48 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unsupported/Eigen/AutoDiff>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/otm/ad_support.hpp"
 
 namespace slmsim::otm {
 
 namespace {
 
-using AD = Eigen::AutoDiffScalar<LocalVector>;
-
-template <class S>
-using M3 = Eigen::Matrix<S, 3, 3>;
-template <class S>
-using V3 = Eigen::Matrix<S, 3, 1>;
-
-inline double value_of(double x) { return x; }
-inline double value_of(const AD& x) { return x.value(); }
-
-template <class S>
-S det3(const M3<S>& a) {
-  return a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
-         a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
-         a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
-}
-
-template <class S>
-M3<S> inv3(const M3<S>& a, const S& det) {
-  M3<S> c;
-  c(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
-  c(0, 1) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
-  c(0, 2) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
-  c(1, 0) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
-  c(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
-  c(1, 2) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
-  c(2, 0) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
-  c(2, 1) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
-  c(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
-  const S inv_det = S(1.0) / det;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) c(i, j) *= inv_det;
-  return c;
-}
+using namespace ad;
 
 template <class S>
 S phi_of(const MechanicsParameters& p, const S& theta) {
@@ -69,7 +36,7 @@ S modulus_factor_of(const MechanicsParameters& p, const S& theta) {
   if (p.modulus_factor.is_constant()) return S(p.modulus_factor(value_of(theta)));
   double f0, f1;
   table_value_slope(p.modulus_factor, value_of(theta), f0, f1);
-  return S(f0) + S(f1) * (theta - S(value_of(theta)));
+  return lift(theta, f0, f1);
 }
 
 template <class S>
@@ -164,7 +131,7 @@ void response(const MechanicsParameters& p, const LocalContext& c, const Eigen::
   if (c.conductivity) {
     double k0, k1;
     table_value_slope(*c.conductivity, value_of(theta), k0, k1);
-    const S k = S(k0) + S(k1) * (theta - S(value_of(theta)));
+    const S k = lift(theta, k0, k1);
     const V3<S> q = (S(c.volume_n) * Jd * k) * (dFi * (dFi.transpose() * G));
     w(10) = q(0);
     w(11) = q(1);
@@ -236,16 +203,9 @@ void local_response(const MechanicsParameters& p, const LocalContext& c, const L
     response<double>(p, c, z, w);
     return;
   }
-  Eigen::Matrix<AD, 13, 1> za, wa;
-  for (int i = 0; i < 13; ++i) za(i) = AD(z(i), 13, i);
-  response<AD>(p, c, za, wa);
-  for (int i = 0; i < 13; ++i) {
-    w(i) = wa(i).value();
-    if (wa(i).derivatives().size() == 13)
-      D->row(i) = wa(i).derivatives().transpose();
-    else
-      D->row(i).setZero();
-  }
+  Eigen::Matrix<AD, 13, 1> wa;
+  response<AD>(p, c, seeded(z), wa);
+  split(wa, w, *D);
 }
 
 Eigen::Matrix3d kirchhoff_stress(const MechanicsParameters& p, const Eigen::Matrix3d& F_n,

@@ -1,48 +1,15 @@
 #include "slmsim/otm/surface_fluxes.hpp"
 
 #include <cmath>
-#include <unsupported/Eigen/AutoDiff>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/otm/ad_support.hpp"
 
 namespace slmsim::otm {
 
 namespace {
 
-using AD = Eigen::AutoDiffScalar<LocalVector>;
-template <class S>
-using M3 = Eigen::Matrix<S, 3, 3>;
-template <class S>
-using V3 = Eigen::Matrix<S, 3, 1>;
-
-inline double value_of(double x) { return x; }
-inline double value_of(const AD& x) { return x.value(); }
-
-// f(Θ) as a scalar of type S from its value and slope at Θ (exact first-order jet).
-template <class S>
-S lift(const S& theta, double value, double slope) {
-  return S(value) + S(slope) * (theta - S(value_of(theta)));
-}
-
-template <class S>
-M3<S> inverse_transpose(const M3<S>& a, S& det) {
-  det = a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
-        a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) + a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
-  M3<S> c;  // cofactor matrix = det · a⁻ᵀ
-  c(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
-  c(0, 1) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
-  c(0, 2) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
-  c(1, 0) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
-  c(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
-  c(1, 2) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
-  c(2, 0) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
-  c(2, 1) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
-  c(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
-  const S inv = S(1.0) / det;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) c(i, j) *= inv;
-  return c;
-}
+using namespace ad;
 
 // Liquid fraction with its slope (the C¹ smoothstep of mechanics.cpp).
 void phi_value_slope(const MechanicsParameters& p, double t, double& phi, double& slope) {
@@ -124,17 +91,9 @@ void surface_load(const MechanicsParameters& mp, const SurfaceFluxSettings& s, c
     load<double>(mp, s, c, z, f, nullptr);
     return;
   }
-  Eigen::Matrix<AD, 13, 1> za;
   Eigen::Matrix<AD, 4, 1> fa;
-  for (int i = 0; i < 13; ++i) za(i) = AD(z(i), 13, i);
-  load<AD>(mp, s, c, za, fa, nullptr);
-  for (int i = 0; i < 4; ++i) {
-    f(i) = fa(i).value();
-    if (fa(i).derivatives().size() == 13)
-      D->row(i) = fa(i).derivatives().transpose();
-    else
-      D->row(i).setZero();
-  }
+  load<AD>(mp, s, c, seeded(z), fa, nullptr);
+  split(fa, f, *D);
 }
 
 SurfacePointRates surface_rates(const MechanicsParameters& mp, const SurfaceFluxSettings& s,
