@@ -1,8 +1,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <string>
 
 #include "slmsim/dem/contact.hpp"
+#include "slmsim/dem/contact_keys.hpp"
+#include "slmsim/io/read_dem.hpp"
+#include "slmsim/io/suggest.hpp"
+#include "slmsim/io/toml_reader.hpp"
+#include "slmsim/source_dir.hpp"
 
 using namespace slmsim;
 using namespace slmsim::dem;
@@ -142,6 +152,99 @@ TEST(ContactKernel, BatchedKernelIsBitIdenticalToScalarLaw) {
       EXPECT_EQ(out(P::tjx), e.torque_j.x);
       EXPECT_EQ(out(P::tjy), e.torque_j.y);
       EXPECT_EQ(out(P::tjz), e.torque_j.z);
+    }
+  }
+}
+
+// The [contact] keys are declared once (dem/contact_keys.hpp): docs/scenarios.md's [contact] rows
+// name exactly those keys, each with the declared default and line.
+TEST(ContactKeys, DocsTableIsTheDeclaration) {
+  std::ifstream in(std::string(SLMSIM_SOURCE_DIR) + "/docs/scenarios.md");
+  ASSERT_TRUE(in);
+  const std::regex row(R"(^\| `contact\.(\w+)` \| (.*?) \| (.*) \|$)");
+  std::map<std::string, std::pair<std::string, std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (std::regex_match(line, m, row)) {
+      EXPECT_EQ(rows.count(m[1]), 0u) << "two rows for contact." << m[1];
+      rows[m[1]] = {m[2], m[3]};
+    }
+  }
+  std::set<std::string> declared;
+  for (const ContactKey& k : contact_keys()) {
+    declared.insert(k.key);
+    ASSERT_EQ(rows.count(k.key), 1u) << "docs/scenarios.md has no row for contact." << k.key;
+    EXPECT_EQ(rows[k.key].first, k.docs_default) << "the default of contact." << k.key;
+    EXPECT_EQ(rows[k.key].second, k.docs) << "the line of contact." << k.key;
+  }
+  for (const auto& [key, cells] : rows)
+    EXPECT_EQ(declared.count(key), 1u) << "contact." << key << " is not declared";
+}
+
+namespace {
+// read_contact on a [contact] table of a powder_bed scenario (the model table's rows of that kind).
+ContactParameters read_contact_text(const std::string& text) {
+  const toml::table t = io::parse_toml_text("[contact]\n" + text, "contact.toml");
+  io::ReadContext context;
+  context.kind = "powder_bed";
+  io::TomlReader root(&t, "contact.toml", "", nullptr);
+  root.set_context(&context);
+  auto c = root.table("contact");
+  ContactParameters cp;
+  cp.poisson_ratio = 0.29;
+  io::read_contact(c, cp);
+  c.finish();
+  return cp;
+}
+}  // namespace
+
+// The reader takes its defaults from the declarations (both presets), reads a key only with its
+// model, and reports a key of another model as valid only with it (the suggest.cpp rows).
+TEST(ContactKeys, ReaderFollowsTheDeclarations) {
+  const ContactParameters thesis = read_contact_text("");
+  EXPECT_EQ(thesis.damping, DampingModel::thesis);
+  EXPECT_EQ(thesis.damping_ratio, find_contact_key("damping_ratio")->fallback);
+  EXPECT_EQ(thesis.friction, find_contact_key("friction")->fallback);
+  EXPECT_EQ(thesis.tangential_damping_ratio, find_contact_key("tangential_damping_ratio")->fallback);
+  EXPECT_EQ(thesis.tangential_damping, -1.0);  // not given: the ratio is used
+  EXPECT_EQ(thesis.tangential, law::Tangential::viscous);
+  EXPECT_EQ(thesis.rolling, law::Rolling::none);
+  EXPECT_EQ(thesis.cohesion, law::Cohesion::none);
+  const ContactParameters metal = read_contact_text("preset = \"metal_powder\"\n");
+  EXPECT_EQ(metal.damping, DampingModel::tsuji);
+  EXPECT_EQ(metal.restitution, find_contact_key("restitution")->metal_fallback);
+  EXPECT_EQ(metal.friction, find_contact_key("friction")->metal_fallback);
+  EXPECT_EQ(metal.tangential, law::Tangential::mindlin);
+  EXPECT_DOUBLE_EQ(metal.tangential_stiffness_ratio, 2.0 * (1.0 - 0.29) / (2.0 - 0.29));
+  EXPECT_EQ(metal.rolling, law::Rolling::epsd);
+  EXPECT_EQ(metal.rolling_friction, find_contact_key("rolling_friction")->metal_fallback);
+  EXPECT_EQ(metal.cohesion, law::Cohesion::jkr);
+  EXPECT_EQ(metal.work_of_adhesion, find_contact_key("work_of_adhesion")->metal_fallback);
+  EXPECT_EQ(metal.wall_work_of_adhesion, metal.work_of_adhesion);
+  const ContactParameters given =
+      read_contact_text("tangential_damping = 2e-3\ncohesion = \"dmt\"\nwork_of_adhesion = 1e-4\n");
+  EXPECT_EQ(given.tangential_damping, 2e-3);
+  EXPECT_EQ(given.cohesion, law::Cohesion::dmt);
+  EXPECT_EQ(given.wall_work_of_adhesion, 1e-4);
+  // A key of a model that is not chosen is refused, naming the model it needs.
+  try {
+    read_contact_text("rolling_damping_ratio = 0.2\n");
+    FAIL() << "a key of an unchosen model was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("rolling"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_contact_text("damping_ratio = 1.0\n"), Error);             // the declared check
+  EXPECT_THROW(read_contact_text("tangential = \"linear_spring\"\n"), Error);  // needs its stiffness
+  EXPECT_THROW(read_contact_text("twisting = true\n"), Error);                 // needs a spring
+  // Every declared mode-dependent key is a "valid only with" row.
+  for (const ContactKey& k : contact_keys()) {
+    const io::ModeKey* m = io::find_mode_key("contact", k.key);
+    if (k.mode.empty()) {
+      EXPECT_EQ(m, nullptr) << k.key;
+    } else {
+      ASSERT_NE(m, nullptr) << k.key;
+      EXPECT_EQ(m->needs, k.mode);
+      EXPECT_EQ(m->values, k.valid_with);
     }
   }
 }

@@ -45,20 +45,26 @@ inline double contact_radius_squared(ContactRadiusModel model, double ri, double
   return std::max(ri * ri - li * li, 0.0);                // eq. 39: A = π(r_i² − l_i²)
 }
 
-/// Geometric factor G (m) such that H = G·κ(k_i, k_j); 0 when not touching.
-inline double conductance_geometry(ConductanceLaw law, ContactRadiusModel model, double ri, double rj,
-                                   double d) {
-  const double a2 = contact_radius_squared(model, ri, rj, d);
-  if (a2 <= 0.0) return 0.0;
+/// The law's geometric factor (m) from the squared contact radius a² and the distance `length` the
+/// thesis law conducts over: πa²/length (thesis), 4a (batchelor_obrien), 4√(πa²) (liggghts).
+inline double law_geometry(ConductanceLaw law, double a2, double length) {
   switch (law) {
     case ConductanceLaw::thesis:
-      return constants::pi * a2 / d;
+      return constants::pi * a2 / length;
     case ConductanceLaw::batchelor_obrien:
       return 4.0 * std::sqrt(a2);
     case ConductanceLaw::liggghts:
       return 4.0 * std::sqrt(constants::pi * a2);
   }
   return 0.0;
+}
+
+/// Geometric factor G (m) such that H = G·κ(k_i, k_j); 0 when not touching.
+inline double conductance_geometry(ConductanceLaw law, ContactRadiusModel model, double ri, double rj,
+                                   double d) {
+  const double a2 = contact_radius_squared(model, ri, rj, d);
+  if (a2 <= 0.0) return 0.0;
+  return law_geometry(law, a2, d);
 }
 
 /// Conductivity combination κ (W/(m K)) of the law.
@@ -83,15 +89,7 @@ inline double plate_conductance_geometry(ConductanceLaw law, ContactRadiusModel 
   const double overlap = r - h;
   if (!(overlap > 0.0) || !(h > 0.0)) return 0.0;
   const double a2 = model == ContactRadiusModel::hertz ? r * overlap : r * r - h * h;
-  switch (law) {
-    case ConductanceLaw::thesis:
-      return constants::pi * a2 / h;
-    case ConductanceLaw::batchelor_obrien:
-      return 4.0 * std::sqrt(a2);
-    case ConductanceLaw::liggghts:
-      return 4.0 * std::sqrt(constants::pi * a2);
-  }
-  return 0.0;
+  return law_geometry(law, a2, h);
 }
 
 }  // namespace slmsim::dem

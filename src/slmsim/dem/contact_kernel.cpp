@@ -1,6 +1,7 @@
 #include "slmsim/dem/contact_kernel.hpp"
 
 #include <cmath>
+#include <string>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/contact_law.hpp"
@@ -9,123 +10,66 @@ namespace slmsim::dem {
 
 namespace {
 
-// The loops are written once and instantiated per variant by the wrappers below (the law's
-// parts are inlined into each, then vectorised with that variant's instructions).
-[[gnu::always_inline]] inline double contact_pack_loop(double* data, std::size_t stride, std::size_t count,
-                                                       const law::Coefficients& c) {
+// One contact of a pack, s = data + m (its field f is s[f * stride]): the law on its fields, the
+// force and torques written back; returns its overlap ratio. One struct per pack layout.
+struct SphereSphereLane {
   using P = ContactPack;
-  const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
-  const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };
-  const double* __restrict DX = in(P::dx);
-  const double* __restrict DY = in(P::dy);
-  const double* __restrict DZ = in(P::dz);
-  const double* __restrict VX = in(P::vx);
-  const double* __restrict VY = in(P::vy);
-  const double* __restrict VZ = in(P::vz);
-  const double* __restrict WIX = in(P::wix);
-  const double* __restrict WIY = in(P::wiy);
-  const double* __restrict WIZ = in(P::wiz);
-  const double* __restrict WJX = in(P::wjx);
-  const double* __restrict WJY = in(P::wjy);
-  const double* __restrict WJZ = in(P::wjz);
-  const double* __restrict RS = in(P::radius_sum);
-  const double* __restrict RE = in(P::reff);
-  const double* __restrict EE = in(P::eeff);
-  const double* __restrict ME = in(P::meff);
-  const double* __restrict RD = in(P::radius_sq_diff);
-  const double* __restrict IR = in(P::inv_min_radius);
-  double* __restrict FX = out(P::fx);
-  double* __restrict FY = out(P::fy);
-  double* __restrict FZ = out(P::fz);
-  double* __restrict TIX = out(P::tix);
-  double* __restrict TIY = out(P::tiy);
-  double* __restrict TIZ = out(P::tiz);
-  double* __restrict TJX = out(P::tjx);
-  double* __restrict TJY = out(P::tjy);
-  double* __restrict TJZ = out(P::tjz);
-  const law::Coefficients k = c;
-  double max_ratio = 0.0;
-#pragma omp simd reduction(max : max_ratio)
-  for (std::size_t m = 0; m < count; ++m) {
-    const law::Geometry g = law::sphere_geometry(DX[m], DY[m], DZ[m], RS[m], RD[m]);
+  [[gnu::always_inline]] static double evaluate(const law::Coefficients& k, double* s, std::size_t stride) {
+    const auto in = [&](int f) { return s[static_cast<std::size_t>(f) * stride]; };
+    const law::Geometry g =
+        law::sphere_geometry(in(P::dx), in(P::dy), in(P::dz), in(P::radius_sum), in(P::radius_sq_diff));
     law::PairHistory history;
-    const law::Result r = law::evaluate_law(k, g, RE[m], EE[m], ME[m], VX[m], VY[m], VZ[m], WIX[m], WIY[m],
-                                            WIZ[m], WJX[m], WJY[m], WJZ[m], history);
-    FX[m] = r.fx;
-    FY[m] = r.fy;
-    FZ[m] = r.fz;
-    TIX[m] = r.tix;
-    TIY[m] = r.tiy;
-    TIZ[m] = r.tiz;
-    TJX[m] = r.tjx;
-    TJY[m] = r.tjy;
-    TJZ[m] = r.tjz;
-    const double ratio = g.overlap * IR[m];
-    max_ratio = ratio > max_ratio ? ratio : max_ratio;
+    const law::Result r =
+        law::evaluate_law(k, g, in(P::reff), in(P::eeff), in(P::meff), in(P::vx), in(P::vy), in(P::vz),
+                          in(P::wix), in(P::wiy), in(P::wiz), in(P::wjx), in(P::wjy), in(P::wjz), history);
+    const double ratio = g.overlap * in(P::inv_min_radius);
+    put_vec3(s, stride, P::fx, {r.fx, r.fy, r.fz});
+    put_vec3(s, stride, P::tix, {r.tix, r.tiy, r.tiz});
+    put_vec3(s, stride, P::tjx, {r.tjx, r.tjy, r.tjz});
+    return ratio;
   }
-  return max_ratio;
-}
-
-[[gnu::always_inline]] inline double wall_pack_loop(double* data, std::size_t stride, std::size_t count,
-                                                    const law::Coefficients& c) {
+};
+struct SpherePlaneLane {
   using P = WallPack;
-  const auto in = [&](int f) -> const double* { return data + static_cast<std::size_t>(f) * stride; };
-  const auto out = [&](int f) -> double* { return data + static_cast<std::size_t>(f) * stride; };
-  const double* __restrict NX = in(P::nx);
-  const double* __restrict NY = in(P::ny);
-  const double* __restrict NZ = in(P::nz);
-  const double* __restrict DI = in(P::dist);
-  const double* __restrict RA = in(P::radius);
-  const double* __restrict EF = in(P::eeff);
-  const double* __restrict MF = in(P::meff);
-  const double* __restrict VX = in(P::vx);
-  const double* __restrict VY = in(P::vy);
-  const double* __restrict VZ = in(P::vz);
-  const double* __restrict WX = in(P::wx);
-  const double* __restrict WY = in(P::wy);
-  const double* __restrict WZ = in(P::wz);
-  double* __restrict FX = out(P::fx);
-  double* __restrict FY = out(P::fy);
-  double* __restrict FZ = out(P::fz);
-  double* __restrict TX = out(P::tx);
-  double* __restrict TY = out(P::ty);
-  double* __restrict TZ = out(P::tz);
+  [[gnu::always_inline]] static double evaluate(const law::Coefficients& k, double* s, std::size_t stride) {
+    const auto in = [&](int f) { return s[static_cast<std::size_t>(f) * stride]; };
+    // The plane is the second body: l_j = 0, ω_j = 0; the sphere's radius is R*.
+    const double radius = in(P::radius);
+    const law::Geometry g = law::plane_geometry(in(P::nx), in(P::ny), in(P::nz), in(P::dist), radius);
+    law::PairHistory history;
+    const law::Result r =
+        law::evaluate_law(k, g, radius, in(P::eeff), in(P::meff), in(P::vx), in(P::vy), in(P::vz), in(P::wx),
+                          in(P::wy), in(P::wz), 0.0, 0.0, 0.0, history);
+    put_vec3(s, stride, P::fx, {r.fx, r.fy, r.fz});
+    put_vec3(s, stride, P::tx, {r.tix, r.tiy, r.tiz});
+    return g.overlap / radius;
+  }
+};
+
+// The loop is written once and instantiated per lane and variant by the wrappers below (the law's
+// parts are inlined into each, then vectorised with that variant's instructions).
+template <class Lane>
+[[gnu::always_inline]] inline double pack_loop(double* data, std::size_t stride, std::size_t count,
+                                               const law::Coefficients& c) {
   const law::Coefficients k = c;
   double max_ratio = 0.0;
 #pragma omp simd reduction(max : max_ratio)
   for (std::size_t m = 0; m < count; ++m) {
-    // The plane is the second body: l_j = 0, ω_j = 0; the sphere's radius is R*.
-    const law::Geometry g = law::plane_geometry(NX[m], NY[m], NZ[m], DI[m], RA[m]);
-    law::PairHistory history;
-    const law::Result r = law::evaluate_law(k, g, RA[m], EF[m], MF[m], VX[m], VY[m], VZ[m], WX[m], WY[m],
-                                            WZ[m], 0.0, 0.0, 0.0, history);
-    FX[m] = r.fx;
-    FY[m] = r.fy;
-    FZ[m] = r.fz;
-    TX[m] = r.tix;
-    TY[m] = r.tiy;
-    TZ[m] = r.tiz;
-    const double ratio = g.overlap / RA[m];
+    const double ratio = Lane::evaluate(k, data + m, stride);
     max_ratio = ratio > max_ratio ? ratio : max_ratio;
   }
   return max_ratio;
 }
 
-double contact_pack_baseline(double* data, std::size_t stride, std::size_t count,
-                             const law::Coefficients& c) {
-  return contact_pack_loop(data, stride, count, c);
-}
-double wall_pack_baseline(double* data, std::size_t stride, std::size_t count, const law::Coefficients& c) {
-  return wall_pack_loop(data, stride, count, c);
+template <class Lane>
+double pack_baseline(double* data, std::size_t stride, std::size_t count, const law::Coefficients& c) {
+  return pack_loop<Lane>(data, stride, count, c);
 }
 #ifdef SLMSIM_DEM_HAVE_AVX2
-__attribute__((target("avx2"))) double contact_pack_avx2(double* data, std::size_t stride, std::size_t count,
-                                                         const law::Coefficients& c) {
-  return contact_pack_loop(data, stride, count, c);
-}
-__attribute__((target("avx2"))) double wall_pack_avx2(double* data, std::size_t stride, std::size_t count,
-                                                      const law::Coefficients& c) {
-  return wall_pack_loop(data, stride, count, c);
+template <class Lane>
+__attribute__((target("avx2"))) double pack_avx2(double* data, std::size_t stride, std::size_t count,
+                                                 const law::Coefficients& c) {
+  return pack_loop<Lane>(data, stride, count, c);
 }
 #endif
 
@@ -150,32 +94,45 @@ SimdVariant best_simd_variant() {
   return best;
 }
 
+namespace {
+// The variants of one pack kernel: baseline, and AVX2 where compiled (else null).
+using PackKernel = double (*)(double*, std::size_t, std::size_t, const law::Coefficients&);
+struct PackKernels {
+  PackKernel baseline, avx2;
+  const char* name;
+};
+#ifdef SLMSIM_DEM_HAVE_AVX2
+constexpr PackKernels kContactKernels{pack_baseline<SphereSphereLane>, pack_avx2<SphereSphereLane>,
+                                      "contact kernel"};
+constexpr PackKernels kWallKernels{pack_baseline<SpherePlaneLane>, pack_avx2<SpherePlaneLane>, "wall kernel"};
+#else
+constexpr PackKernels kContactKernels{pack_baseline<SphereSphereLane>, nullptr, "contact kernel"};
+constexpr PackKernels kWallKernels{pack_baseline<SpherePlaneLane>, nullptr, "wall kernel"};
+#endif
+
+double run_kernel(const PackKernels& k, SimdVariant v, double* data, std::size_t stride, std::size_t count,
+                  const ContactModel::Coefficients& c) {
+  if (v == SimdVariant::avx2 && k.avx2) return k.avx2(data, stride, count, c);
+  require(v == SimdVariant::baseline, std::string(k.name) + ": SIMD variant not compiled");
+  return k.baseline(data, stride, count, c);
+}
+}  // namespace
+
 double evaluate_contact_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
                              const ContactModel::Coefficients& c) {
-#ifdef SLMSIM_DEM_HAVE_AVX2
-  if (v == SimdVariant::avx2) return contact_pack_avx2(data, stride, count, c);
-#endif
-  require(v == SimdVariant::baseline, "contact kernel: SIMD variant not compiled");
-  return contact_pack_baseline(data, stride, count, c);
+  return run_kernel(kContactKernels, v, data, stride, count, c);
 }
-
 double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
                              const ContactModel::Coefficients& c) {
-  return evaluate_contact_pack(best_simd_variant(), data, stride, count, c);
+  return run_kernel(kContactKernels, best_simd_variant(), data, stride, count, c);
 }
-
 double evaluate_wall_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
                           const ContactModel::Coefficients& c) {
-#ifdef SLMSIM_DEM_HAVE_AVX2
-  if (v == SimdVariant::avx2) return wall_pack_avx2(data, stride, count, c);
-#endif
-  require(v == SimdVariant::baseline, "wall kernel: SIMD variant not compiled");
-  return wall_pack_baseline(data, stride, count, c);
+  return run_kernel(kWallKernels, v, data, stride, count, c);
 }
-
 double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count,
                           const ContactModel::Coefficients& c) {
-  return evaluate_wall_pack(best_simd_variant(), data, stride, count, c);
+  return run_kernel(kWallKernels, best_simd_variant(), data, stride, count, c);
 }
 
 }  // namespace slmsim::dem

@@ -50,6 +50,19 @@ struct ContactPack {
   enum Output : int { fx = input_count, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, field_count };
 };
 
+/// Fields f, f + 1, f + 2 of one contact of a pack of `stride` contacts (`s` points at the
+/// contact's entry of field 0) as a vector: written, and read.
+inline void put_vec3(double* s, std::size_t stride, int f, const Vec3& v) {
+  const auto o = static_cast<std::size_t>(f) * stride;
+  s[o] = v.x;
+  s[o + stride] = v.y;
+  s[o + 2 * stride] = v.z;
+}
+inline Vec3 get_vec3(const double* s, std::size_t stride, int f) {
+  const auto o = static_cast<std::size_t>(f) * stride;
+  return {s[o], s[o + stride], s[o + 2 * stride]};
+}
+
 /// Evaluates contacts [0, count) of the pack; returns the largest overlap / min radius.
 double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
                              const ContactModel::Coefficients& c);

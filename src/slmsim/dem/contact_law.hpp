@@ -121,6 +121,22 @@ inline Vector tangential_force(const Coefficients& c, double vtx, double vty, do
   return {vtx * scale, vty * scale, vtz * scale};
 }
 
+/// The tangential relative velocity at the contact point, v_t = v_c − (v_c·n) n with
+/// v_c = v_r − (l_i ω_i + l_j ω_j) × n (rotation_factor 0 drops the ω term).
+inline Vector tangential_velocity(const Coefficients& c, const Geometry& g, double vrx, double vry,
+                                  double vrz, double wix, double wiy, double wiz, double wjx, double wjy,
+                                  double wjz) {
+  const double nx = g.nx, ny = g.ny, nz = g.nz, lever_i = g.lever_i, lever_j = g.lever_j;
+  const double sx = (lever_i * wix + lever_j * wjx) * c.rotation_factor;
+  const double sy = (lever_i * wiy + lever_j * wjy) * c.rotation_factor;
+  const double sz = (lever_i * wiz + lever_j * wjz) * c.rotation_factor;
+  const double vcx = vrx - (sy * nz - sz * ny);
+  const double vcy = vry - (sz * nx - sx * nz);
+  const double vcz = vrz - (sx * ny - sy * nx);
+  const double vcn = vcx * nx + vcy * ny + vcz * nz;
+  return {vcx - vcn * nx, vcy - vcn * ny, vcz - vcn * nz};
+}
+
 /// What a contact gives: the force on i (on j: its negative) and the torques on i and j.
 struct Result {
   double fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz;
@@ -139,14 +155,8 @@ inline Result evaluate_law(const Coefficients& c, const Geometry& g, double reff
   const double overlap_rate = -(vrx * nx + vry * ny + vrz * nz);  // δ̇ (eq. 23)
   const double damping = normal_damping(c, eeff, meff, a);
   const double normal = normal_force(c, elastic, damping, overlap_rate);
-  const double sx = (lever_i * wix + lever_j * wjx) * c.rotation_factor;
-  const double sy = (lever_i * wiy + lever_j * wjy) * c.rotation_factor;
-  const double sz = (lever_i * wiz + lever_j * wjz) * c.rotation_factor;
-  const double vcx = vrx - (sy * nz - sz * ny);
-  const double vcy = vry - (sz * nx - sx * nz);
-  const double vcz = vrz - (sx * ny - sy * nx);
-  const double vcn = vcx * nx + vcy * ny + vcz * nz;
-  const Vector ft = tangential_force(c, vcx - vcn * nx, vcy - vcn * ny, vcz - vcn * nz, normal, damping);
+  const Vector vt = tangential_velocity(c, g, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz);
+  const Vector ft = tangential_force(c, vt.x, vt.y, vt.z, normal, damping);
   const double cx = ny * ft.z - nz * ft.y, cy = nz * ft.x - nx * ft.z, cz = nx * ft.y - ny * ft.x;  // n × F_t
   return {normal * nx + ft.x, normal * ny + ft.y, normal * nz + ft.z, -lever_i * cx, -lever_i * cy,
           -lever_i * cz,      -lever_j * cx,      -lever_j * cy,      -lever_j * cz};

@@ -108,15 +108,9 @@ inline bool evaluate_history_law(const Coefficients& c, const HistoryCoefficient
   // The normal load that limits friction and rolling: |F_n + 2 F_pulloff| (Thornton 1991; LAMMPS
   // granular's F_ncrit), |F_n| without cohesion.
   const double load = std::fabs(normal + 2.0 * pulloff);
-  // 3. Relative velocity at the contact point (as law::evaluate_law).
-  const double sx = (lever_i * wix + lever_j * wjx) * c.rotation_factor;
-  const double sy = (lever_i * wiy + lever_j * wjy) * c.rotation_factor;
-  const double sz = (lever_i * wiz + lever_j * wjz) * c.rotation_factor;
-  const double vcx = vrx - (sy * nz - sz * ny);
-  const double vcy = vry - (sz * nx - sx * nz);
-  const double vcz = vrz - (sx * ny - sy * nx);
-  const double vcn = vcx * nx + vcy * ny + vcz * nz;
-  const double vtx = vcx - vcn * nx, vty = vcy - vcn * ny, vtz = vcz - vcn * nz;
+  // 3. Tangential relative velocity at the contact point (as law::evaluate_law).
+  const Vector vt = tangential_velocity(c, g, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz);
+  const double vtx = vt.x, vty = vt.y, vtz = vt.z;
   // 4. Tangential force: viscous regularised Coulomb (no history) or a spring with history.
   Vector ft;
   const double gamma = c.tangential_absolute >= 0.0 ? c.tangential_absolute : c.tangential_ratio * damping;

@@ -7,12 +7,10 @@
 
 namespace slmsim::dem::detail {
 
-void process_pair_chunk_history(const ContactModel& model, const std::int32_t* first,
-                                const std::int32_t* second, const ContactModel::PairConstants* constants,
-                                const std::int32_t* pair, std::size_t begin, std::size_t end, const Vec3* x,
-                                const Vec3* v, const Vec3* w, std::size_t lo, std::size_t window,
-                                std::size_t nfree, double* acc, double dt, law::PairHistory* history,
-                                bool commit, std::size_t& contacts, double& max_ratio) {
+void process_pair_chunk_history(const ContactModel& model, const PairChunk& chunk, const std::int32_t* pair,
+                                double dt, law::PairHistory* history, bool commit, std::size_t& contacts,
+                                double& max_ratio) {
+  const auto& [first, second, constants, begin, end, x, v, w, lo, window, nfree, acc] = chunk;
   for (std::size_t q = begin; q < end; ++q) {
     const auto i = static_cast<std::size_t>(first[q]), j = static_cast<std::size_t>(second[q]);
     const ContactModel::PairConstants& c = constants[q];
@@ -24,18 +22,10 @@ void process_pair_chunk_history(const ContactModel& model, const std::int32_t* f
     if (!touching) continue;
     double* ai = acc + 6 * (i - lo);
     double* aj = acc + 6 * (j < nfree ? j - lo : window);
-    ai[0] += f.force.x;
-    ai[1] += f.force.y;
-    ai[2] += f.force.z;
-    aj[0] -= f.force.x;
-    aj[1] -= f.force.y;
-    aj[2] -= f.force.z;
-    ai[3] += f.torque_i.x;
-    ai[4] += f.torque_i.y;
-    ai[5] += f.torque_i.z;
-    aj[3] += f.torque_j.x;
-    aj[4] += f.torque_j.y;
-    aj[5] += f.torque_j.z;
+    add_to(ai, f.force);
+    add_to(aj, -f.force);
+    add_to(ai + 3, f.torque_i);
+    add_to(aj + 3, f.torque_j);
     ++contacts;
     max_ratio = std::max(max_ratio, f.overlap * c.inv_min_radius);
   }

@@ -18,31 +18,17 @@ using P = ContactPack;
 inline void scatter_batch(const double* __restrict pack, std::size_t count, const std::int32_t* __restrict li,
                           const std::int32_t* __restrict lj, std::size_t lo, std::size_t window,
                           std::size_t nfree, double* __restrict acc) {
-  const double* FX = pack + P::fx * kBatch;
-  const double* FY = pack + P::fy * kBatch;
-  const double* FZ = pack + P::fz * kBatch;
-  const double* TIX = pack + P::tix * kBatch;
-  const double* TIY = pack + P::tiy * kBatch;
-  const double* TIZ = pack + P::tiz * kBatch;
-  const double* TJX = pack + P::tjx * kBatch;
-  const double* TJY = pack + P::tjy * kBatch;
-  const double* TJZ = pack + P::tjz * kBatch;
   for (std::size_t m = 0; m < count; ++m) {
     const auto i = static_cast<std::size_t>(li[m]), j = static_cast<std::size_t>(lj[m]);
     double* ai = acc + 6 * (i - lo);
     double* aj = acc + 6 * (j < nfree ? j - lo : window);
-    ai[0] += FX[m];
-    ai[1] += FY[m];
-    ai[2] += FZ[m];
-    aj[0] -= FX[m];
-    aj[1] -= FY[m];
-    aj[2] -= FZ[m];
-    ai[3] += TIX[m];
-    ai[4] += TIY[m];
-    ai[5] += TIZ[m];
-    aj[3] += TJX[m];
-    aj[4] += TJY[m];
-    aj[5] += TJZ[m];
+    const double* s = pack + m;
+    const Vec3 f = get_vec3(s, kBatch, P::fx), ti = get_vec3(s, kBatch, P::tix),
+               tj = get_vec3(s, kBatch, P::tjx);
+    add_to(ai, f);
+    add_to(aj, -f);
+    add_to(ai + 3, ti);
+    add_to(aj + 3, tj);
   }
 }
 
@@ -58,6 +44,14 @@ __attribute__((target("avx2"))) inline void transpose4(__m256d a, __m256d b, __m
   r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
   r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
   r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+// Rows of four contacts (x, y, z[, w]) into the first `columns` consecutive pack fields at `at`
+// (field f + k at at + k * kBatch), four contacts per store.
+__attribute__((target("avx2"))) inline void store_columns(const __m256d* rows, int columns, double* at) {
+  __m256d r[4];
+  transpose4(rows[0], rows[1], rows[2], rows[3], r);
+  for (int k = 0; k < columns; ++k) _mm256_store_pd(at + static_cast<std::size_t>(k) * kBatch, r[k]);
 }
 
 __attribute__((target("avx2"))) void scatter_batch_avx2(const double* __restrict pack, std::size_t count,
@@ -201,25 +195,11 @@ __attribute__((target("avx2"))) std::size_t pack_avx2(const std::int32_t* __rest
       cb[l] = _mm_loadu_pd(c + 4);  // radius_sq_diff, inv_min_radius
     }
     static_assert(sizeof(ContactModel::PairConstants) == 6 * sizeof(double), "six packed doubles");
-    __m256d r[4];
     double* s = pack + m;
-    transpose4(dv[0], dv[1], dv[2], dv[3], r);
-    _mm256_store_pd(s + P::vx * kBatch, r[0]);
-    _mm256_store_pd(s + P::vy * kBatch, r[1]);
-    _mm256_store_pd(s + P::vz * kBatch, r[2]);
-    transpose4(wi[0], wi[1], wi[2], wi[3], r);
-    _mm256_store_pd(s + P::wix * kBatch, r[0]);
-    _mm256_store_pd(s + P::wiy * kBatch, r[1]);
-    _mm256_store_pd(s + P::wiz * kBatch, r[2]);
-    transpose4(wj[0], wj[1], wj[2], wj[3], r);
-    _mm256_store_pd(s + P::wjx * kBatch, r[0]);
-    _mm256_store_pd(s + P::wjy * kBatch, r[1]);
-    _mm256_store_pd(s + P::wjz * kBatch, r[2]);
-    transpose4(ca[0], ca[1], ca[2], ca[3], r);
-    _mm256_store_pd(s + P::radius_sum * kBatch, r[0]);
-    _mm256_store_pd(s + P::reff * kBatch, r[1]);
-    _mm256_store_pd(s + P::eeff * kBatch, r[2]);
-    _mm256_store_pd(s + P::meff * kBatch, r[3]);
+    store_columns(dv, 3, s + P::vx * kBatch);
+    store_columns(wi, 3, s + P::wix * kBatch);
+    store_columns(wj, 3, s + P::wjx * kBatch);
+    store_columns(ca, 4, s + P::radius_sum * kBatch);  // radius_sum, reff, eeff, meff
     _mm256_store_pd(s + P::radius_sq_diff * kBatch,
                     _mm256_set_m128d(_mm_unpacklo_pd(cb[2], cb[3]), _mm_unpacklo_pd(cb[0], cb[1])));
     _mm256_store_pd(s + P::inv_min_radius * kBatch,
@@ -238,12 +218,19 @@ __attribute__((target("avx2"))) std::size_t pack_avx2(const std::int32_t* __rest
 // touching pairs' velocities and constants are then packed. Instantiated for AVX2 and baseline
 // x86-64 (no FMA in either: identical results).
 template <SimdVariant V>
-[[gnu::always_inline]] inline void pair_chunk(
-    const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-    const ContactModel::PairConstants* __restrict constants, const double* __restrict cut2, std::size_t begin,
-    std::size_t end, const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
-    std::size_t lo, std::size_t window, std::size_t nfree, double* __restrict acc,
-    const ContactModel::Coefficients& coefficients, std::size_t& contacts, double& max_ratio) {
+[[gnu::always_inline]] inline void pair_chunk(const PairChunk& chunk, const double* __restrict cut2,
+                                              const ContactModel::Coefficients& coefficients,
+                                              std::size_t& contacts, double& max_ratio) {
+  // Raw __restrict locals keep every address in a register.
+  const std::int32_t* __restrict first = chunk.first;
+  const std::int32_t* __restrict second = chunk.second;
+  const ContactModel::PairConstants* __restrict constants = chunk.constants;
+  const Vec3* __restrict x = chunk.x;
+  const Vec3* __restrict v = chunk.v;
+  const Vec3* __restrict w = chunk.w;
+  double* __restrict acc = chunk.acc;
+  const std::size_t begin = chunk.begin, end = chunk.end, lo = chunk.lo, window = chunk.window,
+                    nfree = chunk.nfree;
   alignas(64) double pack[static_cast<std::size_t>(P::field_count) * kBatch];
   std::int32_t list[kBatch], list_i[kBatch], list_j[kBatch];
   for (std::size_t q = begin; q < end;) {
@@ -259,9 +246,7 @@ template <SimdVariant V>
       const std::int32_t i = first[q], j = second[q];
       const Vec3 d = x[i] - x[j];
       double* s = pack + count;
-      s[P::dx * kBatch] = d.x;
-      s[P::dy * kBatch] = d.y;
-      s[P::dz * kBatch] = d.z;
+      put_vec3(s, kBatch, P::dx, d);
       list[count] = static_cast<std::int32_t>(q);
       list_i[count] = i;
       list_j[count] = j;
@@ -281,21 +266,12 @@ template <SimdVariant V>
       const Vec3& wi = w[i];
       const Vec3& wj = w[j];
       double* s = pack + m;
-      s[P::vx * kBatch] = dv.x;
-      s[P::vy * kBatch] = dv.y;
-      s[P::vz * kBatch] = dv.z;
-      s[P::wix * kBatch] = wi.x;
-      s[P::wiy * kBatch] = wi.y;
-      s[P::wiz * kBatch] = wi.z;
-      s[P::wjx * kBatch] = wj.x;
-      s[P::wjy * kBatch] = wj.y;
-      s[P::wjz * kBatch] = wj.z;
-      s[P::radius_sum * kBatch] = pc.radius_sum;
-      s[P::reff * kBatch] = pc.reff;
-      s[P::eeff * kBatch] = pc.eeff;
-      s[P::meff * kBatch] = pc.meff;
-      s[P::radius_sq_diff * kBatch] = pc.radius_sq_diff;
-      s[P::inv_min_radius * kBatch] = pc.inv_min_radius;
+      put_vec3(s, kBatch, P::vx, dv);
+      put_vec3(s, kBatch, P::wix, wi);
+      put_vec3(s, kBatch, P::wjx, wj);
+      // radius_sum, reff, eeff, meff, radius_sq_diff, inv_min_radius: the pack's order
+      const double* constant = &pc.radius_sum;
+      for (int f = 0; f < 6; ++f) s[static_cast<std::size_t>(P::radius_sum + f) * kBatch] = constant[f];
     }
     // Pad to a multiple of 4 with copies of the last contact (ignored below), so that the kernel
     // never runs its scalar remainder loop.
@@ -315,45 +291,28 @@ template <SimdVariant V>
   }
 }
 
-void pair_chunk_baseline(const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-                         const ContactModel::PairConstants* __restrict constants,
-                         const double* __restrict cut2, std::size_t begin, std::size_t end,
-                         const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
-                         std::size_t lo, std::size_t window, std::size_t nfree, double* __restrict acc,
+void pair_chunk_baseline(const PairChunk& chunk, const double* cut2,
                          const ContactModel::Coefficients& coefficients, std::size_t& contacts,
                          double& max_ratio) {
-  pair_chunk<SimdVariant::baseline>(first, second, constants, cut2, begin, end, x, v, w, lo, window, nfree,
-                                    acc, coefficients, contacts, max_ratio);
+  pair_chunk<SimdVariant::baseline>(chunk, cut2, coefficients, contacts, max_ratio);
 }
 #ifdef SLMSIM_DEM_HAVE_AVX2
-__attribute__((target("avx2"))) void pair_chunk_avx2(
-    const std::int32_t* __restrict first, const std::int32_t* __restrict second,
-    const ContactModel::PairConstants* __restrict constants, const double* __restrict cut2, std::size_t begin,
-    std::size_t end, const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
-    std::size_t lo, std::size_t window, std::size_t nfree, double* __restrict acc,
-    const ContactModel::Coefficients& coefficients, std::size_t& contacts, double& max_ratio) {
-  pair_chunk<SimdVariant::avx2>(first, second, constants, cut2, begin, end, x, v, w, lo, window, nfree, acc,
-                                coefficients, contacts, max_ratio);
+__attribute__((target("avx2"))) void pair_chunk_avx2(const PairChunk& chunk, const double* cut2,
+                                                     const ContactModel::Coefficients& coefficients,
+                                                     std::size_t& contacts, double& max_ratio) {
+  pair_chunk<SimdVariant::avx2>(chunk, cut2, coefficients, contacts, max_ratio);
 }
 #endif
 }  // namespace
 
-void process_pair_chunk(SimdVariant simd, const std::int32_t* __restrict first,
-                        const std::int32_t* __restrict second,
-                        const ContactModel::PairConstants* __restrict constants,
-                        const double* __restrict cut2, std::size_t begin, std::size_t end,
-                        const Vec3* __restrict x, const Vec3* __restrict v, const Vec3* __restrict w,
-                        std::size_t lo, std::size_t window, std::size_t nfree, double* __restrict acc,
+void process_pair_chunk(SimdVariant simd, const PairChunk& chunk, const double* cut2,
                         const ContactModel::Coefficients& coefficients, std::size_t& contacts,
                         double& max_ratio) {
 #ifdef SLMSIM_DEM_HAVE_AVX2
-  if (simd == SimdVariant::avx2)
-    return pair_chunk_avx2(first, second, constants, cut2, begin, end, x, v, w, lo, window, nfree, acc,
-                           coefficients, contacts, max_ratio);
+  if (simd == SimdVariant::avx2) return pair_chunk_avx2(chunk, cut2, coefficients, contacts, max_ratio);
 #endif
   require(simd == SimdVariant::baseline, "pair pipeline: SIMD variant not compiled");
-  pair_chunk_baseline(first, second, constants, cut2, begin, end, x, v, w, lo, window, nfree, acc,
-                      coefficients, contacts, max_ratio);
+  pair_chunk_baseline(chunk, cut2, coefficients, contacts, max_ratio);
 }
 
 }  // namespace slmsim::dem::detail

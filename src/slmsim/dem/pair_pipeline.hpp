@@ -19,15 +19,34 @@ namespace slmsim::dem::detail {
 constexpr std::size_t kBatch = 128;
 static_assert(kBatch % 4 == 0, "batches are padded to whole AVX2 vectors");
 
-/// One pair chunk: screens candidate pairs [begin, end) (first/second particle, constants, squared
-/// touching distance cut2), evaluates the touching ones and adds their forces and torques, in pair
-/// order, into `acc` (6 doubles per particle of [lo, lo + window); slot `window` takes the static
-/// particles' side). Adds the number of contacts to `contacts` and raises `max_ratio` to the largest
+/// One chunk of contact candidates and where their forces go: candidate pairs [begin, end)
+/// (first/second particle, constants), the particles' positions, velocities and angular
+/// velocities, and the chunk's accumulators `acc` (6 doubles, (F, T), per particle of [lo, lo +
+/// window); slot `window` takes the side of static particles, those ≥ nfree).
+struct PairChunk {
+  const std::int32_t* first;
+  const std::int32_t* second;
+  const ContactModel::PairConstants* constants;
+  std::size_t begin, end;
+  const Vec3* x;
+  const Vec3* v;
+  const Vec3* w;
+  std::size_t lo, window, nfree;
+  double* acc;
+};
+
+/// a[0..2] += v (one accumulator's force or torque).
+inline void add_to(double* a, const Vec3& v) {
+  a[0] += v.x;
+  a[1] += v.y;
+  a[2] += v.z;
+}
+
+/// Screens the chunk's candidates on positions (squared touching distance cut2 per candidate),
+/// evaluates the touching ones and adds their forces and torques, in pair order, into the chunk's
+/// accumulators. Adds the number of contacts to `contacts` and raises `max_ratio` to the largest
 /// overlap / min radius.
-void process_pair_chunk(SimdVariant simd, const std::int32_t* first, const std::int32_t* second,
-                        const ContactModel::PairConstants* constants, const double* cut2, std::size_t begin,
-                        std::size_t end, const Vec3* x, const Vec3* v, const Vec3* w, std::size_t lo,
-                        std::size_t window, std::size_t nfree, double* acc,
+void process_pair_chunk(SimdVariant simd, const PairChunk& chunk, const double* cut2,
                         const ContactModel::Coefficients& coefficients, std::size_t& contacts,
                         double& max_ratio);
 
@@ -43,16 +62,13 @@ std::size_t add_wall_forces(SimdVariant simd, const std::int32_t* offset, const 
 
 namespace slmsim::dem::detail {
 
-/// The scalar path for a law with history (ContactModel::has_history()): candidate pairs [begin,
-/// end) one after the other, each with its Verlet pair's history slot history[pair[q]] (advanced by
+/// The scalar path for a law with history (ContactModel::has_history()): the chunk's candidate
+/// pairs one after the other, each with its Verlet pair's history slot history[pair[q]] (advanced by
 /// dt where `commit`, else left as it was), their forces added in pair order into `acc` as
 /// process_pair_chunk does. Deterministic for any thread count (a slot belongs to one chunk).
-void process_pair_chunk_history(const ContactModel& model, const std::int32_t* first,
-                                const std::int32_t* second, const ContactModel::PairConstants* constants,
-                                const std::int32_t* pair, std::size_t begin, std::size_t end, const Vec3* x,
-                                const Vec3* v, const Vec3* w, std::size_t lo, std::size_t window,
-                                std::size_t nfree, double* acc, double dt, law::PairHistory* history,
-                                bool commit, std::size_t& contacts, double& max_ratio);
+void process_pair_chunk_history(const ContactModel& model, const PairChunk& chunk, const std::int32_t* pair,
+                                double dt, law::PairHistory* history, bool commit, std::size_t& contacts,
+                                double& max_ratio);
 
 /// The same for the wall contacts of free particles [i0, i1): slot history[i * wall_count + wall].
 std::size_t add_wall_forces_history(const ContactModel& model, const std::int32_t* offset,

@@ -1,17 +1,14 @@
 #include "slmsim/dem/particles.hpp"
 
+#include <type_traits>
+
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
 
 namespace slmsim::dem {
 
 void Particles::reserve(std::size_t n) {
-  for (auto* v : {&position, &velocity, &acceleration, &jerk, &snap, &rotation, &angular_velocity,
-                  &angular_acceleration, &angular_jerk, &angular_snap, &force, &torque})
-    v->reserve(n);
-  for (auto* v : {&radius, &mass, &inverse_mass, &inverse_inertia, &compliance, &temperature, &enthalpy,
-                  &absorbed_energy})
-    v->reserve(n);
+  for_each_field(*this, [n](auto& v) { v.reserve(n); });
 }
 
 void Particles::add(const Vec3& x, double r, double density, double youngs_modulus, double poisson_ratio,
@@ -45,30 +42,10 @@ void Particles::erase_if(const std::vector<std::uint8_t>& remove) {
   for (std::size_t i = 0; i < n; ++i) {
     if (remove[i]) continue;
     if (i < free_count) ++new_free;
-    if (out != i) {
-      for (auto* v : {&position, &velocity, &acceleration, &jerk, &snap, &rotation, &angular_velocity,
-                      &angular_acceleration, &angular_jerk, &angular_snap, &force, &torque})
-        (*v)[out] = (*v)[i];
-      for (auto* v : {&radius, &mass, &inverse_mass, &inverse_inertia, &compliance, &temperature, &enthalpy,
-                      &absorbed_energy})
-        (*v)[out] = (*v)[i];
-      id[out] = id[i];
-      material[out] = material[i];
-      wall[out] = wall[i];
-      state[out] = state[i];
-    }
+    if (out != i) for_each_field(*this, [out, i](auto& v) { v[out] = v[i]; });
     ++out;
   }
-  for (auto* v : {&position, &velocity, &acceleration, &jerk, &snap, &rotation, &angular_velocity,
-                  &angular_acceleration, &angular_jerk, &angular_snap, &force, &torque})
-    v->resize(out);
-  for (auto* v : {&radius, &mass, &inverse_mass, &inverse_inertia, &compliance, &temperature, &enthalpy,
-                  &absorbed_energy})
-    v->resize(out);
-  id.resize(out);
-  material.resize(out);
-  wall.resize(out);
-  state.resize(out);
+  for_each_field(*this, [out](auto& v) { v.resize(out); });
   free_count = new_free;
 }
 
@@ -77,43 +54,17 @@ void Particles::erase_if(const std::vector<std::uint8_t>& remove) {
 namespace slmsim::dem {
 
 void Particles::serialize(BinaryWriter& w) const {
-  for (const auto* v : {&position, &velocity, &acceleration, &jerk, &snap, &rotation, &angular_velocity,
-                        &angular_acceleration, &angular_jerk, &angular_snap, &force, &torque})
-    w.put_vector(*v);
-  for (const auto* v : {&radius, &mass, &inverse_mass, &inverse_inertia, &compliance, &temperature, &enthalpy,
-                        &absorbed_energy})
-    w.put_vector(*v);
-  w.put_vector(id);
-  w.put_vector(material);
-  w.put_vector(wall);
-  w.put_vector(state);
+  for_each_field(*this, [&w](const auto& v) { w.put_vector(v); });
   w.put<std::uint64_t>(free_count);
 }
 
 Particles Particles::deserialize(BinaryReader& r) {
   Particles p;
-  for (auto* v :
-       {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
-        &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
-    *v = r.get_vector<Vec3>();
-  for (auto* v : {&p.radius, &p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature,
-                  &p.enthalpy, &p.absorbed_energy})
-    *v = r.get_vector<double>();
-  p.id = r.get_vector<std::int32_t>();
-  p.material = r.get_vector<std::int32_t>();
-  p.wall = r.get_vector<std::uint8_t>();
-  p.state = r.get_vector<std::uint8_t>();
+  for_each_field(p, [&r](auto& v) { v = r.get_vector<typename std::decay_t<decltype(v)>::value_type>(); });
   p.free_count = r.get<std::uint64_t>();
   const std::size_t n = p.radius.size();
-  bool ok = p.free_count <= n && p.id.size() == n && p.material.size() == n && p.wall.size() == n &&
-            p.state.size() == n;
-  for (const auto* v :
-       {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
-        &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
-    ok = ok && v->size() == n;
-  for (const auto* v : {&p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature,
-                        &p.enthalpy, &p.absorbed_energy})
-    ok = ok && v->size() == n;
+  bool ok = p.free_count <= n;
+  for_each_field(p, [&ok, n](const auto& v) { ok = ok && v.size() == n; });
   require(ok, "checkpoint: inconsistent particle arrays");
   return p;
 }

@@ -9,6 +9,7 @@
 // Free particles come first, static wall particles (thesis §3.2: "walls are modeled
 // with static particles") last: indices [0, free_count) are integrated.
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 #include "slmsim/core/binary.hpp"
@@ -44,6 +45,24 @@ struct Particles {
   static Particles deserialize(BinaryReader& r);
   /// Removes the particles flagged in `remove` (keeps order); used for vaporised particles.
   void erase_if(const std::vector<std::uint8_t>& remove);
+
+  /// Calls f(v) on every per-particle field vector v of p (a Particles, const or not), in the
+  /// checkpoint's order: the Vec3 fields, the doubles, id, material, wall, state. The one list of
+  /// the fields: reserve, erase_if and the checkpoint go through it.
+  template <class Self, class F>
+  static void for_each_field(Self& p, F&& f) {
+    for (auto* v :
+         {&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.rotation, &p.angular_velocity,
+          &p.angular_acceleration, &p.angular_jerk, &p.angular_snap, &p.force, &p.torque})
+      f(*v);
+    for (auto* v : {&p.radius, &p.mass, &p.inverse_mass, &p.inverse_inertia, &p.compliance, &p.temperature,
+                    &p.enthalpy, &p.absorbed_energy})
+      f(*v);
+    f(p.id);
+    f(p.material);
+    f(p.wall);
+    f(p.state);
+  }
 };
 
 }  // namespace slmsim::dem

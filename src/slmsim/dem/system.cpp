@@ -334,19 +334,23 @@ void System::force_loops(ForceStatistics& stats, bool commit_history) {
     // Loop 2 of the last evaluation cleared the particles' slots as it read them; the static slot
     // (never read) is cleared here.
     std::fill_n(acc + 6 * static_cast<std::size_t>(chunk_window_[c]), 6, 0.0);
+    const detail::PairChunk chunk{candidate_first_.data(),
+                                  candidate_second_.data(),
+                                  candidate_constants_.data(),
+                                  candidate_begin_[c],
+                                  candidate_begin_[c + 1],
+                                  p.position.data(),
+                                  p.velocity.data(),
+                                  p.angular_velocity.data(),
+                                  static_cast<std::size_t>(chunk_lo_[c]),
+                                  static_cast<std::size_t>(chunk_window_[c]),
+                                  nfree,
+                                  acc};
     if (history_law_)
-      detail::process_pair_chunk_history(
-          contact_, candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
-          candidate_pair_.data(), candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
-          p.velocity.data(), p.angular_velocity.data(), static_cast<std::size_t>(chunk_lo_[c]),
-          static_cast<std::size_t>(chunk_window_[c]), nfree, acc, dt_, pair_history_.data(), commit_history,
-          contacts, max_ratio);
+      detail::process_pair_chunk_history(contact_, chunk, candidate_pair_.data(), dt_, pair_history_.data(),
+                                         commit_history, contacts, max_ratio);
     else
-      detail::process_pair_chunk(
-          simd_, candidate_first_.data(), candidate_second_.data(), candidate_constants_.data(),
-          candidate_cut2_.data(), candidate_begin_[c], candidate_begin_[c + 1], p.position.data(),
-          p.velocity.data(), p.angular_velocity.data(), static_cast<std::size_t>(chunk_lo_[c]),
-          static_cast<std::size_t>(chunk_window_[c]), nfree, acc, coefficients_, contacts, max_ratio);
+      detail::process_pair_chunk(simd_, chunk, candidate_cut2_.data(), coefficients_, contacts, max_ratio);
   }
   // 2. Each particle sums gravity, its chunks' accumulators (in chunk order) and then its wall
   //    contacts (in wall order), in fixed blocks of particles; the wall contacts of a block are

@@ -4,43 +4,25 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
+#include "slmsim/core/enum_names.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/thermal.hpp"
 
 namespace slmsim::dem {
 
 const char* conductance_law_name(ConductanceLaw law) {
-  switch (law) {
-    case ConductanceLaw::thesis:
-      return "thesis";
-    case ConductanceLaw::batchelor_obrien:
-      return "batchelor_obrien";
-    case ConductanceLaw::liggghts:
-      return "liggghts";
-  }
-  return "unknown";
+  return enum_name(law, std::array{"thesis", "batchelor_obrien", "liggghts"});
 }
 
 const char* contact_radius_model_name(ContactRadiusModel model) {
-  switch (model) {
-    case ContactRadiusModel::intersection:
-      return "intersection";
-    case ContactRadiusModel::hertz:
-      return "hertz";
-  }
-  return "unknown";
+  return enum_name(model, std::array{"intersection", "hertz"});
 }
 
 const char* thermal_integrator_name(ThermalIntegrator integrator) {
-  switch (integrator) {
-    case ThermalIntegrator::trapezoidal:
-      return "trapezoidal";
-    case ThermalIntegrator::explicit_euler:
-      return "explicit_euler";
-  }
-  return "unknown";
+  return enum_name(integrator, std::array{"trapezoidal", "explicit_euler"});
 }
 
 void ThermalParameters::validate() const {
@@ -71,29 +53,15 @@ void ThermalParameters::validate() const {
   }
 }
 
-const char* loss_area_name(LossArea a) { return a == LossArea::sphere ? "sphere" : "top_projection"; }
+const char* loss_area_name(LossArea a) { return enum_name(a, std::array{"top_projection", "sphere"}); }
 
-const char* gas_kind_name(GasKind g) { return g == GasKind::argon ? "argon" : "nitrogen"; }
+const char* gas_kind_name(GasKind g) { return enum_name(g, std::array{"argon", "nitrogen"}); }
 
 PhaseCounts ThermalModel::phase_counts(const Particles& p) const {
   PhaseCounts c;
-  for (std::uint8_t s : p.state) switch (static_cast<material::Phase>(s)) {
-      case material::Phase::solid:
-        ++c.solid;
-        break;
-      case material::Phase::melting:
-        ++c.melting;
-        break;
-      case material::Phase::liquid:
-        ++c.liquid;
-        break;
-      case material::Phase::evaporating:
-        ++c.evaporating;
-        break;
-      case material::Phase::vapour:
-        ++c.vapour;
-        break;
-    }
+  std::size_t* count[] = {&c.solid, &c.melting, &c.liquid, &c.evaporating, &c.vapour};  // by material::Phase
+  for (std::uint8_t s : p.state)
+    if (s < std::size(count)) ++*count[s];
   return c;
 }
 

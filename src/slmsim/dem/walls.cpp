@@ -32,24 +32,14 @@ std::size_t add_wall_forces(SimdVariant simd, const std::int32_t* __restrict off
       const auto e = static_cast<std::size_t>(candidate[m]);
       s[W::eeff * kBatch] = eeff[e];
       s[W::meff * kBatch] = meff[e];
-      s[W::vx * kBatch] = p.velocity[i].x;
-      s[W::vy * kBatch] = p.velocity[i].y;
-      s[W::vz * kBatch] = p.velocity[i].z;
-      s[W::wx * kBatch] = p.angular_velocity[i].x;
-      s[W::wy * kBatch] = p.angular_velocity[i].y;
-      s[W::wz * kBatch] = p.angular_velocity[i].z;
+      put_vec3(s, kBatch, W::vx, p.velocity[i]);
+      put_vec3(s, kBatch, W::wx, p.angular_velocity[i]);
     }
     max_ratio = std::max(max_ratio, evaluate_wall_pack(simd, pack, kBatch, count, coefficients));
-    const double* FX = pack + W::fx * kBatch;
-    const double* FY = pack + W::fy * kBatch;
-    const double* FZ = pack + W::fz * kBatch;
-    const double* TX = pack + W::tx * kBatch;
-    const double* TY = pack + W::ty * kBatch;
-    const double* TZ = pack + W::tz * kBatch;
     for (std::size_t m = 0; m < count; ++m) {
       const auto i = static_cast<std::size_t>(owner[m]);
-      p.force[i] += Vec3{FX[m], FY[m], FZ[m]};
-      p.torque[i] += Vec3{TX[m], TY[m], TZ[m]};
+      p.force[i] += get_vec3(pack + m, kBatch, W::fx);
+      p.torque[i] += get_vec3(pack + m, kBatch, W::tx);
     }
     contacts += count;
     count = 0;
@@ -63,9 +53,7 @@ std::size_t add_wall_forces(SimdVariant simd, const std::int32_t* __restrict off
       const PlaneWall& w = walls[candidates[e]];
       const double dist = dot(p.position[static_cast<std::size_t>(i)] - w.point, w.normal);
       double* s = pack + count;
-      s[W::nx * kBatch] = w.normal.x;
-      s[W::ny * kBatch] = w.normal.y;
-      s[W::nz * kBatch] = w.normal.z;
+      put_vec3(s, kBatch, W::nx, w.normal);
       s[W::dist * kBatch] = dist;
       owner[count] = i;
       candidate[count] = static_cast<std::int32_t>(e);

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cctype>
 
+#include "slmsim/dem/contact_keys.hpp"
+
 namespace slmsim::io {
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -46,34 +48,31 @@ std::string did_you_mean(const std::string& word, const std::vector<std::string>
 }
 
 const std::vector<ModeKey>& mode_keys() {
-  // The readers (io/read_*.cpp, io/*_settings.cpp) read these keys only in the mode named here.
-  static const std::vector<ModeKey> keys = {
-      {"powder", "mean", "distribution", {"normal", "lognormal"}},
-      {"powder", "sigma", "distribution", {"normal", "lognormal"}},
-      {"powder", "d10", "distribution", {"lognormal"}},
-      {"powder", "d50", "distribution", {"lognormal"}},
-      {"powder", "d90", "distribution", {"lognormal"}},
-      {"powder", "file", "source", {"file"}},
-      {"contact", "damping_ratio", "damping", {"thesis"}},
-      {"contact", "restitution", "damping", {"tsuji"}},
-      {"contact", "tangential_stiffness", "tangential", {"linear_spring"}},
-      {"contact", "tangential_stiffness_ratio", "tangential", {"mindlin"}},
-      {"contact", "rolling_friction", "rolling", {"constant_torque", "epsd"}},
-      {"contact", "rolling_stiffness_factor", "rolling", {"epsd"}},
-      {"contact", "rolling_damping_ratio", "rolling", {"epsd"}},
-      {"contact", "work_of_adhesion", "cohesion", {"jkr", "dmt"}},
-      {"contact", "wall_work_of_adhesion", "cohesion", {"jkr", "dmt"}},
-      {"container", "wall_particle_radius", "walls", {"particles"}},
-      {"rays", "n_ratio", "reflectance", {"zohdi"}},
-      {"rays", "mu_ratio", "reflectance", {"zohdi"}},
-      {"rays", "reflectance_value", "reflectance", {"static"}},
-      {"rays", "n", "reflectance", {"fresnel"}},
-      {"rays", "kappa", "reflectance", {"fresnel"}},
-      {"rays", "absorptivity", "reflectance", {"static"}},
-      {"rays", "surface_threshold", "surface", {"indicator"}},
-      {"", "contact", "mode", {"thermo_mechanical"}},
-      {"", "neighbour", "mode", {"thermo_mechanical"}},
-  };
+  // The readers (io/read_*.cpp, io/*_settings.cpp) read these keys only in the mode named here; the
+  // [contact] keys as their parts declare them (dem/contact_keys.hpp).
+  static const std::vector<ModeKey> keys = [] {
+    std::vector<ModeKey> rows = {
+        {"powder", "mean", "distribution", {"normal", "lognormal"}},
+        {"powder", "sigma", "distribution", {"normal", "lognormal"}},
+        {"powder", "d10", "distribution", {"lognormal"}},
+        {"powder", "d50", "distribution", {"lognormal"}},
+        {"powder", "d90", "distribution", {"lognormal"}},
+        {"powder", "file", "source", {"file"}},
+        {"container", "wall_particle_radius", "walls", {"particles"}},
+        {"rays", "n_ratio", "reflectance", {"zohdi"}},
+        {"rays", "mu_ratio", "reflectance", {"zohdi"}},
+        {"rays", "reflectance_value", "reflectance", {"static"}},
+        {"rays", "n", "reflectance", {"fresnel"}},
+        {"rays", "kappa", "reflectance", {"fresnel"}},
+        {"rays", "absorptivity", "reflectance", {"static"}},
+        {"rays", "surface_threshold", "surface", {"indicator"}},
+        {"", "contact", "mode", {"thermo_mechanical"}},
+        {"", "neighbour", "mode", {"thermo_mechanical"}},
+    };
+    for (const auto& k : dem::contact_keys())
+      if (!k.mode.empty()) rows.push_back({"contact", k.key, k.mode, k.valid_with});
+    return rows;
+  }();
   return keys;
 }
 

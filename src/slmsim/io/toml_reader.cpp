@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "slmsim/core/enum_names.hpp"
 #include "slmsim/io/model_table.hpp"
 #include "slmsim/io/suggest.hpp"
 
@@ -25,22 +26,12 @@ std::string toml_value_text(const toml::node* n) {
 }
 
 const char* type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a number";
-    case toml::node_type::boolean:
-      return "a boolean";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::table:
-      return "a table";
-    default:
-      return "a date/time";
-  }
+  // toml++'s node_type runs none, table, array, string, integer, floating_point, boolean, date, …
+  static_assert(static_cast<int>(toml::node_type::boolean) == 6, "toml::node_type order");
+  return enum_name(
+      n.type(),
+      std::array{"a date/time", "a table", "an array", "a string", "an integer", "a number", "a boolean"},
+      "a date/time");
 }
 }  // namespace
 
@@ -118,44 +109,37 @@ std::optional<double> TomlReader::optional_number(const std::string& key, const 
   return number(key, 0.0, accepted);
 }
 
+template <class T>
+bool TomlReader::read_exact(const std::string& key, T& v, const char* expected) {
+  const toml::node* n = node(key);
+  if (!n) return false;
+  if (auto x = n->value_exact<T>())
+    v = *x;
+  else
+    fail(key, expected);
+  return true;
+}
+
 std::int64_t TomlReader::integer(const std::string& key, std::int64_t fallback, std::int64_t min,
                                  std::int64_t max) {
-  const toml::node* n = node(key);
   std::int64_t v = fallback;
-  if (n) {
-    if (auto i = n->value_exact<std::int64_t>())
-      v = *i;
-    else
-      fail(key, fmt::format("expected an integer in [{}, {}]", min, max));
-    if (v < min || v > max)
-      fail(key, fmt::format("{} is out of range; accepted: an integer in [{}, {}]", v, min, max));
-  }
+  if (read_exact(key, v, fmt::format("expected an integer in [{}, {}]", min, max).c_str()) &&
+      (v < min || v > max))
+    fail(key, fmt::format("{} is out of range; accepted: an integer in [{}, {}]", v, min, max));
   if (resolved_) resolved_->insert_or_assign(key, v);
   return v;
 }
 
 bool TomlReader::boolean(const std::string& key, bool fallback) {
-  const toml::node* n = node(key);
   bool v = fallback;
-  if (n) {
-    if (auto b = n->value_exact<bool>())
-      v = *b;
-    else
-      fail(key, "expected true or false");
-  }
+  read_exact(key, v, "expected true or false");
   if (resolved_) resolved_->insert_or_assign(key, v);
   return v;
 }
 
 std::string TomlReader::string(const std::string& key, const std::string& fallback) {
-  const toml::node* n = node(key);
   std::string v = fallback;
-  if (n) {
-    if (auto s = n->value_exact<std::string>())
-      v = *s;
-    else
-      fail(key, "expected a string");
-  }
+  read_exact(key, v, "expected a string");
   if (resolved_) resolved_->insert_or_assign(key, v);
   return v;
 }

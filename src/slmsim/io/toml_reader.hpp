@@ -80,6 +80,10 @@ class TomlReader {
 
  private:
   const toml::node* node(const std::string& key);
+  /// Reads `key` into v when the table has it (failing with `expected` when it is not a T); false
+  /// when absent (v keeps its value).
+  template <class T>
+  bool read_exact(const std::string& key, T& v, const char* expected);
   std::string where(const toml::node* n) const;
   const toml::table* table_;
   std::string file_, prefix_;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "slmsim/core/enum_names.hpp"
 #include "slmsim/core/error.hpp"
 
 namespace slmsim::io {
@@ -21,17 +22,7 @@ constexpr std::size_t kAsciiFlush = std::size_t{1} << 20;
 // kept for it and patched to `DIGITS"` plus spaces (readers such as meshio want plain digits).
 constexpr const char* kOffsetPlaceholder = "0\"                   ";
 
-const char* type_name(VtkType t) {
-  switch (t) {
-    case VtkType::Float64:
-      return "Float64";
-    case VtkType::Int64:
-      return "Int64";
-    case VtkType::UInt8:
-      return "UInt8";
-  }
-  return "Float64";
-}
+const char* type_name(VtkType t) { return enum_name(t, std::array{"Float64", "Int64", "UInt8"}, "Float64"); }
 
 std::size_t type_size(VtkType t) { return t == VtkType::UInt8 ? 1 : 8; }
 

@@ -144,33 +144,26 @@ struct RayState {
   s.alive = true;
   s.remaining = plan.distance;
   s.nhits = 0;
-  if (r < plan.stored) {
-    const Ray& ray = rays[r];
-    s.p = ray.position;
-    s.d = ray.direction;
-    s.inv_d = {1.0 / s.d.x, 1.0 / s.d.y, 1.0 / s.d.z};
-    s.e = ray.energy;
-    s.e_min = ray.min_energy;
-    s.last = ray.last_hit >= 0 ? grid.slot_of(static_cast<std::size_t>(ray.last_hit)) : -1;
-    s.path = ray.path;
+  const bool stored = r < plan.stored;
+  Ray ray;
+  if (stored) {
+    ray = rays[r];
   } else {
     const PendingSet& ps = plan.ps;
-    const StartPoint& sp = plan.start_points[r - plan.stored];
     if (plan.prefetch_down && r + down_prefetch < plan.nr) {  // the down-map block of a ray a few rays on
       const StartPoint& sq = plan.start_points[r + down_prefetch - plan.stored];
       __builtin_prefetch(grid.down_block(plan.start_focal + ps.e1 * sq.u + ps.e2 * sq.v));
     }
-    s.p = plan.start_focal + ps.e1 * sp.u + ps.e2 * sp.v;
-    s.d = ps.d;
-    s.inv_d = ps.inv_d;
-    s.e = sp.energy;
-    s.e_min = ps.min_fraction * s.e;
-    s.last = -1;
-    s.path = -1;
-    double s0, s1;
-    if (!plan.common_start && clip_to_box_inv(plan.domain, s.p, s.inv_d, s0, s1) && s1 >= 0.0)
-      s.p = s.p + s.d * s0;
+    ray =
+        start_ray(ps, plan.start_focal, plan.start_points[r - plan.stored], plan.domain, !plan.common_start);
   }
+  s.p = ray.position;
+  s.d = ray.direction;
+  s.inv_d = stored ? Vec3{1.0 / s.d.x, 1.0 / s.d.y, 1.0 / s.d.z} : plan.ps.inv_d;
+  s.e = ray.energy;
+  s.e_min = ray.min_energy;
+  s.last = ray.last_hit >= 0 ? grid.slot_of(static_cast<std::size_t>(ray.last_hit)) : -1;
+  s.path = ray.path;
 }
 
 /// Traces ray r from s until it ends, leaves the domain or has travelled s.remaining; books its

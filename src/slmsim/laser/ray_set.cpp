@@ -215,21 +215,7 @@ void RayTracer::emit_set(const BeamState& state, double set_energy, std::uint64_
 }
 
 Ray RayTracer::pending_ray(std::size_t j) const {
-  const PendingSet& ps = pending_;
-  const StartPoint& sp = emit_sorted_[j];
-  Ray ray;
-  ray.position = ps.focal + ps.e1 * sp.u + ps.e2 * sp.v;
-  ray.direction = ps.d;
-  ray.energy = sp.energy;
-  ray.min_energy = ps.min_fraction * ray.energy;
-  ray.last_hit = -1;
-  ray.path = -1;
-  // Moved back along the axis to where the beam enters the domain. A ray that never enters
-  // keeps its start point; propagate() books it as escaped.
-  double s0, s1;
-  if (clip_to_box_inv(domain_, ray.position, ps.inv_d, s0, s1) && s1 >= 0.0)
-    ray.position = ray.position + ps.d * s0;
-  return ray;
+  return start_ray(pending_, pending_.focal, emit_sorted_[j], domain_, true);
 }
 
 void RayTracer::materialize() const {

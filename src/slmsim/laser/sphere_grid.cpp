@@ -321,14 +321,22 @@ std::int64_t SphereGrid::first_hit_slot(const Vec3& p, const Vec3& d, const Vec3
   return -1;
 }
 
-void SphereGrid::build_down_map() {
-  pix_.clear();
-  pix_item_.clear();
-  pix_listed_ = 0;
-  npx_ = npy_ = 0;
-  const std::size_t n = rec_.size();
-  if (n == 0) return;
+namespace {
+// The indices 0 .. key.size() − 1 ordered by key (each < keys), index order within a key: a stable
+// counting sort.
+std::vector<std::uint32_t> counting_order(const std::vector<std::uint32_t>& key, std::size_t keys) {
+  const std::size_t n = key.size();
+  std::vector<std::uint32_t> start(keys + 1, 0), order(n);
+  for (std::size_t s = 0; s < n; ++s) ++start[key[s] + 1];
+  for (std::size_t c = 0; c < keys; ++c) start[c + 1] += start[c];
+  for (std::size_t s = 0; s < n; ++s) order[start[key[s]]++] = static_cast<std::uint32_t>(s);
+  return order;
+}
+}  // namespace
+
+void SphereGrid::size_down_pixels() {
   // Pixels of a quarter cell (half the mean radius): lists of ~4 candidates; bounded count.
+  const std::size_t n = rec_.size();
   double pix = 0.25 * cell_;
   const Vec3 size = bounds_.size();
   for (;;) {
@@ -340,16 +348,59 @@ void SphereGrid::build_down_map() {
   inv_pix_ = 1.0 / pix;
   npx_ = std::max(1, static_cast<int>(std::ceil(size.x * inv_pix_)));
   npy_ = std::max(1, static_cast<int>(std::ceil(size.y * inv_pix_)));
-  const std::size_t sx = static_cast<std::size_t>(npx_);
-  const std::size_t np = sx * static_cast<std::size_t>(npy_);
-  require(np < std::numeric_limits<std::uint32_t>::max(), "sphere grid: too many pixels");
+  require(static_cast<std::size_t>(npx_) * static_cast<std::size_t>(npy_) <
+              std::numeric_limits<std::uint32_t>::max(),
+          "sphere grid: too many pixels");
+}
+
+std::vector<SphereGrid::PixelRange> SphereGrid::down_pixel_ranges() const {
+  const std::size_t n = rec_.size();
   auto pix_of = [&](double v, double o, int na) {
     return std::clamp(static_cast<int>((v - o) * inv_pix_), 0, na - 1);
   };
-  // L per pixel: the lowest entry height, over the pixel (grown by eps against the rounding of a
-  // ray's pixel index), of the highest sphere covering it; −inf where none covers it. The margin
-  // (≫ the rounding of L and of the entry distances) makes both uses below conservative.
-  const double eps = 1.0e-9 * pix, margin = 1.0e-7 * cell_;
+  std::vector<PixelRange> range(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const Record& q = rec_[s];
+    const double r = radii_[slot_id_[s]];
+    range[s] = {pix_of(q.x - r, origin_.x, npx_), pix_of(q.x + r, origin_.x, npx_),
+                pix_of(q.y - r, origin_.y, npy_), pix_of(q.y + r, origin_.y, npy_)};
+  }
+  return range;
+}
+
+std::vector<std::uint32_t> SphereGrid::down_column_order() const {
+  const std::size_t n = rec_.size();
+  const std::size_t ncol = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
+  std::vector<std::uint32_t> col(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const Record& q = rec_[s];
+    const std::size_t c =
+        static_cast<std::size_t>(std::clamp(static_cast<int>((q.x - origin_.x) * inv_cell_), 0, nx_ - 1)) +
+        static_cast<std::size_t>(nx_) *
+            static_cast<std::size_t>(std::clamp(static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1));
+    col[s] = static_cast<std::uint32_t>(c);
+  }
+  return counting_order(col, ncol);
+}
+
+std::vector<std::uint32_t> SphereGrid::down_top_order(std::vector<double>& top) const {
+  const std::size_t n = rec_.size();
+  top.resize(n);
+  std::vector<std::uint32_t> tcell(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    top[s] = rec_[s].z + radii_[slot_id_[s]];
+    const int tc = std::clamp(static_cast<int>((top[s] - origin_.z) * inv_cell_), 0, nz_ - 1);
+    tcell[s] = static_cast<std::uint32_t>(nz_ - 1 - tc);
+  }
+  return counting_order(tcell, static_cast<std::size_t>(nz_));
+}
+
+std::vector<double> SphereGrid::down_floors(const std::vector<PixelRange>& range,
+                                            const std::vector<std::uint32_t>& order) const {
+  const double pix = pix_size_;
+  const std::size_t sx = static_cast<std::size_t>(npx_);
+  const std::size_t np = sx * static_cast<std::size_t>(npy_);
+  const double eps = 1.0e-9 * pix;
   // The grown pixels' edges, once per column and row.
   std::vector<double> x0(sx), x1(sx), y0(static_cast<std::size_t>(npy_)), y1(static_cast<std::size_t>(npy_));
   for (int i = 0; i < npx_; ++i) {
@@ -360,40 +411,10 @@ void SphereGrid::build_down_map() {
     y0[static_cast<std::size_t>(j)] = origin_.y + j * pix - eps;
     y1[static_cast<std::size_t>(j)] = origin_.y + (j + 1) * pix + eps;
   }
-  // Every sphere's pixel range (its bounding box), once.
-  struct Range {
-    std::int32_t i0, i1, j0, j1;
-  };
-  std::vector<Range> range(n);
-  for (std::size_t s = 0; s < n; ++s) {
-    const Record& q = rec_[s];
-    const double r = radii_[slot_id_[s]];
-    range[s] = {pix_of(q.x - r, origin_.x, npx_), pix_of(q.x + r, origin_.x, npx_),
-                pix_of(q.y - r, origin_.y, npy_), pix_of(q.y + r, origin_.y, npy_)};
-  }
-  // The spheres in column order (by the grid column of their centre, slot order within), so
-  // that the passes below touch a few rows of pixels at a time instead of sweeping the whole map
-  // once per layer of cells.
-  std::vector<std::uint32_t> order(n);
-  {
-    const std::size_t ncol = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
-    std::vector<std::uint32_t> col(n), start(ncol + 1, 0);
-    for (std::size_t s = 0; s < n; ++s) {
-      const Record& q = rec_[s];
-      const std::size_t c =
-          static_cast<std::size_t>(std::clamp(static_cast<int>((q.x - origin_.x) * inv_cell_), 0, nx_ - 1)) +
-          static_cast<std::size_t>(nx_) * static_cast<std::size_t>(std::clamp(
-                                              static_cast<int>((q.y - origin_.y) * inv_cell_), 0, ny_ - 1));
-      col[s] = static_cast<std::uint32_t>(c);
-      ++start[c + 1];
-    }
-    for (std::size_t c = 0; c < ncol; ++c) start[c + 1] += start[c];
-    for (std::size_t s = 0; s < n; ++s) order[start[col[s]]++] = static_cast<std::uint32_t>(s);
-  }
   std::vector<double> L(np, -inf);
   for (const std::uint32_t s : order) {
     const Record& q = rec_[s];
-    const Range& g = range[s];
+    const PixelRange& g = range[s];
     for (int j = g.j0; j <= g.j1; ++j) {
       const std::size_t jj = static_cast<std::size_t>(j);
       const double dy = std::max(std::fabs(y0[jj] - q.y), std::fabs(y1[jj] - q.y));
@@ -408,25 +429,20 @@ void SphereGrid::build_down_map() {
       }
     }
   }
-  // Lists: spheres whose top reaches L − 2·margin (every sphere a ray through the pixel from
-  // above can enter before the covering one); the query trusts a hit up to L − margin.
-  for (double& l : L) l -= 2.0 * margin;
-  std::vector<double> top(n);
-  std::vector<std::uint32_t> by_top(n);  // the slots in DDA order: top cell descending, then slot
-  {
-    std::vector<std::uint32_t> tcell(n), start(static_cast<std::size_t>(nz_) + 1, 0);
-    for (std::size_t s = 0; s < n; ++s) {
-      top[s] = rec_[s].z + radii_[slot_id_[s]];
-      const int tc = std::clamp(static_cast<int>((top[s] - origin_.z) * inv_cell_), 0, nz_ - 1);
-      tcell[s] = static_cast<std::uint32_t>(nz_ - 1 - tc);
-      ++start[tcell[s] + 1];
-    }
-    for (std::size_t c = 0; c < static_cast<std::size_t>(nz_); ++c) start[c + 1] += start[c];
-    for (std::size_t s = 0; s < n; ++s) by_top[start[tcell[s]]++] = static_cast<std::uint32_t>(s);
-  }
+  return L;
+}
+
+void SphereGrid::fill_down_lists(const std::vector<PixelRange>& range,
+                                 const std::vector<std::uint32_t>& order, const std::vector<double>& L,
+                                 double margin) {
+  const std::size_t sx = static_cast<std::size_t>(npx_);
+  const std::size_t np = sx * static_cast<std::size_t>(npy_);
+  std::vector<double> top;
+  const std::vector<std::uint32_t> by_top = down_top_order(top);  // DDA order: top cell descending, then slot
+  // Entries per pixel, counted in column order.
   std::vector<std::uint32_t> count(np + 1, 0);
   for (const std::uint32_t s : order) {
-    const Range& g = range[s];
+    const PixelRange& g = range[s];
     const double ts = top[s];
     for (int j = g.j0; j <= g.j1; ++j) {
       const std::size_t row = sx * static_cast<std::size_t>(j);
@@ -461,7 +477,7 @@ void SphereGrid::build_down_map() {
   std::fill(count.begin(), count.end(), 0u);  // entries written per pixel
   std::uint32_t spare = 0;                    // written by unlisted spheres
   for (const std::uint32_t s : by_top) {
-    const Range& g = range[s];
+    const PixelRange& g = range[s];
     const double ts = top[s];
     for (int j = g.j0; j <= g.j1; ++j) {
       const std::size_t row = sx * static_cast<std::size_t>(j);
@@ -476,6 +492,30 @@ void SphereGrid::build_down_map() {
   }
   for (std::size_t k = 0; k < np; ++k)  // the padding: copies of the first entry
     for (std::uint32_t q = count[k]; q < pix_[k].count; ++q) dst[k][q] = dst[k][0];
+}
+
+void SphereGrid::build_down_map() {
+  pix_.clear();
+  pix_item_.clear();
+  pix_listed_ = 0;
+  npx_ = npy_ = 0;
+  if (rec_.empty()) return;
+  size_down_pixels();
+  // Every sphere's pixel range (its bounding box), once.
+  const std::vector<PixelRange> range = down_pixel_ranges();
+  // The spheres in column order (by the grid column of their centre, slot order within), so
+  // that the passes below touch a few rows of pixels at a time instead of sweeping the whole map
+  // once per layer of cells.
+  const std::vector<std::uint32_t> order = down_column_order();
+  // L per pixel: the lowest entry height, over the pixel (grown by eps against the rounding of a
+  // ray's pixel index), of the highest sphere covering it; −inf where none covers it. The margin
+  // (≫ the rounding of L and of the entry distances) makes both uses below conservative.
+  const double margin = 1.0e-7 * cell_;
+  std::vector<double> L = down_floors(range, order);
+  // Lists: spheres whose top reaches L − 2·margin (every sphere a ray through the pixel from
+  // above can enter before the covering one); the query trusts a hit up to L − margin.
+  for (double& l : L) l -= 2.0 * margin;
+  fill_down_lists(range, order, L, margin);
 #if defined(__x86_64__) && defined(__GNUC__)
   down_avx2_ = __builtin_cpu_supports("avx2") != 0;
 #endif

@@ -189,6 +189,19 @@ class SphereGrid {
                                                    double t1, const Vec3& p, const Vec3& d, const Vec3& inv_d,
                                                    double t_max, std::int64_t skip, double& t_hit,
                                                    bool on_sphere) const;
+  // The stages of build_down_map: pixel size, each sphere's pixel range, the spheres in column
+  // order and in top-down DDA order (with their tops), the floors L per pixel, the lists.
+  struct PixelRange {
+    std::int32_t i0, i1, j0, j1;
+  };
+  void size_down_pixels();
+  std::vector<PixelRange> down_pixel_ranges() const;
+  std::vector<std::uint32_t> down_column_order() const;
+  std::vector<std::uint32_t> down_top_order(std::vector<double>& top) const;
+  std::vector<double> down_floors(const std::vector<PixelRange>& range,
+                                  const std::vector<std::uint32_t>& order) const;
+  void fill_down_lists(const std::vector<PixelRange>& range, const std::vector<std::uint32_t>& order,
+                       const std::vector<double>& L, double margin);
   double pix_size_ = 1.0, inv_pix_ = 1.0;
   int npx_ = 0, npy_ = 0;
   std::vector<PixelBlock> pix_;

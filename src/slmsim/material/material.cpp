@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "slmsim/core/enum_names.hpp"
 #include "slmsim/core/error.hpp"
 
 namespace slmsim::material {
@@ -105,19 +106,7 @@ double ApparentHeatCapacity::temperature(double h) const {
 }
 
 const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::solid:
-      return "solid";
-    case Phase::melting:
-      return "melting";
-    case Phase::liquid:
-      return "liquid";
-    case Phase::evaporating:
-      return "evaporating";
-    case Phase::vapour:
-      return "vapour";
-  }
-  return "unknown";
+  return enum_name(p, std::array{"solid", "melting", "liquid", "evaporating", "vapour"});
 }
 
 void Material::finalise() {

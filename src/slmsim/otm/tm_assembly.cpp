@@ -204,26 +204,42 @@ void ThermoMechanicalSolver::evaluate(double dt, const Eigen::VectorXd& x, Eigen
   if (K) compress_jacobian(*K);
 }
 
-void ThermoMechanicalSolver::assemble_point(std::size_t p, const Eigen::VectorXd& x, Eigen::VectorXd& r,
-                                            std::span<const double> power, EvaluateState& s) const {
-  const bool thermal = s.thermal;
-  const bool want_k = s.kv != nullptr;
+void ThermoMechanicalSolver::gather_point(std::size_t p, const Eigen::VectorXd& x, bool thermal,
+                                          Eigen::Matrix3d& dF, double& th, Eigen::Vector3d& G,
+                                          Eigen::Vector3d* du) const {
   const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
-  const auto nl = static_cast<Eigen::Index>(n) * nd_;
-  Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
-  double th = 0.0;
-  Eigen::Vector3d G = Eigen::Vector3d::Zero();
-  Eigen::MatrixXd& B = s.B;
-  B.setZero(13, nl);
+  dF = Eigen::Matrix3d::Identity();
+  th = 0.0;
+  G = Eigen::Vector3d::Zero();
+  if (du) *du = Eigen::Vector3d::Zero();
   for (std::size_t m = 0; m < n; ++m) {
     const std::size_t a = sf_.nodes[o + m];
     const double N = sf_.values[o + m];
     const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
     const Eigen::Vector3d u = x.segment<3>(static_cast<Eigen::Index>(nd_ * a));
     dF += u * g.transpose();
+    if (du) *du += N * u;
     const double tha = thermal ? x(static_cast<Eigen::Index>(nd_ * a + 3)) : d_.nodes.temperature[a];
     th += N * tha;
     G += tha * g;
+  }
+}
+
+void ThermoMechanicalSolver::assemble_point(std::size_t p, const Eigen::VectorXd& x, Eigen::VectorXd& r,
+                                            std::span<const double> power, EvaluateState& s) const {
+  const bool thermal = s.thermal;
+  const bool want_k = s.kv != nullptr;
+  const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
+  const auto nl = static_cast<Eigen::Index>(n) * nd_;
+  Eigen::Matrix3d dF;
+  double th;
+  Eigen::Vector3d G;
+  gather_point(p, x, thermal, dF, th, G);
+  Eigen::MatrixXd& B = s.B;
+  B.setZero(13, nl);
+  for (std::size_t m = 0; m < n; ++m) {
+    const double N = sf_.values[o + m];
+    const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m]);
     const auto c = static_cast<Eigen::Index>(m) * nd_;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) B(3 * i + j, c + i) = g(j);

@@ -19,7 +19,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-Eigen::Vector3d to_eigen(const Vec3& v) { return {v.x, v.y, v.z}; }
 }  // namespace
 
 ThermoMechanicalSolver::ThermoMechanicalSolver(Discretisation& d, const material::Material& material,
@@ -298,21 +297,10 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
   std::vector<double> mass_loss(sfs.evaporation && fluxes ? np : 0, 0.0);
   for (std::size_t p = 0; p < np; ++p) {
     if (removed_[p]) continue;
-    const std::size_t o = sf_.offsets[p], n = sf_.neighbours(p);
-    Eigen::Matrix3d dF = Eigen::Matrix3d::Identity();
-    Eigen::Vector3d du = Eigen::Vector3d::Zero(), G = Eigen::Vector3d::Zero();
-    double th = 0.0;
-    for (std::size_t m2 = 0; m2 < n; ++m2) {
-      const std::size_t a = sf_.nodes[o + m2];
-      const double N = sf_.values[o + m2];
-      const Eigen::Vector3d g = to_eigen(sf_.gradients[o + m2]);
-      const Eigen::Vector3d u = x.segment<3>(static_cast<Eigen::Index>(nd_ * a));
-      dF += u * g.transpose();
-      du += N * u;
-      const double tha = thermal ? x(static_cast<Eigen::Index>(nd_ * a + 3)) : d_.nodes.temperature[a];
-      th += N * tha;
-      G += tha * g;
-    }
+    Eigen::Matrix3d dF;
+    Eigen::Vector3d du, G;
+    double th;
+    gather_point(p, x, thermal, dF, th, G, &du);
     if (thermal) {
       LocalContext ctx;
       ctx.F_n = pm_.F[p];

@@ -287,6 +287,10 @@ class ThermoMechanicalSolver {
   struct EvaluateState;
   bool dof_is_fixed(std::size_t a, int k) const;
   std::size_t diagonal_entry(std::size_t a, int k) const;
+  /// ΔF, Θ and ∇Θ at point p from the nodal unknowns x (Θ from the nodes' temperatures where not
+  /// `thermal`), and the interpolated displacement into `du` where given.
+  void gather_point(std::size_t p, const Eigen::VectorXd& x, bool thermal, Eigen::Matrix3d& dF, double& th,
+                    Eigen::Vector3d& G, Eigen::Vector3d* du = nullptr) const;
   void assemble_point(std::size_t p, const Eigen::VectorXd& x, Eigen::VectorXd& r,
                       std::span<const double> power, EvaluateState& s) const;
   void add_point_stabilisation_and_inertia(std::size_t p, const Eigen::VectorXd& x, EvaluateState& s) const;

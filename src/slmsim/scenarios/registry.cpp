@@ -35,70 +35,32 @@ namespace {
 
 io::ScenarioScope scope_of(const io::Scenario& sc) { return {sc.file, sc.kind, sc.seed}; }
 
+// A kind's reader as the registry calls it: the kind's settings, made in the scenario, read by
+// `Read` with the scenario's scope (file, kind, seed) or without it.
+template <class Settings, void (*Read)(io::TomlReader&, const io::ScenarioScope&, Settings&)>
+void scoped(io::TomlReader& r, io::Scenario& sc) {
+  Read(r, scope_of(sc), sc.emplace_settings<Settings>());
+}
+template <class Settings, void (*Read)(io::TomlReader&, Settings&)>
+void unscoped(io::TomlReader& r, io::Scenario& sc) {
+  Read(r, sc.emplace_settings<Settings>());
+}
+
 }  // namespace
 
 const std::vector<KindEntry>& kinds() {
+  // One row per kind: name, reader, runner, the line `list-models` prints, a shipped example.
   // clang-format off
   static const std::vector<KindEntry> table = {
-      {"powder_bed",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_powder_bed(r, sc.emplace_settings<io::PowderBedSettings>());
-       },
-       run_powder_bed,
-       "drop a polydisperse powder into a container and settle it (thesis §3.5)",
-       "scenarios/powder_bed_soft.toml"},
-      {"absorptivity",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_absorptivity(r, scope_of(sc), sc.emplace_settings<io::AbsorptivitySettings>());
-       },
-       run_absorptivity,
-       "effective absorptivity of a settled bed with multiple reflections (rays)",
-       "scenarios/absorptivity.toml"},
-      {"laser_dem",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_laser_dem(r, scope_of(sc), sc.emplace_settings<io::LaserDemSettings>());
-       },
-       run_laser_dem,
-       "laser processing of a bed with the thermal DEM (thesis §3.6, Fig. 8)",
-       "scenarios/laser_dem_track.toml"},
-      {"otm_thermal",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_otm_thermal(r, scope_of(sc), sc.emplace_settings<io::OtmThermalSettings>());
-       },
-       run_otm_thermal,
-       "meshfree OTM thermal solver with LME shape functions (thesis §4)",
-       "scenarios/otm_table1.toml"},
-      {"otm_fusion",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_otm_fusion(r, scope_of(sc), sc.emplace_settings<io::OtmFusionSettings>());
-       },
-       run_otm_fusion,
-       "OTM thermo-mechanics: particles fusing on a bed (thesis §4.5, Figs. 15-16)",
-       "scenarios/otm_fusion.toml"},
-      {"otm_droplet",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_otm_droplet(r, scope_of(sc), sc.emplace_settings<io::OtmDropletSettings>());
-       },
-       run_otm_droplet,
-       "OTM thermo-mechanics of free liquid drops (oscillation, coalescence)",
-       "scenarios/otm_droplet.toml"},
-      {"plate_track",
-       [](io::TomlReader& r, io::Scenario& sc) { io::read_plate_track(r, sc); },
-       run_plate_track,
-       "one laser track on a bare plate, OTM thermal, melt pool vs Eagar-Tsai (docs/plate_track.md)",
-       "scenarios/plate_track.toml"},
-      {"track",
-       [](io::TomlReader& r, io::Scenario& sc) {
-         io::read_track(r, scope_of(sc), sc.emplace_settings<io::TrackSettings>());
-       },
-       run_track,
-       "one laser track over a powder layer on a plate: powder, rays, melt, fusion (docs/track.md)",
-       "scenarios/track.toml"},
-      {"spreading",
-       [](io::TomlReader& r, io::Scenario& sc) { read_spreading(r, sc.emplace_settings<SpreadingSettings>()); },
-       run_spreading,
-       "powder layers spread by a recoater blade or roller, layer after layer (docs/spreading.md)",
-       "scenarios/spreading.toml"},
+      {"powder_bed",   unscoped<io::PowderBedSettings, io::read_powder_bed>,      run_powder_bed,   "drop a polydisperse powder into a container and settle it (thesis §3.5)", "scenarios/powder_bed_soft.toml"},
+      {"absorptivity", scoped<io::AbsorptivitySettings, io::read_absorptivity>,   run_absorptivity, "effective absorptivity of a settled bed with multiple reflections (rays)", "scenarios/absorptivity.toml"},
+      {"laser_dem",    scoped<io::LaserDemSettings, io::read_laser_dem>,          run_laser_dem,    "laser processing of a bed with the thermal DEM (thesis §3.6, Fig. 8)", "scenarios/laser_dem_track.toml"},
+      {"otm_thermal",  scoped<io::OtmThermalSettings, io::read_otm_thermal>,      run_otm_thermal,  "meshfree OTM thermal solver with LME shape functions (thesis §4)", "scenarios/otm_table1.toml"},
+      {"otm_fusion",   scoped<io::OtmFusionSettings, io::read_otm_fusion>,        run_otm_fusion,   "OTM thermo-mechanics: particles fusing on a bed (thesis §4.5, Figs. 15-16)", "scenarios/otm_fusion.toml"},
+      {"otm_droplet",  scoped<io::OtmDropletSettings, io::read_otm_droplet>,      run_otm_droplet,  "OTM thermo-mechanics of free liquid drops (oscillation, coalescence)", "scenarios/otm_droplet.toml"},
+      {"plate_track",  io::read_plate_track,                                      run_plate_track,  "one laser track on a bare plate, OTM thermal, melt pool vs Eagar-Tsai (docs/plate_track.md)", "scenarios/plate_track.toml"},
+      {"track",        scoped<io::TrackSettings, io::read_track>,                 run_track,        "one laser track over a powder layer on a plate: powder, rays, melt, fusion (docs/track.md)", "scenarios/track.toml"},
+      {"spreading",    unscoped<SpreadingSettings, read_spreading>,               run_spreading,    "powder layers spread by a recoater blade or roller, layer after layer (docs/spreading.md)", "scenarios/spreading.toml"},
   };
   // clang-format on
   return table;

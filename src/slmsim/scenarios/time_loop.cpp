@@ -138,8 +138,8 @@ io::Summary run_time_loop(const io::Scenario& sc, const RunOptions& opt, Stepper
   }
   const double t_end = st.fixed_steps() ? st.end_time() : st.time();
   progress.finish(t_end, st.step());
-  st.loop_done(std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count(),
-               first_step);
+  out.loop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+  out.first_step = first_step;
 
   // The last row and frame, unless the last step wrote them.
   const long long steps = st.step();

@@ -26,6 +26,10 @@ namespace slmsim::scenarios {
 struct LoopOutputs {
   io::PvdSeries frames;
   io::CsvSeries series;
+  // Set after the last step (0 on the failure path): the loop's wall seconds and the step this
+  // process started at.
+  double loop_seconds = 0.0;
+  long long first_step = 0;
 };
 
 /// Visits the state a checkpoint carries: the same calls write it (checkpoint) and read it back
@@ -169,8 +173,6 @@ class Stepper {
   /// After the loop: the final files of the kind (e.g. particles.csv) and the summary; with
   /// failure_time ≥ 0 for a failed run. The loop writes it to summary.json.
   virtual io::Summary summary(const LoopOutputs& outputs, long long steps_done, double failure_time) = 0;
-  /// After the last step: the wall seconds of the loop and the step this process started at.
-  virtual void loop_done(double /*loop_seconds*/, long long /*first_step*/) {}
 };
 
 /// The clock of a fixed-step kind: steps = llround(end / dt), t = step · dt, the step a resumed run

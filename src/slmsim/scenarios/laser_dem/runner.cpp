@@ -122,7 +122,6 @@ class LaserDemStepper final : public FixedStepper {
   std::string progress_note() override { return fmt::format("T_max {:.0f} K", max_temperature_ever_); }
   // A physics guard of the DEM: the last row, diagnostic.vtu and a checkpoint of the failing state.
   FailurePolicy on_failure(const Error&) override { return {true, true, false}; }
-  void loop_done(double loop_seconds, long long) override { loop_seconds_ = loop_seconds; }
   io::Summary summary(const LoopOutputs& out, long long steps_done, double failure_time) override;
 
  private:
@@ -152,7 +151,7 @@ class LaserDemStepper final : public FixedStepper {
   std::uint64_t removed_total_ = 0;
   double max_temperature_ever_ = 0.0;
   std::vector<double> peak_by_id_;
-  double seconds_laser_ = 0, seconds_thermal_ = 0, seconds_mechanics_ = 0, loop_seconds_ = 0;
+  double seconds_laser_ = 0, seconds_thermal_ = 0, seconds_mechanics_ = 0;
   int max_iterations_ = 0;
 };
 
@@ -269,7 +268,7 @@ io::Summary LaserDemStepper::summary(const LoopOutputs& out, long long steps, do
   s.set("result.steps", static_cast<std::int64_t>(steps));
   s.set("result.max_trapezoidal_iterations", max_iterations_);
   const double n = static_cast<double>(std::max(steps, 1LL));
-  s.set("timing.loop_seconds", loop_seconds_);
+  s.set("timing.loop_seconds", out.loop_seconds);
   s.set("timing.laser_seconds", seconds_laser_);
   s.set("timing.thermal_seconds", seconds_thermal_);
   s.set("timing.mechanics_seconds", seconds_mechanics_);
@@ -283,7 +282,7 @@ io::Summary LaserDemStepper::summary(const LoopOutputs& out, long long steps, do
       "laser_dem: emitted {:.4g} J, absorbed {:.4g} J ({:.1f} %), vaporised {} particles, T_max {:.0f} K, "
       "{:.2f} s (laser {:.2f}, thermal {:.2f}, mechanics {:.2f}); balance error {:.2e}",
       emitted, L.absorbed, emitted > 0 ? 100 * L.absorbed / emitted : 0.0, removed_total_,
-      max_temperature_ever_, loop_seconds_, seconds_laser_, seconds_thermal_, seconds_mechanics_,
+      max_temperature_ever_, out.loop_seconds, seconds_laser_, seconds_thermal_, seconds_mechanics_,
       L.balance_error());
   return s;
 }

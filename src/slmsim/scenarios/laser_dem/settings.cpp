@@ -43,15 +43,9 @@ void read_laser_dem(TomlReader& root, const ScenarioScope& sc, LaserDemSettings&
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   {
     auto b = root.table("bed");
-    ld.bed_file = b.file_path("file");
-    if (ld.bed_file.empty())
-      b.fail("file", "a laser_dem scenario needs bed.file (the particles.csv of a settled bed)");
-    try {
-      ld.particles = read_particle_file(ld.bed_file);
-    } catch (const Error& e) {
-      b.fail("file", e.what());
-    }
-    if (ld.particles.empty()) b.fail("file", "the bed holds no particles");
+    ld.particles = read_particles_at(
+        b, "file", ld.bed_file, "a laser_dem scenario needs bed.file (the particles.csv of a settled bed)",
+        "the bed holds no particles");
     for (const auto& p : ld.particles) {
       lo = {std::min(lo.x, p.position.x - p.radius), std::min(lo.y, p.position.y - p.radius),
             std::min(lo.z, p.position.z - p.radius)};

@@ -101,10 +101,6 @@ class PowderBedStepper final : public Stepper {
   }
   // A physics guard: the last row, diagnostic.vtu and a checkpoint of the failing state (status 3).
   FailurePolicy on_failure(const Error&) override { return {true, true, false}; }
-  void loop_done(double loop_seconds, long long first_step) override {
-    loop_seconds_ = loop_seconds;
-    first_step_ = first_step;
-  }
   io::Summary summary(const LoopOutputs& out, long long steps_done, double failure_time) override;
 
  private:
@@ -122,8 +118,7 @@ class PowderBedStepper final : public Stepper {
   double initial_potential_ = 0.0, quiet_since_ = -1.0;
   SettleEta settle_eta_;
   bool settled_ = false;
-  double settle_time_ = 0.0, t_prev_ = 0.0, loop_t0_ = 0.0, loop_seconds_ = 0.0;
-  long long first_step_ = 0;
+  double settle_time_ = 0.0, t_prev_ = 0.0, loop_t0_ = 0.0;
   std::chrono::steady_clock::time_point loop_start_;
 };
 
@@ -197,7 +192,7 @@ io::Summary PowderBedStepper::summary(const LoopOutputs& out, long long, double)
 
   io::Summary s;
   describe_run(s, sc_, opt_);
-  const long long steps = system_.step_count() - first_step_;
+  const long long steps = system_.step_count() - out.first_step;
   s.set("result.settled", settled_);
   s.set("result.settle_time", settle_time_);
   s.set("result.presettle_end_time", soft_stage_end_);
@@ -216,11 +211,11 @@ io::Summary PowderBedStepper::summary(const LoopOutputs& out, long long, double)
   s.set("energy.potential_initial", initial_potential_);
   s.set("energy.potential_final", d.potential_energy);
   s.set("energy.dissipated", initial_potential_ - d.potential_energy - d.kinetic_energy);
-  s.set("timing.loop_seconds", loop_seconds_);
+  s.set("timing.loop_seconds", out.loop_seconds);
   s.set("timing.total_seconds",
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count());
   s.set("timing.particle_steps_per_second",
-        loop_seconds_ > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / loop_seconds_
+        out.loop_seconds > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / out.loop_seconds
                           : 0.0);
   s.set("output.particles", "particles.csv");
   s.set("output.lammps_data", "particles.data");
@@ -229,7 +224,7 @@ io::Summary PowderBedStepper::summary(const LoopOutputs& out, long long, double)
   spdlog::info(
       "{} after {:.4g} s simulated ({} steps, {:.1f} s wall); packing fraction bulk {:.3f}, overall {:.3f}; "
       "max overlap/r {:.2e}",
-      settled_ ? "settled" : "not settled (end time reached)", system_.time(), steps, loop_seconds_,
+      settled_ ? "settled" : "not settled (end time reached)", system_.time(), steps, out.loop_seconds,
       packing.bulk, packing.overall, system_.statistics().max_overlap_ratio);
   return s;
 }

@@ -112,10 +112,6 @@ class SpreadingStepper final : public Stepper {
                        layer_ + 1, phase_name(phase_));
   }
   FailurePolicy on_failure(const Error&) override { return {true, true, false}; }
-  void loop_done(double loop_seconds, long long first_step) override {
-    loop_seconds_ = loop_seconds;
-    first_step_ = first_step;
-  }
   io::Summary summary(const LoopOutputs& out, long long steps_done, double failure_time) override;
 
  private:
@@ -145,8 +141,7 @@ class SpreadingStepper final : public Stepper {
   std::vector<std::int32_t> layer_of_id_;
   std::vector<double> feed_;          // the radii fed for the present layer
   std::vector<LayerRecord> records_;  // the finished layers' figures
-  double loop_seconds_ = 0.0, particle_steps_ = 0.0;
-  long long first_step_ = 0;
+  double particle_steps_ = 0.0;
 };
 
 void SpreadingStepper::build_system() {
@@ -306,19 +301,19 @@ io::Summary SpreadingStepper::summary(const LoopOutputs& out, long long, double)
                         io::format_lammps_dump(records, box, system_.step_count()));
   io::Summary s;
   describe_run(s, sc_, opt_);
-  const long long steps = system_.step_count() - first_step_;
+  const long long steps = system_.step_count() - out.first_step;
   s.set("result.layers_done", static_cast<std::int64_t>(records_.size()));
   s.set("result.simulated_time", system_.time());
   s.set("result.steps", static_cast<std::int64_t>(steps));
   s.set("result.free_particles", p.free_count);
   s.set("result.max_overlap_ratio", system_.statistics().max_overlap_ratio);
   describe_layers(s, records_);
-  s.set("timing.loop_seconds", loop_seconds_);
+  s.set("timing.loop_seconds", out.loop_seconds);
   s.set("timing.total_seconds",
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count());
   // Particle-steps per second of this process's loop (the count of each step summed: it changes
   // from layer to layer).
-  s.set("timing.particle_steps_per_second", loop_seconds_ > 0 ? particle_steps_ / loop_seconds_ : 0.0);
+  s.set("timing.particle_steps_per_second", out.loop_seconds > 0 ? particle_steps_ / out.loop_seconds : 0.0);
   write_layers_table(opt_.out_dir, sc_, s, records_);
   s.set("output.particles", "particles.csv");
   s.set("output.lammps_data", "particles.data");
