@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "slmsim/core/error.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/mechanics.hpp"
 #include "slmsim/otm/stabilisation.hpp"
@@ -215,5 +216,29 @@ TEST(OtmMechanics, SolidModuliAndLiquidViscosityFollowTheMaterialTables) {
     const Eigen::Matrix3d tau = kirchhoff_stress(p, Eigen::Matrix3d::Identity(), dF, theta, dt);
     EXPECT_NEAR(tau(0, 1) * dt / g, eta, 2e-4 * eta) << theta;
     EXPECT_NEAR(viscosity(p, theta), eta, 2e-4 * eta) << theta;
+  }
+}
+
+// A material that leaves a field the mechanics needs at 0 is refused, naming the field (no iron
+// default is kept); the presets give every field.
+TEST(OtmMechanics, MechanicsParametersNeedEveryFieldOfTheMaterial) {
+  for (const char* name : {"iron", "316L", "IN625"}) {
+    const auto m = material::preset(name);
+    const MechanicsParameters p = mechanics_parameters(m);
+    EXPECT_EQ(p.viscosity, m.liquid_viscosity) << name;
+    EXPECT_EQ(p.expansion, m.thermal_expansion) << name;
+    EXPECT_EQ(p.surface_tension, m.surface_tension) << name;
+  }
+  for (const std::string field : {"liquid_viscosity", "thermal_expansion", "surface_tension"}) {
+    auto m = material::preset("316L");
+    (field == "liquid_viscosity"    ? m.liquid_viscosity
+     : field == "thermal_expansion" ? m.thermal_expansion
+                                    : m.surface_tension) = 0.0;
+    try {
+      mechanics_parameters(m);
+      ADD_FAILURE() << field << " = 0 was accepted";
+    } catch (const slmsim::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
   }
 }

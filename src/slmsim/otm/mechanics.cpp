@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/otm/ad_support.hpp"
@@ -153,14 +154,22 @@ void PointMechanics::resize(std::size_t n) {
 }
 
 MechanicsParameters mechanics_parameters(const material::Material& m) {
+  // The fields the model needs: an error, not a silent default, when the material leaves one at 0.
+  for (const auto& [value, field] : {std::pair{m.liquid_viscosity, "liquid_viscosity (Pa s)"},
+                                     std::pair{m.thermal_expansion, "thermal_expansion (1/K)"},
+                                     std::pair{m.surface_tension, "surface_tension (N/m)"}})
+    if (!(value > 0.0))
+      throw Error(
+          "OTM mechanics: material '" + m.name + "' has no " + field +
+          "; the thermo-mechanical model needs a positive value (docs/extending.md, \"Adding a material\")");
   MechanicsParameters p;
   const double E = m.youngs_modulus(m.reference_temperature);
   const double nu = m.poisson_ratio;
   p.shear_modulus = E / (2.0 * (1.0 + nu));
   p.bulk_modulus = E / (3.0 * (1.0 - 2.0 * nu));
   p.liquid_bulk_modulus = p.bulk_modulus;
-  if (m.liquid_viscosity > 0.0) p.viscosity = m.liquid_viscosity;
-  if (m.thermal_expansion > 0.0) p.expansion = m.thermal_expansion;
+  p.viscosity = m.liquid_viscosity;
+  p.expansion = m.thermal_expansion;
   p.reference_temperature = m.reference_temperature;
   if (!m.youngs_modulus.is_constant() && !m.youngs_modulus.x().empty()) {
     std::vector<double> f(m.youngs_modulus.y());
@@ -173,11 +182,9 @@ MechanicsParameters mechanics_parameters(const material::Material& m) {
   }
   p.solidus = m.melting_temperature - 0.5 * m.melting_interval;
   p.liquidus = m.melting_temperature + 0.5 * m.melting_interval;
-  if (m.surface_tension > 0.0) {
-    p.surface_tension = m.surface_tension;
-    p.surface_tension_slope = m.surface_tension_slope;
-    p.surface_tension_temperature = m.melting_temperature;
-  }
+  p.surface_tension = m.surface_tension;
+  p.surface_tension_slope = m.surface_tension_slope;
+  p.surface_tension_temperature = m.melting_temperature;
   return p;
 }
 

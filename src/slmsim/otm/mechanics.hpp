@@ -58,7 +58,9 @@ struct MechanicsParameters {
   double viscosity_temperature = 1811.0;
 };
 
-/// Iron-like parameters from a material (E, ν at the reference temperature; η, γ, α, melting interval).
+/// The parameters of a material: μ, κ from E, ν at the reference temperature, E(Θ)/E(Θ₀), η (and its
+/// activation), α, γ and dγ/dΘ, the melting interval. Throws slmsim::Error when the material leaves
+/// liquid_viscosity, thermal_expansion or surface_tension at 0 (no field keeps the iron default above).
 MechanicsParameters mechanics_parameters(const material::Material& m);
 
 /// Liquid fraction φ(Θ) in [0, 1] (linear between solidus and liquidus).
