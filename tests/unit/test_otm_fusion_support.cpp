@@ -151,6 +151,48 @@ TEST(OtmFusionSupport, VaporisedPointsLeaveWithTheirMassEnthalpyAndMomentum) {
   EXPECT_LT(std::abs(solver.ledger().imbalance() - before), 1e-10 * solver.ledger().vaporised);
 }
 
+TEST(OtmFusionSupport, PowerOnAPointThatHasLeftIsBookedWithIt) {
+  // A step split into substeps holds the laser powers of the step: a point that vaporised in the first
+  // substep is still given power in the second. That energy was emitted and absorbed (the rays hit the
+  // point at the start of the step); it heated matter that has left the body, and leaves with it: the
+  // solver books it absorbed and vaporised, so that Σ P Δt over the substeps is all absorbed (the
+  // laser's ledger against the solver's closes) and the thermal ledger still closes.
+  const auto mat = material::preset("iron");
+  GeneratorSettings gs;
+  gs.spacing = 8e-6;
+  Discretisation d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
+  TmSettings s;
+  s.lme.gamma = 4.0;
+  s.remove_vaporised = true;
+  ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+  const std::size_t np = d.points.size(), nn = d.nodes.size();
+  const double dt = 1e-7;
+  std::vector<double> power(np, 0.0);
+  for (std::size_t p = 0; p < np; ++p)
+    if (d.points.positions[p].z > 10e-6) power[p] = 1e-4;  // W
+  double given = 0.0;
+  for (const double P : power) given += P * dt;
+  // Substep 1 (prescribed): the top nodes beyond the boiling window, so the top points vaporise.
+  Eigen::VectorXd x = solver.predictor(dt);
+  for (std::size_t a = 0; a < nn; ++a)
+    if (d.nodes.positions[a].z > 6e-6) x(4 * static_cast<Eigen::Index>(a) + 3) = 3400.0;
+  solver.commit(dt, x, power);
+  double on_gone = 0.0;
+  for (std::size_t p = 0; p < np; ++p)
+    if (solver.removed()[p]) {
+      EXPECT_EQ(solver.removed()[p], ThermoMechanicalSolver::kVaporised);
+      on_gone += power[p] * dt;
+    }
+  ASSERT_GT(on_gone, 0.0);  // the test needs power on points that have left
+  const double vaporised = solver.ledger().vaporised, before = solver.ledger().imbalance();
+  EXPECT_NEAR(solver.ledger().absorbed, given, 1e-12 * given);
+  // Substep 2 (Newton) with the same powers.
+  solver.step(dt, power);
+  EXPECT_NEAR(solver.ledger().absorbed, 2.0 * given, 1e-12 * given);
+  EXPECT_NEAR(solver.ledger().vaporised - vaporised, on_gone, 1e-12 * vaporised);  // rounding of the sum
+  EXPECT_LT(std::abs(solver.ledger().imbalance() - before), 1e-10 * solver.ledger().vaporised);
+}
+
 TEST(OtmFusionSupport, DistantLiquidPointsAreEjected) {
   // A liquid block of 2×2×2 cells and, 2.5 h away, a one-cell box: its point has its own 8 nodes, so
   // its LME functions are valid, but it has no neighbour point within 1.5 h (TmSettings::detach_distance):
@@ -180,9 +222,16 @@ TEST(OtmFusionSupport, DistantLiquidPointsAreEjected) {
       continue;
     }
     EXPECT_EQ(solver.ejected_count(), 1u);
-    EXPECT_EQ(solver.removed()[lone], 1);
+    EXPECT_EQ(solver.removed()[lone], ThermoMechanicalSolver::kEjected);
     EXPECT_NEAR(solver.ledger().ejected_mass, d.points.mass[lone], 1e-15 * total);
     EXPECT_NEAR(solver.stored_heat() + solver.ledger().ejected, before, 1e-12 * before);
+    // Power given to the ejected point afterwards (a later substep) leaves with it (ledger ejected).
+    std::vector<double> power(d.points.size(), 0.0);
+    power[lone] = 1e-3;
+    const double ejected = solver.ledger().ejected, absorbed = solver.ledger().absorbed;
+    solver.commit(1e-7, solver.predictor(1e-7), power);
+    EXPECT_NEAR(solver.ledger().absorbed - absorbed, 1e-10, 1e-22);
+    EXPECT_NEAR(solver.ledger().ejected - ejected, 1e-10, 1e-12 * ejected);  // rounding of the sum
     double nodal = 0.0;
     for (const double M : solver.nodal_mass()) nodal += M;
     EXPECT_NEAR(nodal, total - d.points.mass[lone], 1e-12 * total);

@@ -289,8 +289,14 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
       (fixed_t_[a] ? qd : qr) += ru(static_cast<Eigen::Index>(nd_ * a + 3));
     ledger_.dirichlet += qd * dt;
     ledger_.residual += qr * dt;
-    for (std::size_t p = 0; p < power.size(); ++p)
-      if (!removed_[p]) ledger_.absorbed += power[p] * dt;  // removed points take no power (evaluate)
+    // Σ P_p Δt. A point removed in an earlier substep of this step (the stepper holds the step's powers
+    // over its substeps) takes no power in the residual (evaluate): what the laser gave it heated
+    // matter that has left, and leaves with it.
+    for (std::size_t p = 0; p < power.size(); ++p) {
+      const double e = power[p] * dt;
+      ledger_.absorbed += e;
+      if (removed_[p]) (removed_[p] == kEjected ? ledger_.ejected : ledger_.vaporised) += e;
+    }
   }
   LocalVector w;
   const SurfaceFluxSettings& sfs = settings_.surface_fluxes;

@@ -135,10 +135,12 @@ struct TmLedger {
   // not Dirichlet nodes): not a boundary flux but the solver's tolerance, booked so the ledger closes;
   // rounding-sized when Newton has converged.
   double residual = 0.0;
-  double structural = 0.0;      // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
-  double vaporised = 0.0;       // enthalpy carried away by removed (vaporised) points
+  double structural = 0.0;  // Σ w_9 Δt (thermo-elastic cooling; heat leaving the thermal field)
+  // Enthalpy carried away by removed (vaporised) points, and the laser power given to a point after it
+  // left (ThermoMechanicalSolver::commit: the power of a step is held over its substeps).
+  double vaporised = 0.0;
   double vaporised_mass = 0.0;  // kg removed
-  double ejected = 0.0;         // enthalpy carried away by ejected (detached liquid) points
+  double ejected = 0.0;         // the same for ejected (detached liquid) points
   double ejected_mass = 0.0;    // kg
   // Surface fluxes (TmSettings::surface_fluxes), Σ_p a_p q Δt at the converged state of each step:
   double evaporated = 0.0;       // L_v ṁ a: latent heat carried off by the vapour
@@ -160,6 +162,9 @@ class TmStateError : public Error {
 
 class ThermoMechanicalSolver {
  public:
+  /// removed()[p]: why point p left the body.
+  static constexpr std::uint8_t kVaporised = 1, kEjected = 2;
+
   /// `d` must outlive the solver; its nodes and points are the state it updates.
   ThermoMechanicalSolver(Discretisation& d, const material::Material& material,
                          const MechanicsParameters& mechanics, const TmSettings& settings);
@@ -181,7 +186,10 @@ class ThermoMechanicalSolver {
   const std::vector<Vec3>& velocities() const { return velocity_; }
 
   /// One step of length dt; point_power: P_p (W) per material point (empty: none). Throws
-  /// slmsim::Error (physics) if Newton fails.
+  /// slmsim::Error (physics) if Newton fails. Power given to a point that has already left the body (a
+  /// step split into substeps with the powers held: the point vaporised in an earlier substep) is
+  /// booked absorbed and carried off with that point (ledger vaporised or ejected): it heated matter
+  /// that is no longer part of the body.
   TmStepReport step(double dt, std::span<const double> point_power = {});
 
   /// Number of unknowns per node (3 or 4) and the full unknown vector's size.
@@ -203,9 +211,9 @@ class ThermoMechanicalSolver {
   void set_enlarge(double enlarge);
   double enlarge() const { return settings_.lme.enlarge; }
 
-  /// Points removed as vaporised (TmSettings::remove_vaporised) or ejected (eject_detached): one flag
-  /// per point; a removed
-  /// point keeps its last state but no longer belongs to the body (no neighbours, no mass).
+  /// Points removed as vaporised (TmSettings::remove_vaporised; flag kVaporised) or ejected
+  /// (eject_detached; kEjected), 0 for the points of the body; a removed point keeps its last state but
+  /// no longer belongs to the body (no neighbours, no mass).
   const std::vector<std::uint8_t>& removed() const { return removed_; }
   std::size_t removed_count() const { return vaporised_count_ + ejected_count_; }
   std::size_t vaporised_count() const { return vaporised_count_; }
@@ -244,10 +252,10 @@ class ThermoMechanicalSolver {
   /// total momentum and enthalpy (given per node before the rebuild) restored by a uniform shift.
   /// With TmSettings::eject_detached, liquid points outside their nodes' hull are taken out first.
   void rebuild_and_remap(std::vector<Vec3> momentum, std::vector<double> energy);
-  /// Flags point p as removed and takes its share N_a m_p of each node's mass, enthalpy (added to
-  /// booked_energy) and momentum out of the per-node `momentum` and `energy`.
-  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
-                double& booked_energy, double& booked_mass);
+  /// Flags point p as removed (cause: kVaporised or kEjected) and takes its share N_a m_p of each node's
+  /// mass, enthalpy (booked as vaporised or ejected) and momentum out of the per-node `momentum` and
+  /// `energy`.
+  void take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy, std::uint8_t cause);
   void update_masses();
   /// Specific enthalpy h_p = Σ_a N_a H(Θ_a) of every point on the current LME functions (0 for
   /// removed points); m_p h_p is the point's share of the nodal enthalpy (Σ_p m_p h_p = Σ_a M_a H_a).
@@ -312,7 +320,8 @@ class ThermoMechanicalSolver {
   std::vector<std::uint8_t> fixed_u_, fixed_t_;
   std::vector<double> fixed_value_t_;
   TmLedger ledger_;
-  std::vector<std::uint8_t> removed_;  // per point: vaporised and taken out of the body
+  std::vector<std::uint8_t>
+      removed_;  // per point: 0, or why it was taken out of the body (kVaporised, kEjected)
   std::size_t vaporised_count_ = 0, ejected_count_ = 0, reseed_count_ = 0;
   std::vector<Vec3> removed_now_;      // positions of the points removed in the current commit
   std::vector<std::uint8_t> no_flux_;  // per point: left out of the surface fluxes (empty: none)

@@ -23,7 +23,7 @@ void ThermoMechanicalSolver::remove_vaporised_points(std::vector<Vec3>& momentum
   if (!std::isfinite(hv)) return;
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
     if (removed_[p] || material_.enthalpy(d_.points.temperature[p]) < hv) continue;
-    take_out(p, momentum, energy, ledger_.vaporised, ledger_.vaporised_mass);
+    take_out(p, momentum, energy, kVaporised);
     ++vaporised_count_;
   }
 }
@@ -38,7 +38,7 @@ void ThermoMechanicalSolver::evaporate_mass(const std::vector<double>& mass_loss
     const double dm = std::min(mass_loss[p], mp);
     if (mp - dm <= floor * initial_mass_[p]) {
       // The rest (mass and enthalpy) leaves as vapour too: the point is taken out.
-      take_out(p, momentum, energy, ledger_.vaporised, ledger_.vaporised_mass);
+      take_out(p, momentum, energy, kVaporised);
       ++vaporised_count_;
       changed = true;
       continue;
@@ -69,14 +69,16 @@ void ThermoMechanicalSolver::eject_distant_points(std::vector<Vec3>& momentum, s
     if (removed_[p] || !std::isfinite(nearest[p]) || nearest[p] <= limit ||
         liquid_fraction(mp_, d_.points.temperature[p]) <= 0.0)
       continue;
-    take_out(p, momentum, energy, ledger_.ejected, ledger_.ejected_mass);
+    take_out(p, momentum, energy, kEjected);
     ++ejected_count_;
   }
 }
 
 void ThermoMechanicalSolver::take_out(std::size_t p, std::vector<Vec3>& momentum, std::vector<double>& energy,
-                                      double& booked_energy, double& booked_mass) {
-  removed_[p] = 1;
+                                      std::uint8_t cause) {
+  removed_[p] = cause;
+  double& booked_energy = cause == kEjected ? ledger_.ejected : ledger_.vaporised;
+  double& booked_mass = cause == kEjected ? ledger_.ejected_mass : ledger_.vaporised_mass;
   removed_now_.push_back(d_.points.positions[p]);
   const double mp = d_.points.mass[p];
   for (std::size_t k = sf_.offsets[p]; k < sf_.offsets[p + 1]; ++k) {
@@ -151,7 +153,7 @@ void ThermoMechanicalSolver::rebuild_and_remap(std::vector<Vec3> momentum, std::
                         p, x.x, x.y, x.z, th, failed.size(), limit),
             ErrorKind::physics);
     }
-    for (const std::size_t p : failed) take_out(p, momentum, energy, ledger_.ejected, ledger_.ejected_mass);
+    for (const std::size_t p : failed) take_out(p, momentum, energy, kEjected);
     ejected_count_ += failed.size();
     sf = build_shape_functions(d_.points.positions, d_.nodes.positions, h, settings_.lme, removed_);
   }
