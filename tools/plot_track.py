@@ -6,9 +6,11 @@ Usage: plot_track.py RUN/cross_sections.csv RUN/section.png [--title T]
 Writes, next to cross_sections.csv:
   section.png   the cross-sections of the solidified track: the surface (all points, grey), the top of
                 the fused material (red) and the fusion depth into the plate (blue), one panel per
-                section (at most 12, evenly chosen), heights in um over y in um
+                section (at most 12, evenly chosen), heights in um over y in um, the section's contact
+                angle (contact_angle_deg) in its title
   top_view.png  the points at the end from above (track_points.csv): height z of the topmost point per
-                h × h column, the columns whose top point melted outlined and hatched
+                h × h column, the columns whose top point melted outlined and hatched; the x extents of
+                the connected beads and of the gaps (beads.csv) as bars below the plot
 """
 import argparse
 import csv
@@ -47,7 +49,8 @@ def section_figure(d, title):
         ax.step(y, d["track_top_z"][m] * UM, where="mid", color="tab:red", label="fused top")
         ax.step(y, -d["fusion_depth"][m] * UM, where="mid", color="tab:blue", label="fusion depth")
         ax.axhline(0.0, color="k", lw=0.6)
-        ax.set_title(f"x = {x * UM:.0f} µm", fontsize=9)
+        angle = d["contact_angle_deg"][m][0] if "contact_angle_deg" in d and m.any() else float("nan")
+        ax.set_title(f"x = {x * UM:.0f} µm" + (f", θ = {angle:.0f}°" if np.isfinite(angle) else ""), fontsize=9)
         if i % cols == 0:
             ax.set_ylabel("z [µm]")
         if i // cols == rows - 1:
@@ -60,7 +63,15 @@ def section_figure(d, title):
     return fig
 
 
-def top_view_figure(p, h, title):
+def read_beads(path):
+    """Rows of beads.csv: (kind, x_min, x_max, points)."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return [(r["kind"], float(r["x_min"]), float(r["x_max"]), int(r["points"])) for r in csv.DictReader(f)]
+
+
+def top_view_figure(p, h, title, beads=()):
     """Height of the topmost point in each h × h column; hatched where that point melted."""
     fig, ax = plt.subplots(figsize=(7, 4))
     if len(p.get("x", [])) and h > 0:
@@ -81,6 +92,13 @@ def top_view_figure(p, h, title):
                     colors="none", hatches=["////"])
         ax.contour(0.5 * (xe[1:] + xe[:-1]), 0.5 * (ye[1:] + ye[:-1]), fused, levels=[0.5], colors="tab:red",
                    linewidths=1.0)
+    if beads and len(p.get("y", [])):
+        y_bar = (p["y"].min() - 1.5 * h) * UM
+        for k, (kind, a, b, n) in enumerate(beads):
+            colour = "tab:red" if kind == "bead" else "0.5"
+            ax.plot([a * UM, b * UM], [y_bar - 0.4 * h * UM * (k % 2)] * 2, color=colour, lw=3,
+                    solid_capstyle="butt", label=kind if kind not in [q[0] for q in beads[:k]] else None)
+        ax.legend(fontsize=7, loc="lower right", title="along x", title_fontsize=7)
     ax.set_xlabel("x [µm]")
     ax.set_ylabel("y [µm]")
     ax.set_aspect("equal")
@@ -95,7 +113,8 @@ def make_figures(sections_csv, title):
     p = read_csv(points) if os.path.exists(points) else {}
     ys = np.unique(d["y"]) if len(d["y"]) else np.array([])
     h = float(np.min(np.diff(ys))) if len(ys) > 1 else 0.0  # the sections' y bins are one spacing wide
-    return section_figure(d, title), top_view_figure(p, h, title)
+    beads = read_beads(os.path.join(os.path.dirname(sections_csv), "beads.csv"))
+    return section_figure(d, title), top_view_figure(p, h, title, beads)
 
 
 def main():

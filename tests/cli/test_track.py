@@ -111,6 +111,13 @@ class Track(unittest.TestCase):
         self.assertEqual(r["particles"]["total"], len(kept))
         self.assertEqual(r["particles"]["fully_fused"] + r["particles"]["partly_fused"]
                          + r["particles"]["not_fused"], len(kept))
+        # Continuity along x: beads.csv lists the summary's beads and gaps.
+        t = r["track"]
+        self.assertIn(t["continuity"], ("continuous", "beads", "none"))
+        rows_b = read_rows(os.path.join(out, "beads.csv"))
+        self.assertEqual(sum(1 for b in rows_b if b["kind"] == "bead"), t["beads"])
+        self.assertEqual(sum(1 for b in rows_b if b["kind"] == "gap"), t["gaps"])
+        self.assertIn("contact_angle_deg", secs[0])
 
     def test_bare_plate_runs(self):
         out = work_path("track_bare")

@@ -2,7 +2,9 @@
 // (scenarios/track/layer.hpp, analysis.hpp; docs/track.md).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "slmsim/otm/discretisation.hpp"
@@ -128,7 +130,11 @@ TEST(TrackAnalysis, PoolSectionsAndFusedCounts) {
   EXPECT_DOUBLE_EQ(t.sections[0].penetration, 1.0);
   EXPECT_DOUBLE_EQ(t.sections[2].width, 0.0);
   EXPECT_DOUBLE_EQ(t.sections[2].penetration, 1.0);
-  EXPECT_EQ(t.continuity, "beads");
+  EXPECT_EQ(t.continuity.verdict, "beads");  // two bodies, x ∈ [−0.5, 1.5] and [2.5, 4.5]
+  ASSERT_EQ(t.continuity.beads.size(), 2u);
+  ASSERT_EQ(t.continuity.gaps.size(), 1u);
+  EXPECT_DOUBLE_EQ(t.continuity.gaps[0].first, 1.5);
+  EXPECT_DOUBLE_EQ(t.continuity.gaps[0].second, 2.5);
   EXPECT_EQ(t.bead_segments, 2);
   EXPECT_DOUBLE_EQ(t.bead_fraction, 0.8);
   EXPECT_NEAR(t.width_mean, 2.4, 1e-12);
@@ -141,4 +147,141 @@ TEST(TrackAnalysis, PoolSectionsAndFusedCounts) {
   EXPECT_EQ(c.partly, 1u);
   EXPECT_EQ(c.none, 1u);
   EXPECT_DOUBLE_EQ(c.fraction[1], 0.25);
+}
+
+namespace {
+// A bar of fused points one cell above the plate top, x = 0 … n−1 (h = 1), with the plate's fused
+// top layer below it; `skip` leaves those x out of the bar.
+struct Cloud {
+  std::vector<Vec3> x;
+  std::vector<std::uint8_t> fused;
+  void add(Vec3 p, bool f = true) {
+    x.push_back(p);
+    fused.push_back(f ? 1 : 0);
+  }
+};
+Cloud bar(int n, std::initializer_list<int> skip = {}) {
+  Cloud c;
+  for (int i = 0; i < n; ++i) {
+    c.add({double(i), 0.0, -0.5});  // the plate's top layer, melted: does not join the bar
+    c.add({double(i), 0.0, -1.5}, false);
+    if (std::find(skip.begin(), skip.end(), i) == skip.end()) {
+      c.add({double(i), 0.0, 0.5});
+      c.add({double(i), 1.0, 0.5});
+    }
+  }
+  return c;
+}
+}  // namespace
+
+TEST(TrackAnalysis, ContinuityIsAConnectionAlongX) {
+  const double h = 1.0;
+  {  // One body from x = 0 to 9: continuous over [0, 9].
+    const Cloud c = bar(10);
+    const auto k = bead_bodies(c.x, c.fused, {}, h, 0.0, 9.0);
+    EXPECT_EQ(k.verdict, "continuous");
+    ASSERT_EQ(k.beads.size(), 1u);
+    EXPECT_DOUBLE_EQ(k.beads[0].x_min, -0.5);
+    EXPECT_DOUBLE_EQ(k.beads[0].x_max, 9.5);
+    EXPECT_EQ(k.beads[0].points, 20u);
+    EXPECT_TRUE(k.gaps.empty());
+    // The same track asked to reach x = 12: it stops 2.5 h short.
+    const auto s = bead_bodies(c.x, c.fused, {}, h, 0.0, 12.0);
+    EXPECT_EQ(s.verdict, "beads");
+    ASSERT_EQ(s.gaps.size(), 1u);
+    EXPECT_DOUBLE_EQ(s.gap_length, 2.5);
+  }
+  {  // Broken at x = 4, 5 (the melted plate beneath does not join the two parts): two beads, one gap.
+    const Cloud c = bar(10, {4, 5});
+    const auto k = bead_bodies(c.x, c.fused, {}, h, 0.0, 9.0);
+    EXPECT_EQ(k.verdict, "beads");
+    ASSERT_EQ(k.beads.size(), 2u);
+    EXPECT_DOUBLE_EQ(k.beads[0].x_max, 3.5);
+    EXPECT_DOUBLE_EQ(k.beads[1].x_min, 5.5);
+    ASSERT_EQ(k.gaps.size(), 1u);
+    EXPECT_DOUBLE_EQ(k.gaps[0].first, 3.5);
+    EXPECT_DOUBLE_EQ(k.gaps[0].second, 5.5);
+    EXPECT_DOUBLE_EQ(k.gap_length, 2.0);
+    // The broken cells present but gone (removed as vapour) or not melted: the same two beads.
+    Cloud g = bar(10);
+    std::vector<std::uint8_t> gone(g.x.size(), 0);
+    for (std::size_t p = 0; p < g.x.size(); ++p)
+      if (g.x[p].z > 0 && (g.x[p].x == 4.0 || g.x[p].x == 5.0)) gone[p] = 1;
+    EXPECT_EQ(bead_bodies(g.x, g.fused, gone, h, 0.0, 9.0).beads.size(), 2u);
+    for (std::size_t p = 0; p < g.x.size(); ++p)
+      if (gone[p]) g.fused[p] = 0;
+    EXPECT_EQ(bead_bodies(g.x, g.fused, {}, h, 0.0, 9.0).beads.size(), 2u);
+  }
+  {  // Links: an edge neighbour (√2 h) joins, a corner neighbour (√3 h) does not; moved points
+     // (±0.2 h) stay joined; a lone point is a satellite, not a bead.
+    Cloud c;
+    c.add({0, 0, 0.5});
+    c.add({1, 1, 0.5});  // edge
+    c.add({2, 2, 1.5});  // corner of the previous one
+    c.add({3, 2, 1.5});
+    c.add({9, 0, 0.5});  // lone
+    const auto k = bead_bodies(c.x, c.fused, {}, h, 0.0, 3.0);
+    ASSERT_EQ(k.beads.size(), 2u);
+    EXPECT_EQ(k.beads[0].points, 2u);
+    EXPECT_EQ(k.satellites, 1u);
+    Cloud m = bar(10);
+    for (std::size_t p = 0; p < m.x.size(); ++p) {
+      const double s = (p % 3 == 0 ? 0.2 : p % 3 == 1 ? -0.2 : 0.0) * h;
+      m.x[p] += Vec3{s, -s, 0.5 * s};
+    }
+    EXPECT_EQ(bead_bodies(m.x, m.fused, {}, h, 0.0, 9.0).verdict, "continuous");
+  }
+  {  // Two bars side by side 2 h apart in y, both over the whole length: no gap, but two bodies.
+    Cloud c = bar(10);
+    const std::size_t n = c.x.size();
+    for (std::size_t p = 0; p < n; ++p)
+      if (c.x[p].z > 0) c.add(c.x[p] + Vec3{0.0, 3.0, 0.0});
+    const auto k = bead_bodies(c.x, c.fused, {}, h, 0.0, 9.0);
+    EXPECT_EQ(k.beads.size(), 2u);
+    EXPECT_TRUE(k.gaps.empty());
+    EXPECT_EQ(k.verdict, "beads");
+  }
+  {  // Nothing fused above the plate.
+    Cloud c = bar(5);
+    for (auto& f : c.fused) f = 0;
+    EXPECT_EQ(bead_bodies(c.x, c.fused, {}, h, 0.0, 4.0).verdict, "none");
+  }
+}
+
+TEST(TrackAnalysis, ContactAngleOfASampledCircularCap) {
+  // The section of a circular cap on the plate: chord w, contact angle θ (R = w/(2 sin θ), centre at
+  // z = −R cos θ), sampled as lattice cells of edge h whose centres lie inside it, at several offsets of
+  // the lattice against the cap; the measured angle against θ.
+  auto cap = [](double theta, double w, double h, double offset) {
+    const double R = 0.5 * w / std::sin(theta), zc = -R * std::cos(theta);
+    std::vector<double> y, z;
+    const int n = static_cast<int>(std::ceil(R / h)) + 2;
+    for (int i = -n; i < n; ++i)
+      for (int k = 0; k < 2 * n; ++k) {
+        const double yy = (i + 0.5) * h + offset, zz = (k + 0.5) * h;
+        if (yy * yy + (zz - zc) * (zz - zc) <= R * R) {
+          y.push_back(yy);
+          z.push_back(zz);
+        }
+      }
+    return section_contact_angle(y, z, h, -n * h + offset);
+  };
+  const double w = 100e-6;
+  for (const double deg : {30.0, 45.0, 60.0, 90.0, 120.0, 150.0}) {
+    const double theta = deg * std::numbers::pi / 180.0;
+    double worst[2] = {0.0, 0.0};
+    for (int o = 0; o < 7; ++o)
+      for (int r = 0; r < 2; ++r) {
+        const double h = w / (r == 0 ? 20.0 : 32.0);
+        const double a = cap(theta, w, h, h * o / 7.0);
+        ASSERT_TRUE(std::isfinite(a)) << deg << " deg";
+        worst[r] = std::max(worst[r], std::abs(a - deg));
+      }
+    std::printf("cap %.0f deg: worst error %.2f deg at w = 20 h, %.2f deg at w = 32 h\n", deg, worst[0],
+                worst[1]);
+    EXPECT_LT(worst[0], 5.0) << deg << " deg";
+    EXPECT_LT(worst[1], 2.5) << deg << " deg";
+  }
+  // A bead one cell high has no angle to resolve.
+  EXPECT_TRUE(std::isnan(section_contact_angle({0.5, 1.5, 2.5}, {0.5, 0.5, 0.5}, 1.0, 0.0)));
 }

@@ -235,9 +235,26 @@ void TrackStepper::analyse(io::Summary& s) {
   s.set("result.track.height_std", m.height_std);
   s.set("result.track.penetration_mean", m.penetration_mean);
   s.set("result.track.penetration_std", m.penetration_std);
+  s.set("result.track.contact_angle_mean_deg", m.contact_angle_mean);
+  s.set("result.track.contact_angle_std_deg", m.contact_angle_std);
+  s.set("result.track.contact_angle_sections", m.contact_angle_sections);
   s.set("result.track.bead_fraction", m.bead_fraction);
   s.set("result.track.bead_segments", m.bead_segments);
-  s.set("result.track.continuity", m.continuity);
+  // Continuity along x: the connected bodies of solidified track above the plate (analysis.hpp).
+  const auto& c = m.continuity;
+  s.set("result.track.continuity", c.verdict);
+  s.set("result.track.beads", c.beads.size());
+  s.set("result.track.gaps", c.gaps.size());
+  s.set("result.track.gap_length", c.gap_length);
+  s.set("result.track.satellites", c.satellites);
+  double longest = 0.0;
+  for (const auto& b : c.beads) longest = std::max(longest, b.x_max - b.x_min);
+  s.set("result.track.longest_bead", longest);
+  std::string beads = "kind,x_min,x_max,points\n";
+  for (const auto& b : c.beads) beads += fmt::format("bead,{:.9g},{:.9g},{}\n", b.x_min, b.x_max, b.points);
+  for (const auto& [a, b] : c.gaps) beads += fmt::format("gap,{:.9g},{:.9g},0\n", a, b);
+  io::write_file_atomic(opt_.out_dir / "beads.csv", beads);
+  s.set("output.beads", "beads.csv");
   const auto fused = track::count_fused(owner_, k_.particles.size(), melted_, d_.points.mass);
   s.set("result.particles.total", k_.particles.size());
   s.set("result.particles.fully_fused", fused.fully);
