@@ -231,7 +231,7 @@ TEST(TrackAnalysis, ContinuityIsAConnectionAlongX) {
     }
     EXPECT_EQ(bead_bodies(m.x, m.fused, {}, h, 0.0, 9.0).verdict, "continuous");
   }
-  {  // Two bars side by side 2 h apart in y, both over the whole length: no gap, but two bodies.
+  {  // Two bars side by side 2 h apart in y: no gap, two bodies; one reaches from end to end: continuous.
     Cloud c = bar(10);
     const std::size_t n = c.x.size();
     for (std::size_t p = 0; p < n; ++p)
@@ -239,7 +239,15 @@ TEST(TrackAnalysis, ContinuityIsAConnectionAlongX) {
     const auto k = bead_bodies(c.x, c.fused, {}, h, 0.0, 9.0);
     EXPECT_EQ(k.beads.size(), 2u);
     EXPECT_TRUE(k.gaps.empty());
-    EXPECT_EQ(k.verdict, "beads");
+    EXPECT_EQ(k.verdict, "continuous");
+    // Each bar broken at a different place: no gap along x, but no body from end to end.
+    Cloud b = bar(10, {3});
+    for (const Vec3& p : bar(10, {7}).x)
+      if (p.z > 0) b.add(p + Vec3{0.0, 3.0, 0.0});
+    const auto kb = bead_bodies(b.x, b.fused, {}, h, 0.0, 9.0);
+    EXPECT_EQ(kb.beads.size(), 4u);
+    EXPECT_TRUE(kb.gaps.empty());
+    EXPECT_EQ(kb.verdict, "beads");
   }
   {  // Nothing fused above the plate.
     Cloud c = bar(5);

@@ -85,7 +85,11 @@ Continuity bead_bodies(const std::vector<Vec3>& x, const std::vector<std::uint8_
     covered = std::max(covered, b.x_max);
   }
   gap_to(x1);
-  c.verdict = c.beads.empty() ? "none" : c.beads.size() == 1 && c.gaps.empty() ? "continuous" : "beads";
+  // Continuous: one body reaches from the start of the track to its end (other bodies beside it are
+  // reported as beads, not as breaks).
+  bool spans = false;
+  for (const Bead& b : c.beads) spans = spans || (b.x_min <= x0 + 0.5 * h && b.x_max >= x1 - 0.5 * h);
+  c.verdict = c.beads.empty() ? "none" : spans ? "continuous" : "beads";
   return c;
 }
 

@@ -46,15 +46,16 @@ struct Continuity {
   std::size_t satellites = 0;                   // single points linked to no other (below resolution)
   std::vector<std::pair<double, double>> gaps;  // x intervals of [x0, x1] longer than h/2 that no bead covers
   double gap_length = 0.0;                      // their total length (m)
-  std::string verdict = "none";                 // "continuous" (one bead, no gap), "beads", "none"
+  std::string verdict = "none";                 // "continuous" (one bead spans x0…x1), "beads", "none"
 };
 
 /// The bodies of the points flagged `fused` (and not `gone`) whose centre lies above the plate top
 /// (z > 0): two points are linked when their distance is at most `link`·h (1.5: the face and edge
 /// neighbours of the lattice, with 0.1 h of play for the moved points), the bodies are the connected
-/// components of the links. The track from x0 to x1 is "continuous" when one body covers it (gaps of
-/// at most h/2 between cell faces are below resolution: a missing column of cells is h), "beads" when it
-/// breaks into several bodies or leaves a gap, "none" with no fused point above the plate.
+/// components of the links. The track from x0 to x1 is "continuous" when one body reaches from x0 to x1
+/// (within h/2 at each end; other bodies beside it are counted as beads), "beads" when no body does (it
+/// breaks into several bodies or leaves a gap: uncovered stretches longer than h/2, a missing column
+/// of cells is h), "none" with no fused point above the plate.
 Continuity bead_bodies(const std::vector<Vec3>& x, const std::vector<std::uint8_t>& fused,
                        const std::vector<std::uint8_t>& gone, double h, double x0, double x1,
                        double link = 1.5);
