@@ -74,6 +74,9 @@ if(SLMSIM_WITH_PETSC)
   list(TRANSFORM SLMSIM_PETSC_INCLUDES PREPEND "-isystem")
   set_source_files_properties(src/slmsim/otm/linear_solver.cpp src/slmsim/otm/linear_solver_petsc.cpp
     PROPERTIES COMPILE_DEFINITIONS SLMSIM_WITH_PETSC COMPILE_OPTIONS "${SLMSIM_PETSC_INCLUDES}")
+  # MPI ranks (src/slmsim/core/parallel.cpp: mpirun -np N slmsim run, docs/otm_solvers.md).
+  set_source_files_properties(src/slmsim/core/parallel.cpp
+    PROPERTIES COMPILE_DEFINITIONS SLMSIM_WITH_MPI COMPILE_OPTIONS "${SLMSIM_PETSC_INCLUDES}")
   target_link_libraries(slmsim_lib PRIVATE $<LINK_ONLY:PkgConfig::PETSC> $<LINK_ONLY:PkgConfig::SLMSIM_MPI>)
   message(STATUS "PETSc ${PETSC_VERSION}: OTM linear_solver.backend = \"petsc\" available")
 endif()
@@ -89,7 +92,7 @@ if(SLMSIM_PCH)
   target_precompile_headers(slmsim_lib PRIVATE ${SLMSIM_PCH_HEADERS})
   # The PETSc files are compiled with their own include paths and definitions.
   set_source_files_properties(src/slmsim/otm/linear_solver.cpp src/slmsim/otm/linear_solver_petsc.cpp
-    PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    src/slmsim/core/parallel.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 add_executable(slmsim app/main.cpp)

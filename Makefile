@@ -14,7 +14,7 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 DEB_PACKAGES := build-essential cmake git pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev \
   libspdlog-dev libeigen3-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libnanoflann-dev \
-  python3 python3-numpy python3-matplotlib python3-meshio petsc-dev zlib1g-dev \
+  python3 python3-numpy python3-matplotlib python3-meshio petsc-dev openmpi-bin zlib1g-dev \
   python3-vtk9 xvfb pybind11-dev python3-dev
 # Only for `make fuzz` and `make lint`.
 FUZZ_PACKAGES := clang-14 libfuzzer-14-dev libclang-rt-14-dev libomp-14-dev

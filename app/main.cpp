@@ -24,6 +24,7 @@
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/interrupt.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/laser/scan_path.hpp"  // scanpath subcommand
 #include "slmsim/scenarios/models.hpp"
@@ -40,11 +41,29 @@ std::string join_args(int argc, char** argv) {
   return s;
 }
 
+// The kinds that run on several MPI ranks (the OTM kinds; docs/otm_solvers.md, "MPI"). The DEM kinds
+// keep their OpenMP path and are refused under more than one rank.
+bool runs_on_mpi_ranks(const std::string& kind) {
+  return kind.rfind("otm_", 0) == 0 || kind == "plate_track" || kind == "track";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // MPI first (only under mpirun/mpiexec; finalised at exit), so every rank parses the same arguments.
+  int ranks = 1;
+  try {
+    ranks = slmsim::parallel::init(&argc, &argv);
+  } catch (const slmsim::Error& e) {
+    std::cerr << "slmsim: error: " << e.what() << "\n";
+    return e.exit_status();
+  }
   spdlog::set_default_logger(spdlog::stderr_color_mt("slmsim"));
-  spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
+  spdlog::set_pattern(ranks > 1 ? "[%H:%M:%S] %^%l%$ [rank 0 of " + std::to_string(ranks) + "] %v"
+                                : "[%H:%M:%S] %^%l%$ %v");
+  // Ranks other than 0 print nothing but their own errors (rank 0 speaks for the run).
+  const bool speaks = slmsim::parallel::rank() == 0;
+  if (!speaks) spdlog::set_level(spdlog::level::off);
 
   CLI::App app{"slmsim: particle-scale simulation of selective laser melting (DEM, ray tracing, OTM)"};
   app.set_version_flag("--version",
@@ -126,7 +145,7 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (quiet) spdlog::set_level(spdlog::level::warn);
+  if (quiet && speaks) spdlog::set_level(spdlog::level::warn);
 
   try {
     if (*list) {
@@ -176,16 +195,25 @@ int main(int argc, char** argv) {
       opt.progress = !quiet;
       opt.stop_at_step = stop_at_step;
       opt.command_line = join_args(argc, argv);
+      opt.progress = opt.progress && speaks;
+      if (ranks > 1 && !runs_on_mpi_ranks(sc.kind))
+        throw slmsim::Error(fmt::format(
+            "{}: kind = \"{}\" runs on one process (OpenMP threads: --threads N), not on {} MPI ranks; "
+            "under mpirun only the OTM kinds run (otm_thermal, otm_fusion, otm_droplet, plate_track, "
+            "track): run it without mpirun",
+            sc.file, sc.kind, ranks));
       spdlog::info("slmsim {} (git {}): {} scenario '{}' from {} -> {}", slmsim::version_string,
                    slmsim::git_revision, sc.kind, sc.title, sc.file, out_dir);
       slmsim::install_interrupt_handlers();
       try {
         slmsim::scenarios::run(sc, opt);
       } catch (const slmsim::scenarios::Interrupted& i) {
-        std::cerr << fmt::format("slmsim: {}; checkpoint written to {}\nresume with: slmsim resume {}\n",
-                                 i.signal_number ? fmt::format("interrupted by signal {}", i.signal_number)
-                                                 : std::string("stopped as requested (--stop-at-step)"),
-                                 i.checkpoint, out_dir);
+        if (speaks)
+          std::cerr << fmt::format("slmsim: {}; checkpoint written to {}\nresume with: {}slmsim resume {}\n",
+                                   i.signal_number ? fmt::format("interrupted by signal {}", i.signal_number)
+                                                   : std::string("stopped as requested (--stop-at-step)"),
+                                   i.checkpoint, ranks > 1 ? fmt::format("mpirun -np {} ", ranks) : "",
+                                   out_dir);
         return i.signal_number ? 128 + i.signal_number : 0;
       }
       // The files differ by kind (particles.pvd, points.pvd, sweep.csv, ...); summary.json lists them.
@@ -193,7 +221,8 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const slmsim::Error& e) {
-    std::cerr << "slmsim: error: " << e.what() << "\n";
+    // Under MPI every rank meets the same error (the ranks' control flow is the same); rank 0 says it.
+    if (speaks) std::cerr << "slmsim: error: " << e.what() << "\n";
     return e.exit_status();
   } catch (const std::exception& e) {
     std::cerr << "slmsim: internal error: " << e.what() << "\n";

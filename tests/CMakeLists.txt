@@ -32,6 +32,10 @@ foreach(test_file ${SLMSIM_CLI_TESTS})
             --work ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${test_name})
   set_tests_properties(cli.${test_name} PROPERTIES LABELS cli TIMEOUT 600)
 endforeach()
+# The MPI test exits 77 (skipped, with its reason) where mpirun is missing or slmsim has no MPI.
+if(TEST cli.test_mpi)
+  set_tests_properties(cli.test_mpi PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 # A fresh clone has no timing history: start the longest tests first (seconds on 2 cores, measured),
 # so that `ctest -j` does not end with one long test running alone.
 foreach(pair test_scenarios:64 test_otm:47 test_restart:28 test_otm_petsc:24 test_readme_outputs:22

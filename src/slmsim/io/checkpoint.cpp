@@ -10,6 +10,7 @@
 
 #include "slmsim/core/binary.hpp"
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/io/output.hpp"
 
 namespace slmsim::io {
@@ -39,6 +40,7 @@ fs::path write_checkpoint(const fs::path& dir, std::int64_t step, const std::str
   tail.put<std::uint64_t>(fnv1a64(payload.data(), payload.size()));
   bytes += tail.bytes();
   fs::path file = dir / fmt::format("checkpoint_{:012d}.bin", step);
+  if (!parallel::writes_files()) return file;  // MPI: rank 0 writes the checkpoint
   // Test hook: when an earlier checkpoint exists, pause in the middle of writing this one so a
   // test can kill the process there (the earlier one must then be used by resume).
   const char* delay = std::getenv("SLMSIM_TEST_CHECKPOINT_PAUSE");

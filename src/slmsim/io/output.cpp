@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/io/vtk_xml.hpp"
 
 namespace slmsim::io {
@@ -17,6 +18,7 @@ namespace slmsim::io {
 namespace fs = std::filesystem;
 
 void write_file_atomic(const fs::path& path, const std::string& contents) {
+  if (!parallel::writes_files()) return;  // MPI: rank 0 writes the run's files
   const fs::path tmp = path.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw Error(fmt::format("{}: cannot write: {}", tmp.string(), std::strerror(errno)));

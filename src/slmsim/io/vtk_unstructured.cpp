@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/io/vtk_xml.hpp"
 
@@ -14,6 +15,7 @@ namespace {
 void write_vtu_range(const std::filesystem::path& path, const PointView& points, std::size_t first,
                      std::size_t n, const std::vector<Field>& fields, VtkFormat format,
                      std::optional<double> time) {
+  if (!parallel::writes_files()) return;  // MPI: rank 0 writes the run's files
   for (const Field& f : fields)
     if (f.count(points.size()) != static_cast<std::size_t>(f.components) * points.size())
       throw Error(fmt::format("internal: field '{}' has {} values for {} points", f.name,

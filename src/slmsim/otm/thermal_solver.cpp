@@ -153,22 +153,53 @@ void ThermalSolver::build_operators() {
   g_free_t_ = SpMatCol(g_free_.transpose());
   pattern_analysed_ = false;
   operators_dirty_ = false;
+  distributed_ = parallel::size() > 1;
+  if (distributed_) {
+    std::vector<double> xyz(3 * nn);
+    for (std::size_t a = 0; a < nn; ++a)
+      for (int k = 0; k < 3; ++k) xyz[3 * a + static_cast<std::size_t>(k)] = d_.nodes.positions[a][k];
+    node_part_ = parallel::Partition::slabs(xyz, parallel::size());
+    free_part_ = node_part_.restricted(free_);
+    entry_mine_.resize(sf_.nodes.size());
+    my_points_.clear();
+    for (std::size_t p = 0; p < np; ++p) {
+      bool any = false;
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+        entry_mine_[e] = node_part_.mine(sf_.nodes[e]) ? 1 : 0;
+        any = any || entry_mine_[e];
+      }
+      if (any) my_points_.push_back(static_cast<std::uint32_t>(p));
+    }
+  }
 }
 
 void ThermalSolver::conduction(const std::vector<double>& theta, const std::vector<double>& theta_p,
                                std::vector<double>& c, std::vector<double>& k_p) const {
-  const std::size_t np = d_.points.size();
   c.assign(d_.nodes.size(), 0.0);
-  k_p.resize(np);
+  k_p.resize(d_.points.size());
+  if (!distributed_) {
+    conduction_points<false>(theta, theta_p, c, k_p);
+    return;
+  }
+  for (std::size_t p = 0; p < d_.points.size(); ++p) k_p[p] = material_.conductivity(theta_p[p]);
+  conduction_points<true>(theta, theta_p, c, k_p);
+  node_part_.gather(c.data());
+}
+
+template <bool Distributed>
+void ThermalSolver::conduction_points(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                                      std::vector<double>& c, std::vector<double>& k_p) const {
+  const std::size_t np = Distributed ? my_points_.size() : d_.points.size();
   const double tau = settings_.stabilisation / (d_.spacing * d_.spacing);
-  for (std::size_t p = 0; p < np; ++p) {
+  for (std::size_t q = 0; q < np; ++q) {
+    const std::size_t p = Distributed ? my_points_[q] : q;
     Vec3 grad{0, 0, 0};
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
       grad += theta[sf_.nodes[e]] * sf_.gradients[e];
-    k_p[p] = material_.conductivity(theta_p[p]);
+    if (!Distributed) k_p[p] = material_.conductivity(theta_p[p]);
     const Vec3 flux = (d_.points.volume[p] * k_p[p]) * grad;
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
-      c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
+      if (!Distributed || entry_mine_[e]) c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
     if (tau > 0.0) {
       // Stabilisation: ε_pa = Θ_a − Θ_p − ∇Θ_p·(x_a − x_p) (header comment).
       const double cp = tau * d_.points.volume[p] * k_p[p];
@@ -181,6 +212,7 @@ void ThermalSolver::conduction(const std::vector<double>& theta, const std::vect
         v += we * dd;
       }
       for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+        if (Distributed && !entry_mine_[e]) continue;
         const double eps = theta[sf_.nodes[e]] - theta_p[p] - dot(grad, entry_offset_[e]);
         c[sf_.nodes[e]] += cp * (sf_.values[e] * (eps - s) - dot(sf_.gradients[e], v));
       }
@@ -345,13 +377,27 @@ void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const 
 }
 
 void ThermalSolver::apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  y.setZero(x.size());
+  if (distributed_) {
+    apply_points<true>(x, y);
+    free_part_.gather(y.data());
+  } else {
+    apply_points<false>(x, y);
+  }
+  if (mf_diag_cap_.size() != 0) y.array() += mf_diag_cap_.array() * x.array();
+}
+
+template <bool Distributed>
+void ThermalSolver::apply_points(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
   // One fused gather–scatter per point (serial, fixed order): conduction θ V k ∇N_a·∇x_p, the
   // consistent capacity N_a (m c/Δt) x_p and the stabilisation c_p [N_a ε_pa − ∇N_a·(m_p − J_p ∇x_p)]
   // with m_p = Σ_b N_b x_b d_pb (Σ_b N_b ε_pb = 0 by linear reproduction; the tangent uses it).
-  y.setZero(x.size());
+  // Distributed: only this rank's points and rows (the caller gathers the others).
   const bool stab = settings_.stabilisation > 0.0;
   const bool consistent = mf_diag_cap_.size() == 0;
-  for (std::size_t p = 0; p < d_.points.size(); ++p) {
+  const std::size_t np = Distributed ? my_points_.size() : d_.points.size();
+  for (std::size_t q = 0; q < np; ++q) {
+    const std::size_t p = Distributed ? my_points_[q] : q;
     const std::size_t e0 = sf_.offsets[p], e1 = sf_.offsets[p + 1];
     double xv = 0.0;
     Vec3 g{0, 0, 0}, m{0, 0, 0};
@@ -376,13 +422,12 @@ void ThermalSolver::apply_matrix_free(const Eigen::VectorXd& x, Eigen::VectorXd&
     const double cap = consistent ? mf_wc_[pi] * xv : 0.0;
     for (std::size_t e = e0; e < e1; ++e) {
       const std::int32_t f = entry_free_[e];
-      if (f < 0) continue;
+      if (f < 0 || (Distributed && !entry_mine_[e])) continue;
       double v = dot(sf_.gradients[e], flux) + sf_.values[e] * cap;
       if (stab) v += cs * sf_.values[e] * (x[f] - xv - dot(g, entry_offset_[e]));
       y[f] += v;
     }
   }
-  if (!consistent) y.array() += mf_diag_cap_.array() * x.array();
 }
 
 void ThermalSolver::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& x) {

@@ -49,7 +49,10 @@
 // Linear solver: SimplicialLDLT (the pattern is analysed once) or ConjugateGradient with a
 // diagonal or incomplete-Cholesky preconditioner (docs/otm.md has the measurements).
 // Determinism: assembly is serial in point order (Eigen products), residuals are summed per
-// node in point order; results do not depend on the thread count.
+// node in point order; results do not depend on the thread count. Under MPI (mpirun -np N) the
+// conduction and the matrix-free product are computed per rank for its own nodes (a slab partition)
+// in the same point order and gathered: with the matrix-free path the results are bit-identical for
+// any rank count; the PETSc path solves on all ranks (linear_solver.hpp), to its tolerance.
 #include <Eigen/Sparse>
 #include <array>
 #include <cstddef>
@@ -60,6 +63,7 @@
 #include <vector>
 
 #include "slmsim/core/binary.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/linear_solver.hpp"
@@ -182,6 +186,18 @@ class ThermalSolver {
   std::vector<Vec3> entry_offset_;              // x_a − x_p per shape-function entry
   std::vector<std::int32_t> entry_free_;        // free index of the entry's node (−1: Dirichlet)
   std::vector<std::array<double, 6>> moments_;  // J_p = Σ_a N_a d_pa d_paᵀ (xx yy zz xy xz yz)
+  // MPI (core/parallel.hpp): the nodes are cut in slabs; this rank computes the conduction and the
+  // matrix-free product for its own nodes only, summing, in point order, the points whose support
+  // reaches one of them (so each row is summed exactly as on one rank), and gathers the rest.
+  bool distributed_ = false;
+  parallel::Partition node_part_, free_part_;
+  std::vector<std::uint32_t> my_points_;  // points with an entry on an own node, increasing
+  std::vector<std::uint8_t> entry_mine_;  // per shape-function entry: its node is this rank's
+  template <bool Distributed>
+  void conduction_points(const std::vector<double>& theta, const std::vector<double>& theta_p,
+                         std::vector<double>& c, std::vector<double>& k_p) const;
+  template <bool Distributed>
+  void apply_points(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   bool throw_on_failure_ = true;
   Eigen::VectorXd mf_wk_, mf_wc_, mf_diag_cap_, mf_precond_;
   mutable Eigen::VectorXd mf_tmp3_, mf_tmp1_;

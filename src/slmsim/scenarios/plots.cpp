@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/source_dir.hpp"
 
 extern char** environ;
@@ -42,6 +43,7 @@ bool run_python_tool(const std::string& script_name, const std::vector<std::stri
 
 bool run_plot_tool(const std::string& script_name, const std::filesystem::path& csv,
                    const std::filesystem::path& png, const std::string& title) {
+  if (!parallel::writes_files()) return false;  // MPI: rank 0 plots
   if (run_python_tool(script_name, {csv.string(), png.string(), "--title", title})) return true;
   spdlog::warn("plot skipped: tools/{} failed (is python3-matplotlib installed?)", script_name);
   return false;
@@ -49,6 +51,7 @@ bool run_plot_tool(const std::string& script_name, const std::filesystem::path& 
 
 void render_picture(io::Summary& s, const io::Scenario& scenario, const RunOptions& options) {
   if (!scenario.output.plot || !scenario.output.render || !scenario.output.vtu) return;
+  if (!parallel::writes_files()) return;  // MPI: rank 0 renders
   // SLMSIM_RENDER=off: no pictures (batch machines, test suites), as output.render = false.
   if (const char* env = std::getenv("SLMSIM_RENDER"); env && std::string(env) == "off") return;
   const auto png = options.out_dir / "picture.png";

@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/scenarios/registry.hpp"
 #include "slmsim/scenarios/run_folder.hpp"
@@ -27,22 +28,25 @@ io::Summary dispatch(const io::Scenario& scenario, const RunOptions& options) {
 
 io::Summary run(const io::Scenario& scenario, const RunOptions& options) {
   if (options.threads > 0) omp_set_num_threads(options.threads);
-  io::prepare_output_directory(options.out_dir);
-  // A complete result (summary.json) is neither resumed nor replaced by accident (run_folder.hpp).
-  guard_complete_result(options);
-  if (!options.resume) {
-    io::remove_previous_outputs(options.out_dir);
-    io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
-  }
+  parallel::on_rank0([&] {  // MPI: rank 0 prepares the folder, the others wait (core/parallel.hpp)
+    io::prepare_output_directory(options.out_dir);
+    // A complete result (summary.json) is neither resumed nor replaced by accident (run_folder.hpp).
+    guard_complete_result(options);
+    if (!options.resume) {
+      io::remove_previous_outputs(options.out_dir);
+      io::write_file_atomic(options.out_dir / "scenario.resolved.toml", scenario.resolved_toml);
+    }
+  });
   for (const auto& w : scenario.warnings) spdlog::warn("{}", w);
   io::Summary summary;
   try {
     summary = dispatch(scenario, options);
   } catch (const Error&) {
-    drop_previous_result(options.out_dir);  // only if this run wrote its summary (a failed result)
+    if (parallel::writes_files())
+      drop_previous_result(options.out_dir);  // only if this run wrote its summary (a failed result)
     throw;
   }
-  drop_previous_result(options.out_dir);
+  if (parallel::writes_files()) drop_previous_result(options.out_dir);
   return summary;
 }
 
@@ -54,6 +58,7 @@ void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions
   s.set("scenario.title", scenario.title);
   s.set("scenario.seed", static_cast<std::int64_t>(scenario.seed));
   s.set("run.threads", omp_get_max_threads());
+  if (parallel::size() > 1) s.set("run.mpi_ranks", parallel::size());
   if (!options.command_line.empty()) s.set("run.command_line", options.command_line);
   s.list("warnings");
   for (const auto& w : scenario.warnings) s.append("warnings", w);

@@ -27,6 +27,7 @@
 #include "slmsim/analytic/eagar_tsai.hpp"
 #include "slmsim/core/progress.hpp"
 #include "slmsim/io/output.hpp"
+#include "slmsim/io/solver_settings.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/lme.hpp"
 #include "slmsim/otm/thermal_solver.hpp"
@@ -411,6 +412,7 @@ io::Summary PlateTrackStepper::summary(const LoopOutputs& out, long long steps_d
   sum.set("result.newton_iterations", newton_total_);
   sum.set("result.max_newton_iterations", newton_max_);
   sum.set("result.cg_iterations", cg_total_);
+  io::summarise_linear_solver(sum, o_.solver.linear, solver_.linear_stats(), solver_.linear_description());
   sum.set("timing.setup_shape_functions", setup_shape_);
   sum.set("timing.setup_probes", setup_probes_);
   sum.set("timing.thermal_seconds", seconds_thermal_);
