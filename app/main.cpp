@@ -18,9 +18,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <thread>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/core/interrupt.hpp"
@@ -192,6 +194,11 @@ int main(int argc, char** argv) {
       opt.out_dir = out_dir;
       opt.overwrite = overwrite;
       opt.threads = threads;
+      if (ranks > 1 && threads == 0 && !std::getenv("OMP_NUM_THREADS")) {  // MPI: ranks share the cores
+        const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+        const int per_node = local ? std::max(1, std::atoi(local)) : ranks;
+        opt.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / per_node);
+      }
       opt.progress = !quiet;
       opt.stop_at_step = stop_at_step;
       opt.command_line = join_args(argc, argv);

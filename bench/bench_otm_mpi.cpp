@@ -8,7 +8,8 @@
 //   ./build/release/bench/slmsim_bench_otm_mpi CELLS STEPS [petsc]
 //
 // Each rank prints one line: ranks, rank, points, nodes, wall and CPU seconds per step (this rank's
-// process), Newton and CG iterations per step, peak resident memory (MiB) and per node (KiB).
+// process), Newton and CG iterations per step, the wall seconds of the linear solves (CG) per step,
+// peak resident memory (MiB) and per node (KiB).
 // Not a Google Benchmark: every rank must run the same steps, in step.
 #include <benchmark/benchmark.h>  // linked by bench/CMakeLists.txt; unused here
 
@@ -79,20 +80,21 @@ int main(int argc, char** argv) {
   parallel::barrier();
   const auto w0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
-  double newton = 0, cg = 0;
+  double newton = 0, cg = 0, solve = 0;
   for (int s = 0; s < steps; ++s) {
     const auto rep = solver.step(1e-6, power);
     newton += rep.newton_iterations;
     cg += rep.linear_iterations;
+    solve += solver.last_solve_seconds();
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double rss = peak_rss_bytes();
   std::printf(
       "ranks %d rank %d points %zu nodes %zu wall_s/step %.4g cpu_s/step %.4g newton/step %.2f cg/step %.1f "
-      "peak_rss_MiB %.1f KiB/node %.2f max_T %.9g\n",
+      "solve_wall_s/step %.4g peak_rss_MiB %.1f KiB/node %.2f max_T %.9g\n",
       ranks, parallel::rank(), d.points.size(), d.nodes.size(), wall / steps, cpu / steps, newton / steps,
-      cg / steps, rss / (1024.0 * 1024.0), rss / 1024.0 / static_cast<double>(d.nodes.size()),
+      cg / steps, solve / steps, rss / (1024.0 * 1024.0), rss / 1024.0 / static_cast<double>(d.nodes.size()),
       *std::max_element(d.nodes.temperature.begin(), d.nodes.temperature.end()));
   return 0;
 }

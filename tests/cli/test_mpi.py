@@ -62,11 +62,26 @@ def files(out):
     return sorted(p for p in os.listdir(out) if p != "summary.json")
 
 
+def run_ok(test, ranks, args):
+    proc = mpi(ranks, args) if ranks > 1 else run(args, timeout=300)
+    test.assertEqual(proc.returncode, 0, describe(proc))
+    return proc
+
+
 class MpiRuns(unittest.TestCase):
+    plates = None  # the matrix-free plate_track runs (1 rank, 2 ranks, 2 ranks again), made once
+
     def run_ok(self, ranks, args):
-        proc = mpi(ranks, args) if ranks > 1 else run(args, timeout=300)
-        self.assertEqual(proc.returncode, 0, describe(proc))
-        return proc
+        return run_ok(self, ranks, args)
+
+    def plate_runs(self):
+        if MpiRuns.plates is None:
+            outs = [work_path(f"plate_{n}") for n in ("1", "2a", "2b")]
+            for ranks, out in zip((1, 2, 2), outs):
+                self.run_ok(ranks, ["-q", "run", scenario("plate_track_verification.toml"), "--out", out] +
+                            PLATE)
+            MpiRuns.plates = outs
+        return MpiRuns.plates
 
     def assert_same_files(self, a, b, names):
         for name in names:
@@ -74,9 +89,7 @@ class MpiRuns(unittest.TestCase):
                 self.assertEqual(read(os.path.join(a, name)), read(os.path.join(b, name)), name)
 
     def test_plate_track_matrix_free_is_bit_identical_on_1_and_2_ranks(self):
-        outs = [work_path(f"plate_{n}") for n in ("1", "2a", "2b")]
-        for ranks, out in zip((1, 2, 2), outs):
-            self.run_ok(ranks, ["-q", "run", scenario("plate_track_verification.toml"), "--out", out] + PLATE)
+        outs = self.plate_runs()
         s1, s2 = summary(outs[0]), summary(outs[1])
         self.assertEqual(s2["run"]["mpi_ranks"], 2)
         self.assertNotIn("mpi_ranks", s1["run"])
@@ -120,8 +133,7 @@ class MpiRuns(unittest.TestCase):
         self.assertEqual(s2["energy"], s3["energy"])
 
     def test_checkpoint_resumes_on_its_rank_count_only(self):
-        full, part = work_path("ck_full"), work_path("ck_part")
-        self.run_ok(2, ["-q", "run", scenario("plate_track_verification.toml"), "--out", full] + PLATE)
+        full, part = self.plate_runs()[1], work_path("ck_part")
         proc = mpi(2, ["-q", "run", scenario("plate_track_verification.toml"), "--out", part,
                        "--stop-at-step", "7"] + PLATE)
         self.assertEqual(proc.returncode, 0, describe(proc))

@@ -1,6 +1,6 @@
 #pragma once
-// The [linear_solver] table of the OTM kinds (otm_thermal, otm_fusion, otm_droplet): which linear
-// solver the implicit Newton iterations use (otm/linear_solver.hpp; docs/otm_solvers.md), and its
+// The [linear_solver] table of the OTM kinds (otm_thermal, otm_fusion, otm_droplet, plate_track): which
+// linear solver the implicit Newton iterations use (otm/linear_solver.hpp; docs/otm_solvers.md), and its
 // convergence in summary.json. Keys: docs/scenarios.md.
 #include <string>
 

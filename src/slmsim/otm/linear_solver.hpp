@@ -5,7 +5,9 @@
 // Backends:
 //   eigen: the solvers' own Eigen code paths (SparseLU with COLAMD for the thermo-mechanical
 //          Jacobian, the thermal solver's linear_solver choice); bit-identical to before the seam.
-//   petsc: PETSc (KSP) on one rank (PETSC_COMM_SELF), with PETSc's own options passed through.
+//   petsc: PETSc (KSP) on one rank (PETSC_COMM_SELF), or under N > 1 MPI ranks on PETSC_COMM_WORLD
+//          (each rank loads its block of rows of the replicated A, every rank gets the whole x),
+//          with PETSc's own options passed through.
 //          Defaults: thermal: conjugate gradients + GAMG; thermo-mechanical: GMRES(100), right
 //          preconditioned by a block Jacobi / ILU(0) preconditioner. A Krylov solve that does not reach
 //          the tolerance is repeated with MUMPS's direct LU (fallback = "mumps").

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "slmsim/core/error.hpp"
+#include "slmsim/core/parallel.hpp"
 #include "slmsim/io/checkpoint.hpp"
 #include "slmsim/io/output.hpp"
 #include "slmsim/scenarios/plots.hpp"
@@ -96,8 +97,10 @@ io::Summary run_sweep(const io::Scenario& scenario, const RunOptions& options) {
       o.resume = options.resume && !io::list_checkpoints(o.out_dir).empty();
       o.overwrite = !o.resume;  // the sweep as a whole was checked (a run_NNN of it is replaced)
       try {
-        run(sub, o);  // a single run (sub has no [sweep]): the kind registry's runner
+        run(sub, o);          // a single run (sub has no [sweep]): the kind registry's runner
+        parallel::barrier();  // MPI: rank 0 has written the run's summary
       } catch (const Error& e) {
+        parallel::barrier();
         // A physics failure of one run (e.g. Newton at a high laser power) is a result of the
         // study: the run's summary says result.failed; the sweep goes on and exits with status 3.
         if (e.kind() != ErrorKind::physics || !std::filesystem::exists(summary_file)) throw;

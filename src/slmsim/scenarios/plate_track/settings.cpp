@@ -6,6 +6,7 @@
 
 #include "slmsim/io/read_otm.hpp"
 #include "slmsim/io/scenario.hpp"
+#include "slmsim/io/solver_settings.hpp"
 #include "slmsim/io/toml_reader.hpp"
 
 namespace slmsim::io {
@@ -104,6 +105,7 @@ void read_plate_track(TomlReader& root, Scenario& sc) {
     read_thermal_iteration(s, o.solver, 1e-6, 1e-10);
     s.finish();
   }
+  read_linear_solver(root, o.solver.linear);
   {
     auto l = root.table("lme");
     o.lme.gamma = l.positive("gamma", 1.8, "(β = γ/h²)");
