@@ -38,7 +38,7 @@ if(TEST cli.test_mpi)
 endif()
 # A fresh clone has no timing history: start the longest tests first (seconds on 2 cores, measured),
 # so that `ctest -j` does not end with one long test running alone.
-foreach(pair test_scenarios:64 test_otm:47 test_restart:28 test_otm_petsc:24 test_readme_outputs:22
+foreach(pair test_scenarios:64 test_otm:47 test_mpi:45 test_restart:28 test_otm_petsc:24 test_readme_outputs:22
              test_laser_dem:21 test_sweep:20 test_outputs:17 test_usability:15 test_absorptivity:14
              test_determinism:13)
   string(REPLACE ":" ";" pair "${pair}")

@@ -39,8 +39,11 @@ TEST(Parallel, SlabsAreBalancedAndCutAlongTheLongestAxis) {
     }
     // Slabs: the owner never decreases along the long axis.
     for (std::size_t a = 0; a < p.size(); ++a)
-      for (std::size_t b = 0; b < p.size(); ++b)
-        if (xyz[3 * a + 1] < xyz[3 * b + 1]) EXPECT_LE(p.owner(a), p.owner(b));
+      for (std::size_t b = 0; b < p.size(); ++b) {
+        if (xyz[3 * a + 1] < xyz[3 * b + 1]) {
+          EXPECT_LE(p.owner(a), p.owner(b));
+        }
+      }
   }
   const Partition one = Partition::slabs(xyz, 1);
   EXPECT_EQ(one.owned().size(), 120u);
