@@ -233,6 +233,7 @@ TEST(OtmSurfaceFluxes, LedgerClosesWithAllFluxesOn) {
   Discretisation d = block({4 * h, 4 * h, 3 * h}, 3000.0);
   MechanicsParameters mp = mechanics_parameters(mat);
   mp.liquid_bulk_modulus = 1e9;
+  mp.isothermal_surface_energy = true;  // with the traction (the solver refuses the double count)
   TmSettings ts = base_settings();
   ts.rebuild_shape_functions = true;
   auto& f = ts.surface_fluxes;

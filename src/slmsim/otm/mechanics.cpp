@@ -58,6 +58,7 @@ S phi_of(const MechanicsParameters& p, const S& theta) {
 
 template <class S>
 S gamma_of(const MechanicsParameters& p, const S& theta) {
+  if (p.isothermal_surface_energy) return S(std::max(p.surface_tension, 0.0));
   S g = p.surface_tension + p.surface_tension_slope * (theta - p.surface_tension_temperature);
   if (value_of(g) < 0.0) return S(0.0);
   return g;

@@ -48,6 +48,10 @@ struct MechanicsParameters {
   double surface_tension = 1.92;                 // γ₀ (N/m)
   double surface_tension_slope = -3.97e-4;       // dγ/dΘ (N/(m K))
   double surface_tension_temperature = 1811.15;  // Θ_γ (K)
+  // γ ≡ γ₀ in the surface energy (its force then is the normal capillary force only): set with the
+  // explicit Marangoni traction (SurfaceFluxSettings::marangoni), which otherwise counts ∇_sγ a second
+  // time through the variation of Σ γ(Θ_p) a_p (docs/theory.md §9).
+  bool isothermal_surface_energy = false;
   // Temperature dependence (docs/otm_mechanics.md, "Temperature-dependent solid and liquid"):
   // μ(Θ) = μ E(Θ)/E(Θ₀), κ(Θ) = κ E(Θ)/E(Θ₀) (ν constant) with this table of E(Θ)/E(Θ₀); empty: the
   // moduli above at every temperature (a constant table: that factor).

@@ -139,7 +139,9 @@ struct ThermoMechanicalSolver::EvaluateState {
 bool ThermoMechanicalSolver::dof_is_fixed(std::size_t a, int k) const {
   // Light nodes (TmSettings::inactive_mass_fraction) lose only their displacement unknowns; the
   // temperature of every node that carries mass stays an unknown.
-  return k < 3 ? !active_[a] || fixed_u_[a] != 0 : !thermal_active_[a] || fixed_t_[a] != 0;
+  // fixed_u_: 1 all three components, otherwise bit k + 1 for component k (fix_displacement_component).
+  if (k < 3) return !active_[a] || fixed_u_[a] == 1 || ((fixed_u_[a] >> (k + 1)) & 1u) != 0;
+  return !thermal_active_[a] || fixed_t_[a] != 0;
 }
 
 std::size_t ThermoMechanicalSolver::diagonal_entry(std::size_t a, int k) const {

@@ -27,6 +27,15 @@ ThermoMechanicalSolver::ThermoMechanicalSolver(Discretisation& d, const material
                                                const TmSettings& settings)
     : d_(d), material_(material), mp_(mechanics), settings_(settings), nd_(settings.thermal ? 4 : 3) {
   require(d.spacing > 0.0, "ThermoMechanicalSolver: the discretisation has no spacing");
+  // γ(Θ) = max(γ₀ + γ'(Θ − Θ_γ), 0) varies for some Θ > 0 unless γ' = 0 or it is zero for all Θ > 0.
+  const double g0 = mp_.surface_tension, g1 = mp_.surface_tension_slope;
+  const bool energy_varies = !mp_.isothermal_surface_energy && g1 != 0.0 &&
+                             !(g1 < 0.0 && g0 <= g1 * mp_.surface_tension_temperature);
+  if (settings_.surface_fluxes.marangoni && energy_varies)
+    throw Error(
+        "ThermoMechanicalSolver: the Marangoni traction together with a temperature-dependent surface "
+        "energy γ(Θ) a counts the Marangoni stress twice (the energy's variation holds ∇_s γ; docs/theory.md "
+        "§9): set MechanicsParameters::isothermal_surface_energy with the traction");
   sf_ = build_shape_functions(d_.points.positions, d_.nodes.positions, d_.spacing, settings_.lme);
   const std::size_t np = d_.points.size(), nn = d_.nodes.size();
   pm_.resize(np);
@@ -48,8 +57,14 @@ ThermoMechanicalSolver::ThermoMechanicalSolver(Discretisation& d, const material
 
 void ThermoMechanicalSolver::fix_displacement(std::size_t a) {
   require(a < d_.nodes.size(), "ThermoMechanicalSolver: node index out of range");
-  fixed_u_[a] = 1;
+  fixed_u_[a] = 1;  // 1: all three components (the checkpoint's meaning since format 1)
   velocity_[a] = Vec3{0, 0, 0};
+}
+
+void ThermoMechanicalSolver::fix_displacement_component(std::size_t a, int k) {
+  require(a < d_.nodes.size() && k >= 0 && k < 3, "ThermoMechanicalSolver: node or component out of range");
+  if (fixed_u_[a] != 1) fixed_u_[a] = static_cast<std::uint8_t>(fixed_u_[a] | (2u << k));  // bits 1..3
+  velocity_[a][k] = 0.0;
 }
 
 void ThermoMechanicalSolver::fix_temperature(std::size_t a, double theta) {
@@ -75,6 +90,14 @@ void ThermoMechanicalSolver::exclude_from_surface_fluxes(std::size_t p) {
   require(p < d_.points.size(), "ThermoMechanicalSolver: point index out of range");
   no_flux_.resize(d_.points.size(), 0);
   no_flux_[p] = 1;
+}
+
+void ThermoMechanicalSolver::exclude_from_surface(std::size_t p) {
+  require(p < d_.points.size() && p < pm_.surface.size(),
+          "ThermoMechanicalSolver: point index out of range (or no surface detected)");
+  pm_.surface[p] = 0;
+  pm_.area[p] = 0.0;
+  invalidate_assembly_cache();
 }
 
 void ThermoMechanicalSolver::update_masses() {
@@ -111,8 +134,8 @@ Eigen::VectorXd ThermoMechanicalSolver::predictor(double dt) const {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dof_count()));
   for (std::size_t a = 0; a < nn; ++a) {
     const auto b = static_cast<Eigen::Index>(nd_ * a);
-    if (!fixed_u_[a] && active_[a])
-      for (int i = 0; i < 3; ++i) x(b + i) = dt * velocity_[a][i];
+    for (int i = 0; i < 3; ++i)
+      if (!dof_is_fixed(a, i)) x(b + i) = dt * velocity_[a][i];
     if (nd_ == 4) x(b + 3) = fixed_t_[a] ? fixed_value_t_[a] : d_.nodes.temperature[a];
   }
   return x;
@@ -376,7 +399,8 @@ double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::
     rebuild_and_remap(std::move(momentum), std::move(energy));  // may eject
   if (!removed_now_.empty()) extend_surface();
   for (std::size_t a = 0; a < d_.nodes.size(); ++a)  // (re-seeding may have changed the count)
-    if (fixed_u_[a]) velocity_[a] = Vec3{0, 0, 0};
+    for (int i = 0; i < 3; ++i)
+      if (fixed_u_[a] && dof_is_fixed(a, i)) velocity_[a][i] = 0.0;
   if (thermal) ledger_.stored = stored_heat() - initial_stored_;
   time_ += dt;
   return umax;

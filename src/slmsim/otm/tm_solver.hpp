@@ -165,6 +165,9 @@ class ThermoMechanicalSolver {
                          const MechanicsParameters& mechanics, const TmSettings& settings);
 
   void fix_displacement(std::size_t a);
+  /// Fixes one displacement component k (0..2) of node a: a free-slip wall normal to axis k. A node
+  /// with any fixed component is left out of the momentum shift after a shape-function rebuild.
+  void fix_displacement_component(std::size_t a, int k);
   void fix_temperature(std::size_t a, double theta);
   /// Nanson surface energy: detects the surface points (surface.hpp) and gives them areas
   /// (calibrated to exact_area if > 0); the surface tension is then implicit (exact tangent).
@@ -174,6 +177,9 @@ class ThermoMechanicalSolver {
   /// lies against a wall or a substrate (Dirichlet nodes), where no vapour or radiation leaves. Set by
   /// the scenario after detect_surface(); points exposed later by removals always take part.
   void exclude_from_surface_fluxes(std::size_t p);
+  /// Makes surface point p an interior point (no surface energy, no surface fluxes): a face that a
+  /// liquid wets against a wall, where neither the free surface's energy nor its stresses act.
+  void exclude_from_surface(std::size_t p);
   bool takes_surface_fluxes(std::size_t p) const {
     return !pm_.surface.empty() && pm_.surface[p] && (no_flux_.empty() || !no_flux_[p]);
   }

@@ -42,6 +42,9 @@ void read_otm_fusion_mechanics(TomlReader& root, OtmFusionSettings& f) {
     p.surface_tension =
         m.non_negative("surface_tension", p.surface_tension, "N/m (γ₀ at surface_tension_temperature)");
     p.surface_tension_slope = m.number("surface_tension_slope", p.surface_tension_slope, "N/(m K) (dγ/dΘ)");
+    // With the explicit Marangoni traction the surface energy holds γ at γ₀: its variation would count
+    // the tangential stress ∇_sγ a second time (docs/theory.md §9, measured in otm_surface_fluxes.md).
+    p.isothermal_surface_energy = f.tm.surface_fluxes.marangoni;
     p.reference_temperature =
         m.positive("reference_temperature", o.generator.initial_temperature,
                    "K (stress-free temperature of the solid; default: the initial one)");
