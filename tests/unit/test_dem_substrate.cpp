@@ -5,14 +5,19 @@
 //    on a deep column (depth ≫ √(αt)), with the order of the error in the cell size;
 //  - a slab of depth L, insulated top, bottom held at Θ_b, from a uniform Θ₁: the mean excess
 //      (Θ̄ − Θ_b)/(Θ₁ − Θ_b) = Σ_n 8/((2n+1)²π²) exp(−(2n+1)² π² α t / (4L²));
-// and the ledger (stored = deposited + bottom), the checkpoint round trip and bad input.
+// and the ledger (stored = deposited + bottom), the checkpoint round trip and bad input; coupled to the
+// thermal DEM (ThermalPlate::conducting): a heated row of particles on the block books what the particles
+// give as what the cells receive, warms the cells under it, and with a block of huge heat capacity
+// gives the isothermal plate's result.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/substrate.hpp"
+#include "slmsim/dem/thermal.hpp"
 
 using namespace slmsim;
 using namespace slmsim::dem;
@@ -128,4 +133,91 @@ TEST(DemSubstrate, CheckpointRoundTripAndBadInput) {
   ConductingSubstrate c(other);
   BinaryReader r2(w.bytes().data(), w.bytes().size(), "test");
   EXPECT_THROW(c.restore(r2), Error);
+}
+
+namespace {
+
+material::Material constant_material() {
+  material::Material m;
+  m.name = "constant";
+  m.density = material::Table(8000.0);
+  m.youngs_modulus = material::Table(200e9);
+  m.specific_heat = material::Table(500.0);
+  m.conductivity = material::Table(15.0);
+  m.melting_temperature = 5000.0;
+  m.boiling_temperature = 8000.0;
+  m.finalise();
+  return m;
+}
+
+struct Track {
+  Particles p;
+  ThermalModel model;
+};
+
+// Eight spheres (r = 20 µm, overlap 0.5 % r with the plate) in a row along x on a plate at 300 K; the
+// third one heated by 0.05 W for 200 steps of 2 µs. conducting: the plate is a 200 µm block of cells
+// 10 µm (ρ c scaled by `capacity`); otherwise the isothermal plate.
+std::unique_ptr<Track> run_track(bool conducting, double capacity) {
+  ThermalParameters prm;
+  prm.law = ConductanceLaw::batchelor_obrien;
+  ThermalPlate plate{0.0, true, 300.0, 15.0};
+  plate.conducting = conducting;
+  prm.plates.push_back(plate);
+  prm.substrate.depth = 200e-6;
+  prm.substrate.cell = 10e-6;
+  prm.substrate.conductivity = 15.0;
+  prm.substrate.density = 8000.0 * capacity;
+  prm.substrate.specific_heat = 500.0;
+  Particles p;
+  const double r = 20e-6;
+  for (int i = 0; i < 8; ++i)
+    p.add({i * 39.9e-6, 0.0, r - 0.005 * r}, r, 8000.0, 200e9, 0.3, 0, false, 300.0);
+  auto out = std::make_unique<Track>(Track{std::move(p), ThermalModel(prm, {constant_material()})});
+  out->model.initialise(out->p);
+  std::vector<double> power(8, 0.0);
+  power[2] = 0.05;
+  for (int s = 0; s < 200; ++s) out->model.step(out->p, power, 2e-6);
+  return out;
+}
+
+}  // namespace
+
+TEST(DemSubstrate, TrackOnAConductingPlateHeatsItAndBooksTheExchange) {
+  const auto cond = run_track(true, 1.0), iso = run_track(false, 1.0), stiff = run_track(true, 1e6);
+  const ConductingSubstrate* b = cond->model.substrate();
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(iso->model.substrate(), nullptr);
+  const ThermalLedger& L = cond->model.ledger();
+  // What the particles took from the plate, the cells gave (to rounding); the block's own balance.
+  EXPECT_NEAR(b->ledger().deposited, -L.plates, 1e-12 * L.absorbed);
+  EXPECT_NEAR(b->ledger().imbalance(), 0.0, 1e-12 * L.absorbed);
+  EXPECT_NEAR(L.balance_error(), 0.0, 1e-12 * L.absorbed);
+  EXPECT_LT(L.plates, 0.0);  // the bed heats the plate
+  // The cell under the heated particle is the warmest of the top layer; the plate warms, so the heated
+  // particle ends hotter than on the isothermal plate.
+  const std::size_t under = b->top_cell(2 * 39.9e-6, 0.0), far = b->top_cell(7 * 39.9e-6, 0.0);
+  double top_max = 0.0;
+  for (std::size_t j = 0; j < b->ny(); ++j)
+    for (std::size_t i = 0; i < b->nx(); ++i) top_max = std::max(top_max, b->temperature(b->index(i, j, 0)));
+  std::printf(
+      "track on a conducting plate: cell under the heated particle %.3f K, far %.3f K; heated particle "
+      "%.3f K (isothermal plate %.3f K, huge capacity %.3f K)\n",
+      b->temperature(under), b->temperature(far), cond->p.temperature[2], iso->p.temperature[2],
+      stiff->p.temperature[2]);
+  EXPECT_EQ(b->temperature(under), top_max);
+  EXPECT_GT(b->temperature(under) - 300.0, 1.0);
+  EXPECT_GT(b->temperature(under) - 300.0, 10.0 * (b->temperature(far) - 300.0));
+  EXPECT_GT(cond->p.temperature[2], iso->p.temperature[2]);
+  // A block of a million times the heat capacity stays at 300 K: the isothermal plate's result.
+  for (std::size_t i = 0; i < 8; ++i)
+    EXPECT_NEAR(stiff->p.temperature[i], iso->p.temperature[i], 1e-4 * (iso->p.temperature[2] - 300.0));
+  // Checkpoint of the block through the model: a restored copy steps identically.
+  BinaryWriter w;
+  cond->model.serialize_substrate(w);
+  const auto again = run_track(true, 1.0);
+  BinaryReader r(w.bytes().data(), w.bytes().size(), "test");
+  again->model.restore_substrate(r);
+  for (std::size_t c = 0; c < b->cell_count(); ++c)
+    EXPECT_EQ(again->model.substrate()->temperature(c), b->temperature(c));
 }

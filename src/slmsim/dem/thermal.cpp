@@ -54,8 +54,43 @@ void ThermalModel::initialise(Particles& p) {
   ledger_ = ThermalLedger{};
   plate_energy_.assign(parameters_.plates.size(), 0.0);
   plate_power_.assign(parameters_.plates.size(), 0.0);
+  start_substrate(p);
   ledger_.initial_stored = stored;
   ledger_.stored = stored;
+}
+
+void ThermalModel::start_substrate(const Particles& p) {
+  substrate_.reset();
+  for (std::size_t k = 0; k < parameters_.plates.size(); ++k) {
+    const ThermalPlate& pl = parameters_.plates[k];
+    if (!pl.conducting) continue;
+    SubstrateParameters s = parameters_.substrate;
+    if (s.x0 == s.x1 || s.y0 == s.y1) {  // the bed's extent in the plane
+      s.x0 = s.y0 = std::numeric_limits<double>::infinity();
+      s.x1 = s.y1 = -s.x0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        s.x0 = std::min(s.x0, p.position[i].x - p.radius[i]);
+        s.x1 = std::max(s.x1, p.position[i].x + p.radius[i]);
+        s.y0 = std::min(s.y0, p.position[i].y - p.radius[i]);
+        s.y1 = std::max(s.y1, p.position[i].y + p.radius[i]);
+      }
+      require(p.size() > 0,
+              "thermal: a conducting substrate without an extent needs particles to take it from");
+    }
+    s.top = pl.height;
+    s.initial_temperature = pl.temperature;
+    s.bottom_temperature = pl.temperature;
+    substrate_.emplace(s);
+    substrate_plate_ = k;
+  }
+}
+
+void ThermalModel::serialize_substrate(BinaryWriter& w) const {
+  if (substrate_) substrate_->serialize(w);
+}
+
+void ThermalModel::restore_substrate(BinaryReader& r) {
+  if (substrate_) substrate_->restore(r);
 }
 
 void ThermalModel::exposure(const Particles& p, std::span<const std::uint8_t> exposed,
@@ -132,7 +167,7 @@ StabilityEstimate ThermalModel::stable_time_step(const Particles& p, const spati
   for (const auto& pl : parameters_.plates)
     for (std::size_t i = 0; i < n; ++i)
       sum[i] += plate_conductance(parameters_, gas, pl, p.position[i], p.radius[i], p.temperature[i],
-                                  k_at(i, p.temperature[i]));
+                                  k_at(i, p.temperature[i]), pl.temperature);
   StabilityEstimate est;
   est.critical_time_step = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {

@@ -27,6 +27,7 @@
 // commute exactly, so Q_ij = −Q_ji bit for bit; reductions are maxima or serial sums, so results
 // are bit-identical for any number of OpenMP threads (tested for 1 and 2).
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -34,6 +35,7 @@
 #include "slmsim/dem/conduction.hpp"
 #include "slmsim/dem/gas_conduction.hpp"
 #include "slmsim/dem/particles.hpp"
+#include "slmsim/dem/substrate.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/spatial/verlet_list.hpp"
 
@@ -78,6 +80,10 @@ struct ThermalPlate {
   bool above = true;           // particles lie above the plane
   double temperature = 300.0;  // K
   double conductivity = 16.0;  // W/(m K), the plate's solid
+  // A plate that conducts (dem/substrate.hpp; docs/thermal_dem.md "Conducting substrate"): a finite-volume
+  // block of ThermalParameters::substrate under the plane, starting at `temperature`; each particle
+  // exchanges with the top cell under it. At most one plate, with `above`.
+  bool conducting = false;
 };
 
 struct ThermalParameters {
@@ -94,6 +100,9 @@ struct ThermalParameters {
   SurfaceLossParameters surface;
   GasConductionParameters gas;
   std::vector<ThermalPlate> plates;
+  // The block of the conducting plate (its x0, x1, y0, y1 equal: the bed's extent at initialise(); top:
+  // the plate's height; initial and bottom temperature: the plate's).
+  SubstrateParameters substrate;
 
   /// Throws slmsim::Error naming the bad field.
   void validate() const;
@@ -202,6 +211,11 @@ class ThermalModel {
   double plate_power(std::size_t k) const { return plate_power_.at(k); }
   /// Restores the ledger of a checkpoint (the particle fields hold the rest of the state).
   void restore_ledger(const ThermalLedger& ledger) { ledger_ = ledger; }
+  /// The conducting plate's block (null without one, or before initialise()).
+  const ConductingSubstrate* substrate() const { return substrate_ ? &*substrate_ : nullptr; }
+  /// Checkpoint of the conducting plate's cell temperatures (nothing without one).
+  void serialize_substrate(BinaryWriter& w) const;
+  void restore_substrate(BinaryReader& r);
   const ThermalParameters& parameters() const { return parameters_; }
   const std::vector<material::Material>& materials() const { return materials_; }
   const spatial::VerletList& own_neighbours() const { return own_list_; }
@@ -218,6 +232,8 @@ class ThermalModel {
                  std::span<const double> power, double dt);
   void throw_step_failure(const ThermalStepContext& c, const Particles& p, double dt) const;
   void book_step(const Particles& p, std::span<const double> power, double dt);
+  void bind_substrate(ThermalStepContext& c, const Particles& p, double dt);
+  void start_substrate(const Particles& p);
   ThermalParameters parameters_;
   std::vector<material::Material> materials_;
   std::vector<double> vaporised_enthalpy_;  // per material
@@ -229,6 +245,10 @@ class ThermalModel {
   std::vector<double> h_new_, t_a_, t_b_, k_a_, k_b_, q_old_, q_new_, l_old_, l_new_, stability_, slots_;
   std::vector<double> gas_, plate_h_, p_old_, p_new_, t_start_, t_used_;  // gas per pair, plates per particle
   std::vector<double> plate_energy_, plate_power_;
+  std::optional<ConductingSubstrate> substrate_;  // the conducting plate's block
+  std::size_t substrate_plate_ = 0;               // its index in parameters_.plates
+  std::vector<double> plate_t_;                   // plate temperature per plate and particle (with a block)
+  std::vector<std::size_t> substrate_cell_;       // top cell under each particle
   std::vector<std::uint8_t> exposed_;
   std::vector<Vec3> exposure_positions_;  // positions at the last top_layer() evaluation
   std::vector<double> exposure_radii_;

@@ -49,14 +49,15 @@ inline double pair_gas_conductance(const GasConductionParameters& g, const GasPr
 }
 
 // Conductance (W/K) between a particle and an isothermal plate: solid contact with the run's law,
-// plus the gas lens when gas conduction is on. k_i = k(Θ_i).
+// plus the gas lens when gas conduction is on. k_i = k(Θ_i); the plate's temperature where the particle
+// touches it (a conducting plate: its top cell's) sets the gas's mean temperature.
 inline double plate_conductance(const ThermalParameters& prm, const GasProperties& gp, const ThermalPlate& pl,
-                                const Vec3& x, double r, double t, double k) {
+                                const Vec3& x, double r, double t, double k, double plate_temperature) {
   const double h = pl.above ? x.z - pl.height : pl.height - x.z;
   double c = plate_conductance_geometry(prm.law, prm.contact_radius, r, h) *
              combined_conductivity(prm.law, k, pl.conductivity);
   if (prm.gas.enabled) {
-    const double tm = 0.5 * (t + pl.temperature);
+    const double tm = 0.5 * (t + plate_temperature);
     c += gas_conductance_plane(r, h, gp.conductivity(tm),
                                gp.jump_length(tm, prm.gas.pressure, prm.gas.accommodation), prm.gas.envelope);
   }

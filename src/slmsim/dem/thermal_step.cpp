@@ -44,6 +44,8 @@ struct ThermalStepContext {
   // gas conduction (per pair, at Θ_n) and plates (per plate and particle, at Θ_n)
   double *gas, *plate_h, *p_old, *p_new, *t_start, *t_used;
   const ThermalPlate* plates;
+  const double* plate_t =
+      nullptr;  // per plate and particle (a conducting plate); null: plates[k].temperature
   std::size_t plate_count = 0;
   GasProperties gas_properties;
   // results
@@ -115,7 +117,7 @@ inline double plate_flux(const StepContext& c, std::size_t i, double t, double& 
   for (std::size_t k = 0; k < c.plate_count; ++k) {
     const double h = c.plate_h[k * c.n + i];
     hs += h;
-    q += h * (c.plates[k].temperature - t);
+    q += h * ((c.plate_t ? c.plate_t[k * c.n + i] : c.plates[k].temperature) - t);
   }
   conductance_sum = hs;
   return q;
@@ -145,7 +147,8 @@ inline void start_particle(const StepContext& c, std::size_t i) {
     if constexpr (!MeanTemperature) c.k_a[i] = k;
     for (std::size_t pl = 0; pl < c.plate_count; ++pl)
       c.plate_h[pl * c.n + i] =
-          plate_conductance(*c.prm, c.gas_properties, c.plates[pl], c.position[i], c.radius[i], t, k);
+          plate_conductance(*c.prm, c.gas_properties, c.plates[pl], c.position[i], c.radius[i], t, k,
+                            c.plate_t ? c.plate_t[pl * c.n + i] : c.plates[pl].temperature);
   }
 }
 
@@ -460,6 +463,43 @@ void ThermalModel::bind_step(ThermalStepContext& c, Particles& p, const spatial:
   c.plates = parameters_.plates.data();
   c.plate_count = plate_count;
   c.gas_properties = GasProperties::of(parameters_.gas.gas);
+  bind_substrate(c, p, dt);
+}
+
+// The conducting plate: each particle sees the temperature of the top cell under it, held over the step
+// (explicit on the plate's side). The cell's side of that coupling is stable when Δt Σ_i H_i < C_cell
+// over the particles on the cell; checked here, before anything changes (docs/thermal_dem.md).
+void ThermalModel::bind_substrate(ThermalStepContext& c, const Particles& p, double dt) {
+  if (!substrate_) return;
+  const std::size_t n = p.size(), plates = parameters_.plates.size(), k = substrate_plate_;
+  plate_t_.resize(plates * n);
+  substrate_cell_.resize(n);
+  for (std::size_t pl = 0; pl < plates; ++pl)
+    std::fill_n(plate_t_.begin() + static_cast<std::ptrdiff_t>(pl * n), n,
+                parameters_.plates[pl].temperature);
+  std::vector<double> load(substrate_->nx() * substrate_->ny(), 0.0);
+  const ThermalPlate& pl = parameters_.plates[k];
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t cell = substrate_->top_cell(p.position[i].x, p.position[i].y);
+    substrate_cell_[i] = cell;
+    plate_t_[k * n + i] = substrate_->temperature(cell);
+    const auto& m = materials_[static_cast<std::size_t>(p.material[i])];
+    const double t = m.temperature_from_enthalpy(p.enthalpy[i]);
+    load[cell] += plate_conductance(parameters_, c.gas_properties, pl, p.position[i], p.radius[i], t,
+                                    m.conductivity(t), plate_t_[k * n + i]);
+  }
+  const double capacity = parameters_.substrate.density * parameters_.substrate.specific_heat *
+                          substrate_->dx() * substrate_->dy() * substrate_->dz();
+  const auto worst = std::max_element(load.begin(), load.end());
+  if (worst != load.end() && dt * *worst >= parameters_.stability_limit * capacity) {
+    std::ostringstream s;
+    s << "thermal: time step " << dt
+      << " s is too large for the conducting substrate: the particles on its cell " << (worst - load.begin())
+      << " have ΣH = " << *worst << " W/K against the cell's heat capacity " << capacity << " J/K; use Δt < "
+      << parameters_.stability_limit * capacity / *worst << " s or larger cells (thermal.substrate_cell)";
+    throw Error(s.str(), ErrorKind::physics);
+  }
+  c.plate_t = plate_t_.data();
 }
 
 void ThermalModel::throw_step_failure(const ThermalStepContext& c, const Particles& p, double dt) const {
@@ -496,17 +536,21 @@ void ThermalModel::book_step(const Particles& p, std::span<const double> power, 
   // Each plate's share, with the temperatures its flux was evaluated at (Θ_n and the last iterate).
   const bool trapezoidal = parameters_.integrator == ThermalIntegrator::trapezoidal;
   for (std::size_t k = 0; k < parameters_.plates.size(); ++k) {
-    const double tp = parameters_.plates[k].temperature;
+    const bool block = substrate_ && k == substrate_plate_;
     double e = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       const double h = plate_h_[k * n + i];
       if (h == 0.0) continue;
-      e +=
+      const double tp = block ? plate_t_[k * n + i] : parameters_.plates[k].temperature;
+      const double ei =
           trapezoidal ? 0.5 * dt * h * ((tp - t_start_[i]) + (tp - t_used_[i])) : dt * h * (tp - t_start_[i]);
+      e += ei;
+      if (block) substrate_->deposit(substrate_cell_[i], -ei);  // what the particle took, the cell gave
     }
     plate_energy_[k] += e;
     plate_power_[k] = e / dt;
   }
+  if (substrate_) substrate_->step(dt);  // its own ledger: substrate()->ledger()
   ledger_.plates += from_plates;
   ledger_.absorbed += absorbed;
   ledger_.conducted += conducted;

@@ -68,7 +68,12 @@ void ThermalParameters::validate() const {
             "thermal: plate temperature must be positive (K)");
     require(std::isfinite(pl.conductivity) && pl.conductivity > 0.0,
             "thermal: plate conductivity must be positive (W/(m K))");
+    require(!pl.conducting || pl.above,
+            "thermal: a conducting plate must lie under the particles (above = true)");
   }
+  require(
+      std::count_if(plates.begin(), plates.end(), [](const ThermalPlate& p) { return p.conducting; }) <= 1,
+      "thermal: at most one plate conducts");
 }
 
 const char* loss_area_name(LossArea a) { return a == LossArea::sphere ? "sphere" : "top_projection"; }

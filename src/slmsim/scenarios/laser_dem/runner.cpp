@@ -107,6 +107,8 @@ class LaserDemStepper final : public FixedStepper {
                [&](BinaryReader& r) { fixed_bed_ = dem::Particles::deserialize(r); });
     v.custom([&](BinaryWriter& w) { w.put(thermal_.ledger()); },
              [&](BinaryReader& r) { thermal_.restore_ledger(r.get<dem::ThermalLedger>()); });
+    v.custom([&](BinaryWriter& w) { thermal_.serialize_substrate(w); },  // nothing without a conducting plate
+             [&](BinaryReader& r) { thermal_.restore_substrate(r); });
     if (v.reading()) source_.set_absorbers(absorbers(bed()));
     v.object(source_);
     v(removed_total_);
@@ -240,6 +242,14 @@ io::Summary LaserDemStepper::summary(const LoopOutputs& out, long long steps, do
   s.set("energy.surface_loss", L.surface_loss);
   s.set("energy.substrate",
         L.plates);  // heat from the substrate plate into the bed (negative: into the plate)
+  if (const dem::ConductingSubstrate* b = thermal_.substrate()) {  // the conducting plate (issue 18)
+    s.set("energy.substrate_stored", b->ledger().stored);
+    s.set("energy.substrate_bottom", b->ledger().bottom);
+    s.set("energy.substrate_imbalance", b->ledger().imbalance());
+    double peak = 0.0;
+    for (const double t : b->temperatures()) peak = std::max(peak, t);
+    s.set("result.substrate_peak_temperature", peak);
+  }
   s.set("energy.balance_error", L.balance_error());
   s.set("energy.balance_error_relative", L.absorbed > 0 ? L.balance_error() / L.absorbed : 0.0);
   if (source_.rays()) s.set("energy.laser_ledger_relative_imbalance", source_.relative_imbalance());

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <utility>
 
+#include "slmsim/core/error.hpp"
 #include "slmsim/io/beam_checks.hpp"
 #include "slmsim/io/read_dem.hpp"
 #include "slmsim/io/read_laser.hpp"
@@ -34,6 +35,36 @@ void read_gas_and_substrate(TomlReader& t, const material::Material& material, d
   plate.temperature = t.positive("substrate_temperature", 300.0, "K");
   plate.conductivity =
       t.positive("substrate_conductivity", material.conductivity(plate.temperature), "W/(m K)");
+  // The plate that conducts (issue 18; dem/substrate.hpp): a finite-volume block under the bed.
+  plate.conducting = t.choice("substrate_model", "isothermal", {"isothermal", "conducting"}) == "conducting";
+  dem::SubstrateParameters& b = tp.substrate;
+  b.conductivity = plate.conductivity;
+  b.depth = t.positive("substrate_depth", 200e-6, "m (of the conducting block)");
+  b.cell = t.positive("substrate_cell", 10e-6, "m (edge of its cells)");
+  b.density = t.positive("substrate_density", material.density(plate.temperature), "kg/m³");
+  b.specific_heat =
+      t.positive("substrate_specific_heat", material.specific_heat(plate.temperature), "J/(kg K)");
+  b.bottom_held = t.choice("substrate_bottom", "held", {"held", "insulated"}) == "held";
+  const std::vector<double> extent = t.numbers("substrate_extent", {});
+  if (!extent.empty()) {
+    if (extent.size() != 4 || !(extent[1] > extent[0]) || !(extent[3] > extent[2]))
+      t.fail("substrate_extent",
+             "accepted: [x0, x1, y0, y1] in m with x1 > x0, y1 > y0 (default: the bed's extent)");
+    b.x0 = extent[0];
+    b.x1 = extent[1];
+    b.y0 = extent[2];
+    b.y1 = extent[3];
+  }
+  if (plate.conducting) {
+    if (!substrate) t.fail("substrate_model", "\"conducting\" needs thermal.substrate = true");
+    dem::SubstrateParameters probe = b;
+    if (probe.x0 == probe.x1) probe.x1 = probe.x0 + b.cell, probe.y1 = probe.y0 + b.cell;
+    try {
+      probe.validate();
+    } catch (const Error& e) {
+      t.fail("substrate_cell", e.what());
+    }
+  }
   if (substrate) tp.plates.push_back(plate);
 }
 
