@@ -215,8 +215,9 @@ io::Summary PowderBedStepper::summary(const LoopOutputs& out, long long, double)
   s.set("timing.total_seconds",
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count());
   s.set("timing.particle_steps_per_second",
-        out.loop_seconds > 0 ? static_cast<double>(steps) * static_cast<double>(p.free_count) / out.loop_seconds
-                          : 0.0);
+        out.loop_seconds > 0
+            ? static_cast<double>(steps) * static_cast<double>(p.free_count) / out.loop_seconds
+            : 0.0);
   s.set("output.particles", "particles.csv");
   s.set("output.lammps_data", "particles.data");
   s.set("output.lammps_dump", "particles.dump");
