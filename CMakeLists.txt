@@ -48,9 +48,11 @@ endif()
 file(GLOB_RECURSE SLMSIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/slmsim/*.cpp)
 add_library(slmsim_lib STATIC ${SLMSIM_SOURCES})
 add_library(slmsim::slmsim ALIAS slmsim_lib)
-# Unity build of the library (the asan preset turns it on: the sanitizer build is the longest part of
-# CI; batching 8 files per translation unit took 30 % less compile CPU on a sample of 8 files). These
-# files define file-local helpers under the same names as files they would be batched with.
+# Unity build of the library (off by default; meant for the sanitizer build, the longest part of CI:
+# batching 8 files per translation unit took 30 % less compile CPU on a sample of 8 files). Not yet on
+# in the asan preset: with the files of this session the batches clash again (laser/sphere_grid.cpp's
+# file-local `inf` against laser/ray_tracer_internal.hpp's), and every batch must be checked first.
+# These files define file-local helpers under the same names as files they would be batched with.
 option(SLMSIM_UNITY "Unity-build the library (8 files per translation unit)" OFF)
 if(SLMSIM_UNITY)
   set_target_properties(slmsim_lib PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
