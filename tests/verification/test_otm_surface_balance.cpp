@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "otm_surface_fixture.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/material/vapour.hpp"
@@ -51,24 +52,10 @@ MechanicsParameters quiet_liquid(const material::Material& m) {
   return p;
 }
 
-TmSettings base_settings() {
-  TmSettings s;
-  s.lme.gamma = 4.0;
-  s.stabilisation = 2.0;
-  s.displacement_tolerance = 1e-10;
-  s.temperature_tolerance = 1e-9;
-  s.residual_tolerance = 1e-13;
-  s.rebuild_shape_functions = false;
-  s.surface_fluxes.vapour = surface::EvaporationParameters::of(material::vapour_data("iron"));
-  return s;
-}
+TmSettings base_settings() { return slmsim::otm::testing::surface_base_settings(); }
 
 Discretisation block(const Vec3& hi, double theta) {
-  GeneratorSettings g;
-  g.spacing = h;
-  g.density = 7000.0;
-  g.initial_temperature = theta;
-  return generate(box_body({0, 0, 0}, hi), g);
+  return slmsim::otm::testing::surface_block(hi, theta, h);
 }
 
 struct PatchResult {

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "otm_surface_fixture.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/material/vapour.hpp"
 #include "slmsim/otm/discretisation.hpp"
@@ -46,24 +47,10 @@ MechanicsParameters quiet_liquid(const material::Material& m) {
   return p;
 }
 
-TmSettings base_settings() {
-  TmSettings s;
-  s.lme.gamma = 4.0;
-  s.stabilisation = 2.0;  // liquids: hourglass control with μ_eff = η/Δt (zero for affine fields)
-  s.displacement_tolerance = 1e-10;
-  s.temperature_tolerance = 1e-9;
-  s.residual_tolerance = 1e-13;
-  s.rebuild_shape_functions = false;
-  s.surface_fluxes.vapour = surface::EvaporationParameters::of(material::vapour_data("iron"));
-  return s;
-}
+TmSettings base_settings() { return slmsim::otm::testing::surface_base_settings(); }
 
 Discretisation block(const Vec3& hi, double theta) {
-  GeneratorSettings g;
-  g.spacing = h;
-  g.density = 7000.0;
-  g.initial_temperature = theta;
-  return generate(box_body({0, 0, 0}, hi), g);
+  return slmsim::otm::testing::surface_block(hi, theta, h);
 }
 
 bool near(double a, double b) { return std::abs(a - b) < 1e-9 * h; }
