@@ -12,7 +12,7 @@ BUILD   := build/$(PRESET)
 OUT     ?= out/default
 SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-DEB_PACKAGES := build-essential cmake git pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev \
+DEB_PACKAGES := build-essential cmake ninja-build git pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev \
   libspdlog-dev libeigen3-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libnanoflann-dev \
   python3 python3-numpy python3-matplotlib python3-meshio petsc-dev openmpi-bin zlib1g-dev \
   python3-vtk9 xvfb pybind11-dev python3-dev
@@ -31,6 +31,16 @@ ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOn
 # initialisation-time allocations until exit by design, and their stacks (no frame pointers) are too
 # short for a suppression file to match.
 ASAN_NO_LEAK_CHECK ?= OtmLinearSolver\.
+
+# Configures build/$(1) from preset $(1). The presets use Ninja (it compiles the test executables'
+# objects while the library's are still building, which Make's per-target order does not); a build
+# folder configured earlier with another generator gets its CMake cache renewed (build files only).
+define configure
+	@if [ -f build/$(1)/CMakeCache.txt ] && ! grep -q '^CMAKE_GENERATOR:INTERNAL=Ninja$$' build/$(1)/CMakeCache.txt; then \
+	  echo "build/$(1) was configured for another generator: renewing its CMake cache for Ninja"; \
+	  rm -rf build/$(1)/CMakeCache.txt build/$(1)/CMakeFiles; fi
+	cmake --preset $(1) >/dev/null
+endef
 
 .PHONY: all deps fuzz-deps lint-deps build run test bench asan asan-test fuzz lint clean
 
@@ -54,7 +64,7 @@ lint-deps: deps
 	$(call install_missing,$(LINT_PACKAGES))
 
 build: deps
-	cmake --preset $(PRESET) >/dev/null
+	$(call configure,$(PRESET))
 	cmake --build $(BUILD) -j $(JOBS)
 
 run: build
@@ -67,14 +77,14 @@ bench: build
 	@echo "benchmarks built in $(BUILD)/bench/: $$(cd $(BUILD)/bench && ls slmsim_bench_* | tr "\n" " ")"; echo "see bench/README.md (e.g. $(BUILD)/bench/slmsim_bench_dem --benchmark_filter=BM_DemStep)"
 
 asan: deps
-	cmake --preset asan >/dev/null
+	$(call configure,asan)
 	cmake --build build/asan -j $(JOBS)
 	ctest --test-dir build/asan -j $(JOBS) --output-on-failure -L unit
 
 # The sanitizer part of CI: only the test executables are built; label `unit` covers the unit and
 # the verification tests (reduced sizes). Any ASan or UBSan report fails the test.
 asan-test: deps
-	cmake --preset asan >/dev/null
+	$(call configure,asan)
 	cmake --build build/asan -j $(JOBS) --target slmsim_unit_tests slmsim_verification_tests
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --test-dir build/asan -j $(JOBS) --output-on-failure -L unit -E '$(if $(ASAN_EXCLUDE),$(ASAN_EXCLUDE)|)$(ASAN_NO_LEAK_CHECK)'
@@ -85,7 +95,7 @@ fuzz: fuzz-deps
 	FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_JOBS=$(JOBS) fuzz/run.sh
 
 lint: lint-deps
-	cmake --preset release >/dev/null
+	$(call configure,release)
 	tools/lint.sh
 
 clean:

@@ -21,12 +21,14 @@ COMMON = ["--set", "container.size=[1.0e-3, 1.0e-3, 2.0e-3]", "--set", "time.end
           "--set", "output.plot=false"]
 
 
-# A small two-layer spreading run (tests/cli/test_spreading.py uses the same sizes): 10 g so that the
-# heaps fall in a millisecond.
-SPREADING_SMALL = ["--set", "powder.count=300", "--set", "plate.length=0.5e-3", "--set", "supply.length=0.2e-3",
-                   "--set", "supply.settle_time=5e-4", "--set", "supply.settle_speed=0.05", "--set", "blade.speed=0.2",
-                   "--set", "blade.overrun=0.05e-3", "--set", "layers.rest_time=3e-4", "--set", "metrics.margin=0.03e-3",
-                   "--set", "material.youngs_modulus_scale=1e-4", "--set", "time.dt=1.2e-7",
+# A small, fast two-layer spreading run (test_restart.py uses it too): 300 particles a layer, so that
+# the DEM's loops run in parallel (above kParallelThreshold = 256 particles) from the first heap on;
+# 10 g so that the heaps fall in a millisecond; a short plate and a fast blade (0.5 m/s) so that a
+# layer takes 1.4 ms (Δt 1e-7 s: the faster blade lowers the stable step). tests/cli/test_spreading.py checks the layer figures at its own sizes.
+SPREADING_SMALL = ["--set", "powder.count=300", "--set", "plate.length=0.4e-3", "--set", "supply.length=0.2e-3",
+                   "--set", "supply.settle_time=3e-4", "--set", "supply.settle_speed=0.05", "--set", "blade.speed=0.5",
+                   "--set", "blade.overrun=0.05e-3", "--set", "layers.rest_time=2e-4", "--set", "metrics.margin=0.03e-3",
+                   "--set", "material.youngs_modulus_scale=1e-4", "--set", "time.dt=1.0e-7",
                    "--set", "gravity=[0.0, 0.0, -98.1]", "--set", "output.interval=1e-3",
                    "--set", "output.series_interval=2e-4", "--set", "output.plot=false"]
 

@@ -61,23 +61,22 @@ class Restart(unittest.TestCase):
             self.assert_same_as_full(out)
 
     def test_sigint_writes_checkpoint_and_resume_finishes_identically(self):
+        # Interrupted as soon as the first frame is written (the signal handler is installed by
+        # then); the uninterrupted reference is the class's full run.
         out = work_path("sigint")
-        p = subprocess.Popen([cliutil.SLMSIM, "-q", "run", self.scenario, "--out", out] + SETS
-                             + ["--set", "time.end=0.02"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(1.0)
+        p = subprocess.Popen([cliutil.SLMSIM, "-q", "run", self.scenario, "--out", out] + SETS,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 120
+        while time.time() < deadline and not os.path.exists(os.path.join(out, "particles_000000.vtu")):
+            time.sleep(0.02)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
+        _, err = p.communicate(timeout=120)
         self.assertEqual(p.returncode, 130, err)
         self.assertIn("interrupted by signal 2", err)
         self.assertIn("resume with: slmsim resume", err)
         proc = run(["-q", "resume", out])
         self.assertEqual(proc.returncode, 0, describe(proc))
-        # Reference: the same scenario uninterrupted.
-        ref = work_path("sigint_ref")
-        proc = run(["-q", "run", self.scenario, "--out", ref] + SETS + ["--set", "time.end=0.02"])
-        self.assertEqual(proc.returncode, 0, describe(proc))
-        self.assertEqual(read(os.path.join(ref, "particles.csv")), read(os.path.join(out, "particles.csv")))
-        self.assertEqual(read(os.path.join(ref, "series.csv")), read(os.path.join(out, "series.csv")))
+        self.assert_same_as_full(out)
 
     def test_sigkill_during_checkpoint_write_falls_back_to_previous(self):
         out = work_path("sigkill")
