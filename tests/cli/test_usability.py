@@ -286,6 +286,7 @@ class ListModels(Base):
                 groups.setdefault((kind, key), []).append(kw)
         self.assertIn(("otm_fusion", "newton.linear_solver"), groups)
         self.assertIn(("otm_droplet", "drop.shape"), groups)
+        accepted_once = set()
         for (kind, key), keywords in sorted(groups.items()):
             with self.subTest(kind=kind, key=key):
                 scen = os.path.join(cliutil.SOURCE, "scenarios", KIND_FILES[kind])
@@ -296,8 +297,12 @@ class ListModels(Base):
                 self.assert_bad(proc, f"'{key}'", "accepted: ")
                 accepted = proc.stderr.split("accepted: ")[-1].strip().split(", ")
                 self.assertEqual(accepted, keywords, describe(proc))
-                # Each listed keyword is accepted by the reader (it may still need other keys).
+                # Each listed keyword is accepted by the reader (it may still need other keys); a key
+                # that several kinds share has one reader, so each keyword is tried in one kind.
                 for kw in keywords:
+                    if (key, kw) in accepted_once:
+                        continue
+                    accepted_once.add((key, kw))
                     proc = run(["check", scen, "--set", f"{key}={kw}"] + extra)
                     self.assertNotIn("is not accepted", proc.stderr, describe(proc))
 
