@@ -100,7 +100,9 @@ set(SLMSIM_PCH_HEADERS <algorithm> <array> <chrono> <cmath> <cstdint> <filesyste
   <functional> <iostream> <map> <memory> <optional> <sstream> <string> <unordered_map> <variant>
   <vector> <Eigen/Dense> <Eigen/Sparse> <fmt/format.h> <spdlog/spdlog.h>)
 if(SLMSIM_PCH)
-  target_precompile_headers(slmsim_lib PRIVATE ${SLMSIM_PCH_HEADERS})
+  # toml++ (compiled mode, Debian's shared library: declarations only) is included by about half of
+  # the library's files through io/toml_reader.hpp and io/summary.hpp: about 1 s of CPU each.
+  target_precompile_headers(slmsim_lib PRIVATE ${SLMSIM_PCH_HEADERS} <toml++/toml.h>)
   # The PETSc files are compiled with their own include paths and definitions.
   set_source_files_properties(src/slmsim/otm/linear_solver.cpp src/slmsim/otm/linear_solver_petsc.cpp
     src/slmsim/core/parallel.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
