@@ -25,8 +25,10 @@ FUZZ_SECONDS ?= 60
 # solvers cover: the l = 2 drop oscillation and the drop coalescence (LaplacePressureOfADrop and
 # LiquidCubeRelaxesTowardASphere stay), the unstabilised one-point-per-cell case, the slab time
 # convergence (SphereTimeConvergence stays), the radiating sphere (LedgerClosesWithAllFluxesOn
-# stays), the deposit-weighting ledger (the other OtmFusionSupport cases stay).
-ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOneDropAtRest|TwoDropsStartToCoalesceWithVolumeConserved)|OtmThermalVerification\.(UnstabilisedOnePointPerCellDoesNotEquilibrate|SlabTimeConvergence)|OtmSurfaceFluxes\.IsolatedSphereCoolsByRadiationAlongTheLumpedSolution|OtmFusionSupport\.DepositWeightingKeepsTheThermalLedgerClosed
+# stays), the deposit-weighting ledger (the other OtmFusionSupport cases stay), the Marangoni stress
+# on an isothermal surface (the Couette film stays), the power booked with a point that left (the
+# vaporised-point case of the same removal path stays).
+ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOneDropAtRest|TwoDropsStartToCoalesceWithVolumeConserved)|OtmThermalVerification\.(UnstabilisedOnePointPerCellDoesNotEquilibrate|SlabTimeConvergence)|OtmSurfaceFluxes\.IsolatedSphereCoolsByRadiationAlongTheLumpedSolution|OtmFusionSupport\.(DepositWeightingKeepsTheThermalLedgerClosed|PowerOnAPointThatHasLeftIsBookedWithIt)|OtmSurfaceBalance\.MarangoniTractionWithAnIsothermalSurfaceEnergyCountsTheStressOnce
 # Tests run without LeakSanitizer (still with ASan and UBSan): PETSc and Open MPI keep their
 # initialisation-time allocations until exit by design, and their stacks (no frame pointers) are too
 # short for a suppression file to match.
