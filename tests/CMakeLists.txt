@@ -8,6 +8,12 @@ file(GLOB SLMSIM_VERIFICATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_executable(slmsim_unit_tests ${SLMSIM_UNIT_TESTS})
 target_link_libraries(slmsim_unit_tests PRIVATE slmsim::slmsim GTest::gtest_main slmsim_warnings)
 gtest_discover_tests(slmsim_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# Under the sanitizers the unit tests' own files are compiled without optimisation (the library
+# they test keeps the preset's -O1): a third less compile time for these files (measured on two of
+# them: 15.4 -> 10.0 s and 8.1 -> 6.2 s of CPU), and their run time is spent in the library.
+if(SLMSIM_SANITIZE)
+  target_compile_options(slmsim_unit_tests PRIVATE -O0)
+endif()
 
 add_executable(slmsim_verification_tests ${SLMSIM_VERIFICATION_TESTS})
 target_link_libraries(slmsim_verification_tests PRIVATE slmsim::slmsim GTest::gtest_main slmsim_warnings
