@@ -1,11 +1,9 @@
 // Static balances of the surface loads of the thermo-mechanical OTM (issue 18; docs/theory.md §9,
 // docs/otm_surface_fluxes.md):
-//  - recoil: a liquid pool in a box with free-slip walls (one displacement component fixed on each
-//    wall) under the recoil pressure p_r = c_r p_sat(Θ) on its whole top, with and without a gravity
-//    whose hydrostatic head ρ g H equals p_r. At rest the deviatoric (viscous) stress vanishes, so the
-//    Lagrangian balance gives p(Z) = p_r + ρ₀ g (H − Z) at reference height Z, the column's stretch is
-//    J(p) of the bulk law p = −(K/2)(J − 1/J), and the top descends by w = ∫₀ᴴ (1 − J(p(Z))) dZ: the
-//    depression of the pool (its displaced volume W² w) against the hydrostatic balance;
+//  - recoil: a liquid pool in a box with free-slip walls under the recoil pressure p_r = c_r p_sat(Θ) on
+//    a central patch of its top, with gravity and surface tension: the depression against the
+//    linearised Young–Laplace + hydrostatic balance ℓ²∇²η − η = p/(ρg) − C (cosine series). Disabled:
+//    it fails (the wall-adjacent top points' tilted normals; docs/otm_surface_fluxes.md);
 //  - Marangoni with a temperature-dependent surface energy γ(Θ) a: the energy's variation holds the
 //    tangential stress ∇_s γ by itself (theory.md §9), so the thin film reaches the Couette speed
 //    without the explicit traction, and with both the speed doubles (the double count that the
@@ -15,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <vector>
 
 #include "otm_surface_fixture.hpp"
@@ -58,26 +57,56 @@ Discretisation block(const Vec3& hi, double theta) {
   return slmsim::otm::testing::surface_block(hi, theta, h);
 }
 
+// Elevation η(x, y) − η(c, c) of the static surface of a pool W × W with free-slip walls (η' = 0
+// there: a 90° contact line that slides) under the pressure p on the square patch |x − c|, |y − c| < a
+// (c = W/2), with gravity and surface tension γ: the linearised Young–Laplace and hydrostatic balance
+// ℓ²∇²η − η = (p χ_patch − C)/(ρg) (ℓ = √(γ/(ρg)) the capillary length, C fixed by the volume), by
+// its cosine series η = −(p/(ρg)) Σ χ_m χ_n cos(mπx/W) cos(nπy/W)/(1 + ℓ²k²), k² = π²(m² + n²)/W²,
+// χ_m the cosine coefficients of the patch's indicator (the m = n = 0 term is C and cancels).
+// ℓ → 0 gives the hydrostatic head p/(ρg) outside the patch; ℓ → ∞ the capillary bowl.
+double balance_elevation(double x, double y, double W, double a, double head, double ell) {
+  const double pi = std::numbers::pi, c = W / 2;
+  auto chi = [&](int m) {
+    return m == 0 ? 2 * a / W
+                  : 2.0 / (m * pi) * (std::sin(m * pi * (c + a) / W) - std::sin(m * pi * (c - a) / W));
+  };
+  double eta = 0.0;
+  for (int m = 0; m < 300; ++m)
+    for (int n = 0; n < 300; ++n) {
+      if (m == 0 && n == 0) continue;
+      const double k2 = pi * pi * (m * m + n * n) / (W * W);
+      const double mode = std::cos(m * pi * x / W) * std::cos(n * pi * y / W) -
+                          std::cos(m * pi * c / W) * std::cos(n * pi * c / W);
+      eta -= head * chi(m) * chi(n) * mode / (1 + ell * ell * k2);
+    }
+  return eta;
+}
+
 struct PatchResult {
-  double drop = 0.0;      // m, mean height of the unloaded ring's top nodes − that of the patch's
-  double expected = 0.0;  // m, p_r / (ρ g)
+  double drop = 0.0;      // m, mean elevation of the top nodes on the ring r = 3h (max norm) − the centre's
+  double expected = 0.0;  // m, the same from balance_elevation
   double speed = 0.0;     // m/s, largest nodal speed after the last step
 };
 
-// Pool W × W × H (W = 10h, H = 3h), Θ held, walls and floor free-slip; the recoil pressure on the
-// central patch of the top (the points whose normal is within 8° of +z and whose centre lies within
-// `half` of the axis), the rest of the top free; gravity with p_r / (ρ g) = `drop_over_h` h.
-PatchResult recoil_patch(double theta, double half, double drop_over_h) {
+// Pool W × W × H (W = 10h, H = 3h), Θ held, walls and floor free-slip (one displacement component
+// fixed per wall node) and made interior (no surface energy, no fluxes there); the recoil on the points
+// of the central 2·cells × 2·cells cells of the top whose normal is within 8° of +z, the rest of the top
+// free; gravity with p_r/(ρg) = head_over_h h and the surface tension γ = ρ g ℓ² (constant),
+// ℓ = capillary_over_h h.
+PatchResult recoil_patch(double theta, int cells, double head_over_h, double capillary_over_h, int steps,
+                         double dt) {
   const auto mat = liquid_iron();
-  const double W = 10 * h, H = 3 * h, rho = 7000.0;
+  const double W = 10 * h, H = 3 * h, rho = 7000.0, c = W / 2;
   Discretisation d = block({W, W, H}, theta);
   MechanicsParameters mp = quiet_liquid(mat);
-  mp.liquid_bulk_modulus = 1e10;  // compression p_r H/K ≈ 3e-10 m, 1e-4 of the drop
+  mp.liquid_bulk_modulus = 1e10;  // compression p_r H/K: 1e-5 of the drop
   TmSettings ts = base_settings();
   ts.surface_fluxes.recoil = true;
   const double pr = surface::recoil_pressure(ts.surface_fluxes.vapour, theta);
-  const double g = pr / (rho * drop_over_h * h);
+  const double head = head_over_h * h, g = pr / (rho * head), ell = capillary_over_h * h;
   ts.gravity = {0, 0, -g};
+  mp.surface_tension = rho * g * ell * ell;
+  mp.surface_tension_slope = 0.0;
   ThermoMechanicalSolver s(d, mat, mp, ts);
   for (std::size_t a = 0; a < d.nodes.size(); ++a) {
     const Vec3& x = d.nodes.positions[a];
@@ -87,53 +116,67 @@ PatchResult recoil_patch(double theta, double half, double drop_over_h) {
     if (near(x.z, 0)) s.fix_displacement_component(a, 2);
   }
   s.detect_surface(SurfaceSettings{});
+  const double half = (cells + 0.1) * h;
   for (std::size_t p = 0; p < d.points.size(); ++p) {
+    if (!s.point_mechanics().surface[p]) continue;
     const Vec3& x = d.points.positions[p];
-    const bool patch = std::abs(x.x - W / 2) < half && std::abs(x.y - W / 2) < half;
-    if (s.point_mechanics().surface[p] && !(patch && s.point_mechanics().normal[p].z() > 0.99))
+    const Eigen::Vector3d& n = s.point_mechanics().normal[p];
+    if (n.z() < 0.5) {
+      s.exclude_from_surface(p);  // walls and floor: wetted, neither energy nor load
+      continue;
+    }
+    if (!(std::abs(x.x - c) < half && std::abs(x.y - c) < half && n.z() > 0.99))
       s.exclude_from_surface_fluxes(p);
   }
-  const int steps = 30;
-  for (int k = 0; k < steps; ++k) s.step(1e-5);
-  double ring = 0.0, centre = 0.0;
-  int nr = 0, nc = 0;
+  for (int k = 0; k < steps; ++k) s.step(dt);
+  double u0 = 0.0;
   for (std::size_t a = 0; a < d.nodes.size(); ++a) {
     const Vec3& x0 = d.nodes.reference_positions[a];
-    if (!near(x0.z, H)) continue;
-    const double r = std::max(std::abs(x0.x - W / 2), std::abs(x0.y - W / 2));
-    const double dz = d.nodes.positions[a].z - x0.z;
-    if (r < 1.1 * h) {
-      centre += dz;
-      ++nc;
-    } else if (r > 3.9 * h) {
-      ring += dz;
-      ++nr;
-    }
+    if (near(x0.z, H) && near(x0.x, c) && near(x0.y, c)) u0 = d.nodes.positions[a].z - x0.z;
   }
   PatchResult out;
-  out.drop = ring / nr - centre / nc;
-  out.expected = pr / (rho * g);
-  for (const Vec3& v : s.velocities())
-    out.speed = std::max(out.speed, std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z));
+  double ring = 0.0, ring_expected = 0.0;
+  int nr = 0;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+    const Vec3& x0 = d.nodes.reference_positions[a];
+    if (!near(x0.z, H) || std::abs(std::max(std::abs(x0.x - c), std::abs(x0.y - c)) - 3 * h) > 0.01 * h)
+      continue;
+    ring += d.nodes.positions[a].z - x0.z - u0;
+    ring_expected += ell > 0.0 ? balance_elevation(x0.x, x0.y, W, cells * h, head, ell) : head;
+    ++nr;
+  }
+  out.drop = ring / nr;
+  out.expected = ring_expected / nr;
+  std::size_t fastest = 0;
+  for (std::size_t a = 0; a < d.nodes.size(); ++a) {
+    const Vec3& v = s.velocities()[a];
+    const double speed = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+    if (speed > out.speed) out.speed = speed, fastest = a;
+  }
+  const Vec3& xf = d.nodes.reference_positions[fastest];
   std::printf(
-      "recoil patch (half width %.1f h): p_r = %.5g Pa, g = %.3g m/s², drop %.5g m (p_r/(ρg) = %.5g m), "
-      "max speed %.3g m/s\n",
-      half / h, pr, g, out.drop, out.expected, out.speed);
+      "recoil patch (half width %d h, l = %.2f h): p_r = %.5g Pa, g = %.3g m/s², gamma = %.3g N/m: drop %.5g "
+      "m "
+      "(balance %.5g m, p_r/(rho g) = %.5g m), max speed %.3g m/s at the node (%.0f, %.0f, %.0f) h\n",
+      cells, capillary_over_h, pr, g, mp.surface_tension, out.drop, out.expected, head, out.speed, xf.x / h,
+      xf.y / h, xf.z / h);
   return out;
 }
 
 }  // namespace
 
-TEST(OtmSurfaceBalance, DISABLED_RecoilOnAPatchDepressesThePoolByTheHydrostaticHead) {
-  // Without surface tension a static liquid has p = p₀ − ρ g z everywhere, so under the loaded patch the
-  // surface stands lower than the free surface by exactly p_r/(ρ g) (incompressible limit).
-  const PatchResult a = recoil_patch(3300.0, 2.1 * h, 0.3);
+TEST(OtmSurfaceBalance, DISABLED_RecoilOnAPatchDepressesThePoolToTheCapillaryHydrostaticBalance) {
+  // The balance that exists: with surface tension the pressure step at the patch's edge is carried by
+  // the curvature (without it there is no static state; docs/otm_surface_fluxes.md). Fails: the top's
+  // wall-adjacent points are detected with 45° normals (corners 55°), their surface energy pulls the
+  // pool's edges down and in (the fastest nodes are the top corners, not decaying), so the pool never
+  // rests: drop 0.46 µm against the balance's 1.57 µm after 20 steps, still creeping.
+  const PatchResult a = recoil_patch(2600.0, 2, 0.5, 2.0, 20, 1e-5);
   EXPECT_NEAR(a.drop, a.expected, 0.1 * a.expected);
   EXPECT_LT(a.speed * 1e-5, 0.01 * a.expected);  // at rest: it moves < 1 % of the drop in a step
-  // Twice the gravity: half the drop (the balance, not a fitted constant).
-  const PatchResult b = recoil_patch(3300.0, 2.1 * h, 0.15);
+  // Half the capillary length: a deeper, narrower depression (the balance, not a fitted constant).
+  const PatchResult b = recoil_patch(2600.0, 2, 0.5, 1.0, 20, 1e-5);
   EXPECT_NEAR(b.drop, b.expected, 0.1 * b.expected);
-  EXPECT_NEAR(b.drop / a.drop, 0.5, 0.05);
 }
 
 namespace {
