@@ -12,9 +12,9 @@ measures
   - displaced: the part of it that is motion, −u_z of the column's top point (the recoil's share);
   - rim: how far the highest point of the body lies above the plate's top (the liquid pushed up);
   - peak temperature of the frame.
-Writes FIGURE (default OUT/spot_depression.png: depth and peak temperature over time per power, and the
-final depth over power) and spot_depression.csv beside it (power_W, time_s, depth_m, displaced_m,
-rim_m, peak_temperature_K).
+Writes FIGURE (default OUT/spot_depression.png: depth and peak temperature over time per power, and
+the final and deepest depth, the rim and the peak temperature over power) and spot_depression.csv
+beside it (power_W, time_s, depth_m, displaced_m, rim_m, peak_temperature_K).
 """
 import json
 import os
@@ -98,8 +98,13 @@ def main():
     ax[2].plot(powers, [r[-1, 3] * 1e6 for _, r in data], "^:", label="displaced (end)")
     ax[2].plot(powers, [r[-1, 4] * 1e6 for _, r in data], "v:", label="rim height (end)")
     ax[2].set_xlabel("beam power (W)")
-    ax[2].set_ylabel("µm")
-    ax[2].legend(fontsize=7)
+    ax[2].set_ylabel("depth below / height above the plate top (µm)")
+    tw = ax[2].twinx()
+    tw.plot(powers, [r[:, 5].max() for _, r in data], "kx-", label="peak temperature (right)")
+    tw.set_ylabel("peak temperature over the run (K)")
+    lines = ax[2].get_legend_handles_labels()
+    more = tw.get_legend_handles_labels()
+    ax[2].legend(lines[0] + more[0], lines[1] + more[1], fontsize=7)
     fig.suptitle("stationary spot on a bare plate: surface depression under the beam axis")
     fig.tight_layout()
     fig.savefig(fig_path, dpi=120)

@@ -1,9 +1,9 @@
 // Static balances of the surface loads of the thermo-mechanical OTM (issue 18; docs/theory.md §9,
 // docs/otm_surface_fluxes.md):
-//  - recoil: a liquid pool in a box with free-slip walls under the recoil pressure p_r = c_r p_sat(Θ) on
+//  - recoil: a liquid pool with its contact line pinned under the recoil pressure p_r = c_r p_sat(Θ) on
 //    a central patch of its top, with gravity and surface tension: the depression against the
-//    linearised Young–Laplace + hydrostatic balance ℓ²∇²η − η = p/(ρg) − C (cosine series). Disabled:
-//    it fails (the wall-adjacent top points' tilted normals; docs/otm_surface_fluxes.md);
+//    linearised Young–Laplace + hydrostatic balance ℓ²∇²η − η = (p − C)/(ρg) (sine series). Disabled:
+//    it fails (the loaded patch keeps sinking; docs/otm_surface_fluxes.md);
 //  - Marangoni with a temperature-dependent surface energy γ(Θ) a: the energy's variation holds the
 //    tangential stress ∇_s γ by itself (theory.md §9), so the thin film reaches the Couette speed
 //    without the explicit traction, and with both the speed doubles (the double count that the
@@ -57,47 +57,54 @@ Discretisation block(const Vec3& hi, double theta) {
   return slmsim::otm::testing::surface_block(hi, theta, h);
 }
 
-// Elevation η(x, y) − η(c, c) of the static surface of a pool W × W with free-slip walls (η' = 0
-// there: a 90° contact line that slides) under the pressure p on the square patch |x − c|, |y − c| < a
+// Elevation η(x, y) of the static surface of a pool W × W (coordinates from its corner) whose contact
+// line is pinned at the walls (η = 0 there) under the pressure p on the square patch |x − c|, |y − c| < a
 // (c = W/2), with gravity and surface tension γ: the linearised Young–Laplace and hydrostatic balance
-// ℓ²∇²η − η = (p χ_patch − C)/(ρg) (ℓ = √(γ/(ρg)) the capillary length, C fixed by the volume), by
-// its cosine series η = −(p/(ρg)) Σ χ_m χ_n cos(mπx/W) cos(nπy/W)/(1 + ℓ²k²), k² = π²(m² + n²)/W²,
-// χ_m the cosine coefficients of the patch's indicator (the m = n = 0 term is C and cancels).
-// ℓ → 0 gives the hydrostatic head p/(ρg) outside the patch; ℓ → ∞ the capillary bowl.
-double balance_elevation(double x, double y, double W, double a, double head, double ell) {
+// ℓ²∇²η − η = (p χ_patch − C)/(ρg), ℓ = √(γ/(ρg)) the capillary length, C fixed by the volume
+// (∫η = 0), by its sine series η = Σ b_mn sin(mπx/W) sin(nπy/W), b_mn = −(P s_m s_n − C' o_m o_n)/
+// (1 + ℓ²k²), k² = π²(m² + n²)/W², P = p/(ρg), s_m and o_m the sine coefficients of the patch's
+// indicator and of 1. ℓ → 0: the hydrostatic head P outside the patch; ℓ → ∞: the capillary bowl.
+double pinned_elevation(double x, double y, double W, double a, double head, double ell) {
   const double pi = std::numbers::pi, c = W / 2;
-  auto chi = [&](int m) {
-    return m == 0 ? 2 * a / W
-                  : 2.0 / (m * pi) * (std::sin(m * pi * (c + a) / W) - std::sin(m * pi * (c - a) / W));
-  };
-  double eta = 0.0;
-  for (int m = 0; m < 300; ++m)
-    for (int n = 0; n < 300; ++n) {
-      if (m == 0 && n == 0) continue;
-      const double k2 = pi * pi * (m * m + n * n) / (W * W);
-      const double mode = std::cos(m * pi * x / W) * std::cos(n * pi * y / W) -
-                          std::cos(m * pi * c / W) * std::cos(n * pi * c / W);
-      eta -= head * chi(m) * chi(n) * mode / (1 + ell * ell * k2);
+  const int terms = 200;
+  std::vector<double> sm(terms + 1), om(terms + 1);
+  for (int m = 1; m <= terms; ++m) {
+    sm[m] = 2.0 / (m * pi) * (std::cos(m * pi * (c - a) / W) - std::cos(m * pi * (c + a) / W));
+    om[m] = 2.0 / (m * pi) * (1.0 - std::cos(m * pi));
+  }
+  auto weight = [&](int m, int n) { return 1.0 / (1.0 + ell * ell * pi * pi * (m * m + n * n) / (W * W)); };
+  double num = 0.0, den = 0.0;
+  for (int m = 1; m <= terms; ++m)
+    for (int n = 1; n <= terms; ++n) {
+      num += sm[m] * sm[n] * om[m] * om[n] * weight(m, n);
+      den += om[m] * om[m] * om[n] * om[n] * weight(m, n);
     }
+  const double C = head * num / den;
+  double eta = 0.0;
+  for (int m = 1; m <= terms; ++m)
+    for (int n = 1; n <= terms; ++n)
+      eta -= (head * sm[m] * sm[n] - C * om[m] * om[n]) * weight(m, n) * std::sin(m * pi * x / W) *
+             std::sin(n * pi * y / W);
   return eta;
 }
 
 struct PatchResult {
   double drop = 0.0;      // m, mean elevation of the top nodes on the ring r = 3h (max norm) − the centre's
-  double expected = 0.0;  // m, the same from balance_elevation
+  double expected = 0.0;  // m, the same from pinned_elevation
   double speed = 0.0;     // m/s, largest nodal speed after the last step
 };
 
-// Pool W × W × H (W = 10h, H = 3h), Θ held, walls and floor free-slip (one displacement component
-// fixed per wall node) and made interior (no surface energy, no fluxes there); the recoil on the points
-// of the central 2·cells × 2·cells cells of the top whose normal is within 8° of +z, the rest of the top
-// free; gravity with p_r/(ρg) = head_over_h h and the surface tension γ = ρ g ℓ² (constant),
-// ℓ = capillary_over_h h.
+// Pool W × W × H (W = 10h, H = 3h) in the middle of a liquid block whose margin (2h wide) has its
+// nodes fixed: the contact line is pinned at the pool's edge, and the surface detection sees a flat
+// top there (a pool with free-slip walls gets the tilted normals of a box edge at its rim, whose
+// surface energy pulls the rim down: docs/otm_surface_fluxes.md). Floor free-slip; walls' and floor's
+// surface points made interior. The recoil on the top points of the central 2·cells × 2·cells cells;
+// gravity with p_r/(ρg) = head_over_h h, surface tension γ = ρ g ℓ², ℓ = capillary_over_h h; Θ held.
 PatchResult recoil_patch(double theta, int cells, double head_over_h, double capillary_over_h, int steps,
                          double dt) {
   const auto mat = liquid_iron();
-  const double W = 10 * h, H = 3 * h, rho = 7000.0, c = W / 2;
-  Discretisation d = block({W, W, H}, theta);
+  const double W = 10 * h, M = 2 * h, L = W + 2 * M, H = 3 * h, rho = 7000.0, c = L / 2;
+  Discretisation d = block({L, L, H}, theta);
   MechanicsParameters mp = quiet_liquid(mat);
   mp.liquid_bulk_modulus = 1e10;  // compression p_r H/K: 1e-5 of the drop
   TmSettings ts = base_settings();
@@ -108,11 +115,11 @@ PatchResult recoil_patch(double theta, int cells, double head_over_h, double cap
   mp.surface_tension = rho * g * ell * ell;
   mp.surface_tension_slope = 0.0;
   ThermoMechanicalSolver s(d, mat, mp, ts);
+  const double e = 0.01 * h;
   for (std::size_t a = 0; a < d.nodes.size(); ++a) {
     const Vec3& x = d.nodes.positions[a];
     s.fix_temperature(a, theta);
-    if (near(x.x, 0) || near(x.x, W)) s.fix_displacement_component(a, 0);
-    if (near(x.y, 0) || near(x.y, W)) s.fix_displacement_component(a, 1);
+    if (x.x < M + e || x.x > M + W - e || x.y < M + e || x.y > M + W - e) s.fix_displacement(a);
     if (near(x.z, 0)) s.fix_displacement_component(a, 2);
   }
   s.detect_surface(SurfaceSettings{});
@@ -122,7 +129,7 @@ PatchResult recoil_patch(double theta, int cells, double head_over_h, double cap
     const Vec3& x = d.points.positions[p];
     const Eigen::Vector3d& n = s.point_mechanics().normal[p];
     if (n.z() < 0.5) {
-      s.exclude_from_surface(p);  // walls and floor: wetted, neither energy nor load
+      s.exclude_from_surface(p);  // sides and floor: neither energy nor load
       continue;
     }
     if (!(std::abs(x.x - c) < half && std::abs(x.y - c) < half && n.z() > 0.99))
@@ -135,14 +142,14 @@ PatchResult recoil_patch(double theta, int cells, double head_over_h, double cap
     if (near(x0.z, H) && near(x0.x, c) && near(x0.y, c)) u0 = d.nodes.positions[a].z - x0.z;
   }
   PatchResult out;
+  const double e0 = pinned_elevation(W / 2, W / 2, W, cells * h, head, ell);
   double ring = 0.0, ring_expected = 0.0;
   int nr = 0;
   for (std::size_t a = 0; a < d.nodes.size(); ++a) {
     const Vec3& x0 = d.nodes.reference_positions[a];
-    if (!near(x0.z, H) || std::abs(std::max(std::abs(x0.x - c), std::abs(x0.y - c)) - 3 * h) > 0.01 * h)
-      continue;
+    if (!near(x0.z, H) || std::abs(std::max(std::abs(x0.x - c), std::abs(x0.y - c)) - 3 * h) > e) continue;
     ring += d.nodes.positions[a].z - x0.z - u0;
-    ring_expected += ell > 0.0 ? balance_elevation(x0.x, x0.y, W, cells * h, head, ell) : head;
+    ring_expected += pinned_elevation(x0.x - M, x0.y - M, W, cells * h, head, ell) - e0;
     ++nr;
   }
   out.drop = ring / nr;
@@ -155,11 +162,13 @@ PatchResult recoil_patch(double theta, int cells, double head_over_h, double cap
   }
   const Vec3& xf = d.nodes.reference_positions[fastest];
   std::printf(
-      "recoil patch (half width %d h, l = %.2f h): p_r = %.5g Pa, g = %.3g m/s², gamma = %.3g N/m: drop %.5g "
-      "m "
-      "(balance %.5g m, p_r/(rho g) = %.5g m), max speed %.3g m/s at the node (%.0f, %.0f, %.0f) h\n",
-      cells, capillary_over_h, pr, g, mp.surface_tension, out.drop, out.expected, head, out.speed, xf.x / h,
-      xf.y / h, xf.z / h);
+      "recoil patch (half width %d h, l = %.2f h): p_r = %.5g Pa, g = %.3g m/s², gamma = %.3g N/m: centre "
+      "%.4g m "
+      "(balance %.4g m), ring − centre %.5g m (balance %.5g m; p_r/(rho g) = %.5g m), max speed %.3g m/s at "
+      "the "
+      "node (%.0f, %.0f, %.0f) h\n",
+      cells, capillary_over_h, pr, g, mp.surface_tension, u0, e0, out.drop, out.expected, head, out.speed,
+      xf.x / h, xf.y / h, xf.z / h);
   return out;
 }
 
@@ -167,16 +176,16 @@ PatchResult recoil_patch(double theta, int cells, double head_over_h, double cap
 
 TEST(OtmSurfaceBalance, DISABLED_RecoilOnAPatchDepressesThePoolToTheCapillaryHydrostaticBalance) {
   // The balance that exists: with surface tension the pressure step at the patch's edge is carried by
-  // the curvature (without it there is no static state; docs/otm_surface_fluxes.md). Fails: the top's
-  // wall-adjacent points are detected with 45° normals (corners 55°), their surface energy pulls the
-  // pool's edges down and in (the fastest nodes are the top corners, not decaying), so the pool never
-  // rests: drop 0.46 µm against the balance's 1.57 µm after 20 steps, still creeping.
-  const PatchResult a = recoil_patch(2600.0, 2, 0.5, 2.0, 20, 1e-5);
+  // the curvature (without it there is no static state; docs/otm_surface_fluxes.md). Fails: the patch
+  // sinks at a constant speed ∝ 1/η, past the balance (measured: ring − centre 3.9 µm against 3.16 µm
+  // after 18 steps, still growing); gravity and surface tension without the load leave the pool at rest.
+  const PatchResult a = recoil_patch(2600.0, 2, 0.5, 1.0, 30, 1e-4);
   EXPECT_NEAR(a.drop, a.expected, 0.1 * a.expected);
-  EXPECT_LT(a.speed * 1e-5, 0.01 * a.expected);  // at rest: it moves < 1 % of the drop in a step
-  // Half the capillary length: a deeper, narrower depression (the balance, not a fitted constant).
-  const PatchResult b = recoil_patch(2600.0, 2, 0.5, 1.0, 20, 1e-5);
+  EXPECT_LT(a.speed * 1e-4, 0.01 * a.expected);  // at rest: it moves < 1 % of the drop in a step
+  // Twice the gravity and surface tension (same ℓ): half the depression (the balance, not a fit).
+  const PatchResult b = recoil_patch(2600.0, 2, 0.25, 1.0, 30, 1e-4);
   EXPECT_NEAR(b.drop, b.expected, 0.1 * b.expected);
+  EXPECT_NEAR(b.drop / a.drop, 0.5, 0.05);
 }
 
 namespace {
