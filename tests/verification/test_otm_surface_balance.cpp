@@ -177,8 +177,9 @@ PatchResult recoil_patch(double theta, int cells, double head_over_h, double cap
 TEST(OtmSurfaceBalance, DISABLED_RecoilOnAPatchDepressesThePoolToTheCapillaryHydrostaticBalance) {
   // The balance that exists: with surface tension the pressure step at the patch's edge is carried by
   // the curvature (without it there is no static state; docs/otm_surface_fluxes.md). Fails: the patch
-  // sinks at a constant speed ∝ 1/η, past the balance (measured: ring − centre 3.9 µm against 3.16 µm
-  // after 18 steps, still growing); gravity and surface tension without the load leave the pool at rest.
+  // sinks at a constant speed ∝ 1/η, past the balance (measured after 30 steps: ring − centre 5.57 µm
+  // against 3.16 µm, at twice ρg and γ 4.21 µm against 1.58 µm, still growing); gravity and surface
+  // tension without the load leave the pool at rest.
   const PatchResult a = recoil_patch(2600.0, 2, 0.5, 1.0, 30, 1e-4);
   EXPECT_NEAR(a.drop, a.expected, 0.1 * a.expected);
   EXPECT_LT(a.speed * 1e-4, 0.01 * a.expected);  // at rest: it moves < 1 % of the drop in a step
