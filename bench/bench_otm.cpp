@@ -12,10 +12,9 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
-#include <fstream>
-#include <string>
 #include <vector>
 
+#include "bench_otm_common.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/lme.hpp"
@@ -26,29 +25,11 @@ using namespace slmsim::otm;
 
 namespace {
 
-/// Peak resident set size of this process (VmHWM, bytes).
-double peak_rss_bytes() {
-  std::ifstream f("/proc/self/status");
-  std::string key;
-  while (f >> key) {
-    if (key == "VmHWM:") {
-      double kib = 0.0;
-      f >> kib;
-      return kib * 1024.0;
-    }
-    f.ignore(1 << 12, '\n');
-  }
-  return 0.0;
-}
-
 void BM_OtmThermalStep(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const double h = 5e-6;
   const auto iron = material::preset("iron");
-  GeneratorSettings gs;
-  gs.spacing = h;
-  gs.density = iron.density(300.0);
-  auto d = generate(box_body({0, 0, 0}, {n * h, n * h, n * h}), gs);
+  auto d = bench::iron_block(n, h);
   LmeParameters lme;
   const auto sf = build_shape_functions(d.points.positions, d.nodes.positions, h, lme);
   ThermalSettings ts;
@@ -65,11 +46,7 @@ void BM_OtmThermalStep(benchmark::State& state) {
     if (kind == 3) ts.linear.petsc_options = "-pc_type hypre -pc_hypre_type boomeramg";
   }
   ThermalSolver solver(d, sf, iron, ts);
-  std::vector<double> power(d.points.size(), 0.0);
-  std::size_t top = 0;
-  for (std::size_t p = 0; p < d.points.size(); ++p) top += d.points.positions[p].z > (n - 1) * h;
-  for (std::size_t p = 0; p < d.points.size(); ++p)
-    if (d.points.positions[p].z > (n - 1) * h) power[p] = 1.0 / static_cast<double>(top);
+  const auto power = bench::top_layer_power(d, n, h, 1.0);
   for (int s = 0; s < 2; ++s) solver.step(1e-6, power);
   double newton = 0, cg = 0, steps = 0;
   for (auto _ : state) {
@@ -82,8 +59,8 @@ void BM_OtmThermalStep(benchmark::State& state) {
   state.counters["nodes"] = static_cast<double>(d.nodes.size());
   state.counters["newton/step"] = newton / steps;
   state.counters["cg/step"] = cg / steps;
-  state.counters["peak_rss_MiB"] = peak_rss_bytes() / (1024.0 * 1024.0);
-  state.counters["KiB/unknown"] = peak_rss_bytes() / 1024.0 / static_cast<double>(d.nodes.size());
+  state.counters["peak_rss_MiB"] = bench::peak_rss_bytes() / (1024.0 * 1024.0);
+  state.counters["KiB/unknown"] = bench::peak_rss_bytes() / 1024.0 / static_cast<double>(d.nodes.size());
   state.counters["s/point-step"] =
       benchmark::Counter(static_cast<double>(d.points.size()) * steps,
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);

@@ -5,7 +5,8 @@
 // size per process (the peak memory is the process's):
 //
 //   mpirun --allow-run-as-root --oversubscribe -np 2 ./build/release/bench/slmsim_bench_otm_mpi 22 3
-//   ./build/release/bench/slmsim_bench_otm_mpi CELLS STEPS [petsc]
+//   ./build/release/bench/slmsim_bench_otm_mpi CELLS STEPS [petsc|hypre]
+// (petsc: the assembled tangent, PETSc CG + GAMG; hypre: CG + BoomerAMG; default: matrix-free Jacobi CG)
 //
 // Each rank prints one line: ranks, rank, points, nodes, wall and CPU seconds per step (this rank's
 // process), Newton and CG iterations per step, the wall seconds of the linear solves (CG) per step,
@@ -15,12 +16,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
-#include <fstream>
 #include <string>
 #include <vector>
 
+#include "bench_otm_common.hpp"
 #include "slmsim/core/parallel.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
@@ -30,52 +33,30 @@
 using namespace slmsim;
 using namespace slmsim::otm;
 
-namespace {
-
-/// Peak resident set size of this process (VmHWM, bytes).
-double peak_rss_bytes() {
-  std::ifstream f("/proc/self/status");
-  std::string key;
-  while (f >> key) {
-    if (key == "VmHWM:") {
-      double kib = 0.0;
-      f >> kib;
-      return kib * 1024.0;
-    }
-    f.ignore(1 << 12, '\n');
-  }
-  return 0.0;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   const int ranks = parallel::init(&argc, &argv);
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s CELLS_PER_EDGE STEPS [petsc]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s CELLS_PER_EDGE STEPS [petsc|hypre]\n", argv[0]);
     return 2;
   }
   const int n = std::atoi(argv[1]), steps = std::atoi(argv[2]);
-  const bool petsc = argc > 3 && std::string(argv[3]) == "petsc";
+  const std::string solver_arg = argc > 3 ? argv[3] : "";
+  const bool petsc = solver_arg == "petsc" || solver_arg == "hypre";
   const double h = 5e-6;
   const auto iron = material::preset("iron");
-  GeneratorSettings gs;
-  gs.spacing = h;
-  gs.density = iron.density(300.0);
-  auto d = generate(box_body({0, 0, 0}, {n * h, n * h, n * h}), gs);
+  auto d = bench::iron_block(n, h);
+  const auto s0 = std::chrono::steady_clock::now();
   const auto sf = build_shape_functions(d.points.positions, d.nodes.positions, h, LmeParameters{});
   ThermalSettings ts;
   ts.temperature_tolerance = 1e-6;
   if (petsc) {
     ts.linear.backend = LinearBackend::petsc;
     ts.linear.relative_tolerance = 1e-8;
+    if (solver_arg == "hypre") ts.linear.petsc_options = "-pc_type hypre -pc_hypre_type boomeramg";
   }
   ThermalSolver solver(d, sf, iron, ts);
-  std::vector<double> power(d.points.size(), 0.0);
-  std::size_t top = 0;
-  for (std::size_t p = 0; p < d.points.size(); ++p) top += d.points.positions[p].z > (n - 1) * h;
-  for (std::size_t p = 0; p < d.points.size(); ++p)
-    if (d.points.positions[p].z > (n - 1) * h) power[p] = 1.0 / static_cast<double>(top);
+  const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+  const auto power = bench::top_layer_power(d, n, h, 1.0);
   for (int s = 0; s < 2; ++s) solver.step(1e-6, power);
   parallel::barrier();
   const auto w0 = std::chrono::steady_clock::now();
@@ -89,12 +70,21 @@ int main(int argc, char** argv) {
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  const double rss = peak_rss_bytes();
+  const double rss = bench::peak_rss_bytes();
+  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a of the nodal temperatures' bytes (bit identity)
+  for (const double t : d.nodes.temperature) {
+    std::uint64_t b = 0;
+    std::memcpy(&b, &t, sizeof b);
+    for (int k = 0; k < 8; ++k) hash = (hash ^ ((b >> (8 * k)) & 0xffu)) * 1099511628211ull;
+  }
   std::printf(
       "ranks %d rank %d points %zu nodes %zu wall_s/step %.4g cpu_s/step %.4g newton/step %.2f cg/step %.1f "
-      "solve_wall_s/step %.4g peak_rss_MiB %.1f KiB/node %.2f max_T %.9g\n",
+      "solve_wall_s/step %.4g peak_rss_MiB %.1f KiB/node %.2f max_T %.17g entries/point %.1f setup_s %.3g "
+      "T_hash %016llx\n",
       ranks, parallel::rank(), d.points.size(), d.nodes.size(), wall / steps, cpu / steps, newton / steps,
       cg / steps, solve / steps, rss / (1024.0 * 1024.0), rss / 1024.0 / static_cast<double>(d.nodes.size()),
-      *std::max_element(d.nodes.temperature.begin(), d.nodes.temperature.end()));
+      *std::max_element(d.nodes.temperature.begin(), d.nodes.temperature.end()),
+      static_cast<double>(sf.nodes.size()) / static_cast<double>(d.points.size()), setup,
+      static_cast<unsigned long long>(hash));
   return 0;
 }

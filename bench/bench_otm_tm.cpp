@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "bench_otm_common.hpp"
 #include "slmsim/io/scenario.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
@@ -32,10 +33,7 @@ void BM_OtmThermoMechanicalStep(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const double h = 5e-6;
   const auto iron = material::preset("iron");
-  GeneratorSettings gs;
-  gs.spacing = h;
-  gs.density = iron.density(300.0);
-  auto d = generate(box_body({0, 0, 0}, {n * h, n * h, n * h}), gs);
+  auto d = bench::iron_block(n, h);
   TmSettings s;
   s.lme.gamma = 4.0;
   s.linear_solver = state.range(1) == 0 ? TmLinearSolver::sparse_lu : TmLinearSolver::bicgstab_ilut;
@@ -55,11 +53,7 @@ void BM_OtmThermoMechanicalStep(benchmark::State& state) {
       solver.fix_displacement(a);
     }
   solver.detect_surface({}, 6.0 * n * n * h * h);
-  std::vector<double> power(d.points.size(), 0.0);
-  std::size_t top = 0;
-  for (std::size_t p = 0; p < d.points.size(); ++p) top += d.points.positions[p].z > (n - 1) * h;
-  for (std::size_t p = 0; p < d.points.size(); ++p)
-    if (d.points.positions[p].z > (n - 1) * h) power[p] = 0.1 / static_cast<double>(top);
+  const auto power = bench::top_layer_power(d, n, h, 0.1);
   solver.step(1e-7, power);
   double newton = 0, steps = 0, assembly = 0, solve = 0, update = 0;
   for (auto _ : state) {

@@ -11,6 +11,15 @@
 
 namespace slmsim::otm {
 
+const LinearSolveStats& LinearSolverHandle::stats() const {
+  static const LinearSolveStats none;
+  return solver_ ? solver_->stats() : none;
+}
+
+std::string LinearSolverHandle::describe(const char* none) const {
+  return solver_ ? solver_->describe() : std::string(none);
+}
+
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {

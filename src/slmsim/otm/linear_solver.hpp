@@ -16,6 +16,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace slmsim::otm {
 
@@ -60,6 +61,25 @@ class LinearSolver {
   void record(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b, const Eigen::VectorXd& x,
               std::size_t iterations, bool fallback, double seconds);
   LinearSolveStats stats_;
+};
+
+/// The linear solver a Newton loop owns, made on its first use: convergence and name read as empty
+/// ones before that (the thermal and the thermo-mechanical solvers report through it).
+class LinearSolverHandle {
+ public:
+  LinearSolverHandle& operator=(std::unique_ptr<LinearSolver> solver) {
+    solver_ = std::move(solver);
+    return *this;
+  }
+  explicit operator bool() const { return solver_ != nullptr; }
+  LinearSolver* operator->() const { return solver_.get(); }
+  /// The solves' convergence so far (all zero while there is no solver).
+  const LinearSolveStats& stats() const;
+  /// The solver's name, or `none` while there is no solver.
+  std::string describe(const char* none) const;
+
+ private:
+  std::unique_ptr<LinearSolver> solver_;
 };
 
 /// True when slmsim was built with PETSc (SLMSIM_WITH_PETSC).

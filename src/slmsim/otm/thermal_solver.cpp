@@ -65,10 +65,6 @@ ThermalSolver::ThermalSolver(Discretisation& d, const ShapeFunctions& shape,
   for (std::size_t p = 0; p < d_.points.size(); ++p)
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
       lumped_mass_[sf_.nodes[e]] += sf_.values[e] * d_.points.mass[p];
-  entry_offset_.resize(sf_.nodes.size());
-  for (std::size_t p = 0; p < d_.points.size(); ++p)
-    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
-      entry_offset_[e] = d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
   moments_.assign(d_.points.size(), {0, 0, 0, 0, 0, 0});
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
     auto& m = moments_[p];
@@ -130,10 +126,35 @@ void ThermalSolver::build_operators() {
       free_index_[a] = static_cast<std::ptrdiff_t>(free_.size());
       free_.push_back(a);
     }
+  free32_.resize(nn);
+  for (std::size_t a = 0; a < nn; ++a) free32_[a] = static_cast<std::int32_t>(free_index_[a]);
+  // The sparse operators N_f and G_f (and their transposes, 96 bytes per shape-function entry) only
+  // for the assembled tangents; the matrix-free path reads the shape functions directly.
+  n_free_ = n_free_t_ = g_free_ = g_free_t_ = SpMatCol();
+  if (!matrix_free()) build_sparse_operators();
+  pattern_analysed_ = false;
+  operators_dirty_ = false;
+  distributed_ = parallel::size() > 1;
+  if (distributed_) {
+    std::vector<double> xyz(3 * nn);
+    for (std::size_t a = 0; a < nn; ++a)
+      for (int k = 0; k < 3; ++k) xyz[3 * a + static_cast<std::size_t>(k)] = d_.nodes.positions[a][k];
+    node_part_ = parallel::Partition::slabs(xyz, parallel::size());
+    free_part_ = node_part_.restricted(free_);
+    node_mine_.resize(nn);
+    for (std::size_t a = 0; a < nn; ++a) node_mine_[a] = node_part_.mine(a) ? 1 : 0;
+    my_points_.clear();
+    for (std::size_t p = 0; p < np; ++p) {
+      bool any = false;
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) any = any || node_mine_[sf_.nodes[e]];
+      if (any) my_points_.push_back(static_cast<std::uint32_t>(p));
+    }
+  }
+}
+
+void ThermalSolver::build_sparse_operators() {
+  const std::size_t np = d_.points.size();
   const auto nf = static_cast<Eigen::Index>(free_.size());
-  entry_free_.resize(sf_.nodes.size());
-  for (std::size_t e = 0; e < sf_.nodes.size(); ++e)
-    entry_free_[e] = static_cast<std::int32_t>(free_index_[sf_.nodes[e]]);
   std::vector<Eigen::Triplet<double>> tn, tg;
   tn.reserve(sf_.nodes.size());
   tg.reserve(3 * sf_.nodes.size());
@@ -151,26 +172,6 @@ void ThermalSolver::build_operators() {
   g_free_.setFromTriplets(tg.begin(), tg.end());
   n_free_t_ = SpMatCol(n_free_.transpose());
   g_free_t_ = SpMatCol(g_free_.transpose());
-  pattern_analysed_ = false;
-  operators_dirty_ = false;
-  distributed_ = parallel::size() > 1;
-  if (distributed_) {
-    std::vector<double> xyz(3 * nn);
-    for (std::size_t a = 0; a < nn; ++a)
-      for (int k = 0; k < 3; ++k) xyz[3 * a + static_cast<std::size_t>(k)] = d_.nodes.positions[a][k];
-    node_part_ = parallel::Partition::slabs(xyz, parallel::size());
-    free_part_ = node_part_.restricted(free_);
-    entry_mine_.resize(sf_.nodes.size());
-    my_points_.clear();
-    for (std::size_t p = 0; p < np; ++p) {
-      bool any = false;
-      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-        entry_mine_[e] = node_part_.mine(sf_.nodes[e]) ? 1 : 0;
-        any = any || entry_mine_[e];
-      }
-      if (any) my_points_.push_back(static_cast<std::uint32_t>(p));
-    }
-  }
 }
 
 void ThermalSolver::conduction(const std::vector<double>& theta, const std::vector<double>& theta_p,
@@ -199,21 +200,22 @@ void ThermalSolver::conduction_points(const std::vector<double>& theta, const st
     if (!Distributed) k_p[p] = material_.conductivity(theta_p[p]);
     const Vec3 flux = (d_.points.volume[p] * k_p[p]) * grad;
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e)
-      if (!Distributed || entry_mine_[e]) c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
+      if (!Distributed || node_mine_[sf_.nodes[e]]) c[sf_.nodes[e]] += dot(sf_.gradients[e], flux);
     if (tau > 0.0) {
       // Stabilisation: ε_pa = Θ_a − Θ_p − ∇Θ_p·(x_a − x_p) (header comment).
       const double cp = tau * d_.points.volume[p] * k_p[p];
       double s = 0.0;
       Vec3 v{0, 0, 0};
+      Vec3* dds = offset_buffer(sf_.neighbours(p));
       for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-        const Vec3 dd = entry_offset_[e];
+        const Vec3 dd = dds[e - sf_.offsets[p]] = offset(p, e);
         const double we = sf_.values[e] * (theta[sf_.nodes[e]] - theta_p[p] - dot(grad, dd));
         s += we;
         v += we * dd;
       }
       for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-        if (Distributed && !entry_mine_[e]) continue;
-        const double eps = theta[sf_.nodes[e]] - theta_p[p] - dot(grad, entry_offset_[e]);
+        if (Distributed && !node_mine_[sf_.nodes[e]]) continue;
+        const double eps = theta[sf_.nodes[e]] - theta_p[p] - dot(grad, dds[e - sf_.offsets[p]]);
         c[sf_.nodes[e]] += cp * (sf_.values[e] * (eps - s) - dot(sf_.gradients[e], v));
       }
     }
@@ -231,9 +233,9 @@ void ThermalSolver::stabilisation_diagonal(Eigen::VectorXd& diag) const {
   for (std::size_t p = 0; p < d_.points.size(); ++p) {
     const auto& m = moments_[p];
     for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
-      const std::int32_t f = entry_free_[e];
+      const std::int32_t f = free32_[sf_.nodes[e]];
       if (f < 0) continue;
-      const Vec3 dd = entry_offset_[e];
+      const Vec3 dd = offset(p, e);
       const Vec3 gr = sf_.gradients[e];
       const double n = sf_.values[e];
       const double jgg = m[0] * gr.x * gr.x + m[1] * gr.y * gr.y + m[2] * gr.z * gr.z +
@@ -349,17 +351,28 @@ void ThermalSolver::prepare_matrix_free(const std::vector<double>& theta, const 
     for (int k = 0; k < 3; ++k)
       mf_wk_[static_cast<Eigen::Index>(3 * p + k)] = th * d_.points.volume[p] * k_p[p];
   mf_precond_.setZero(static_cast<Eigen::Index>(nf));
-  // diag(Gᵀ W G) and the capacity diagonal, in point order per node (column-major transposes).
-  for (Eigen::Index col = 0; col < g_free_t_.outerSize(); ++col)
-    for (SpMatCol::InnerIterator it(g_free_t_, col); it; ++it)
-      mf_precond_[it.row()] += mf_wk_[col] * it.value() * it.value();
+  // diag(Gᵀ W G) and the capacity diagonal, in point order per node (each node's sum in the order of
+  // the rows 3p + k of G).
+  for (std::size_t p = 0; p < np; ++p)
+    for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+      const std::int32_t f = free32_[sf_.nodes[e]];
+      if (f < 0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const double g = sf_.gradients[e][k];
+        mf_precond_[f] += mf_wk_[static_cast<Eigen::Index>(3 * p) + k] * g * g;
+      }
+    }
   if (settings_.capacity == CapacityModel::consistent) {
     mf_wc_.resize(static_cast<Eigen::Index>(np));
     for (std::size_t p = 0; p < np; ++p)
       mf_wc_[static_cast<Eigen::Index>(p)] = d_.points.mass[p] * capp(theta_p[p]) / dt;
-    for (Eigen::Index col = 0; col < n_free_t_.outerSize(); ++col)
-      for (SpMatCol::InnerIterator it(n_free_t_, col); it; ++it)
-        mf_precond_[it.row()] += mf_wc_[col] * it.value() * it.value();
+    for (std::size_t p = 0; p < np; ++p)
+      for (std::size_t e = sf_.offsets[p]; e < sf_.offsets[p + 1]; ++e) {
+        const std::int32_t f = free32_[sf_.nodes[e]];
+        if (f < 0) continue;
+        const double n = sf_.values[e];
+        mf_precond_[f] += mf_wc_[static_cast<Eigen::Index>(p)] * n * n;
+      }
     mf_diag_cap_.resize(0);
   } else {
     mf_diag_cap_.resize(static_cast<Eigen::Index>(nf));
@@ -401,14 +414,16 @@ void ThermalSolver::apply_points(const Eigen::VectorXd& x, Eigen::VectorXd& y) c
     const std::size_t e0 = sf_.offsets[p], e1 = sf_.offsets[p + 1];
     double xv = 0.0;
     Vec3 g{0, 0, 0}, m{0, 0, 0};
+    Vec3* dds = offset_buffer(e1 - e0);
     for (std::size_t e = e0; e < e1; ++e) {
-      const std::int32_t f = entry_free_[e];
+      const std::int32_t f = free32_[sf_.nodes[e]];
       if (f < 0) continue;
       const double xe = x[f];
       const double nx = sf_.values[e] * xe;
       xv += nx;
       g += xe * sf_.gradients[e];
-      m += nx * entry_offset_[e];
+      const Vec3 dd = dds[e - e0] = offset(p, e);
+      m += nx * dd;
     }
     const auto pi = static_cast<Eigen::Index>(p);
     Vec3 flux = mf_wk_[3 * pi] * g;
@@ -421,10 +436,10 @@ void ThermalSolver::apply_points(const Eigen::VectorXd& x, Eigen::VectorXd& y) c
     }
     const double cap = consistent ? mf_wc_[pi] * xv : 0.0;
     for (std::size_t e = e0; e < e1; ++e) {
-      const std::int32_t f = entry_free_[e];
-      if (f < 0 || (Distributed && !entry_mine_[e])) continue;
+      const std::int32_t f = free32_[sf_.nodes[e]];
+      if (f < 0 || (Distributed && !node_mine_[sf_.nodes[e]])) continue;
       double v = dot(sf_.gradients[e], flux) + sf_.values[e] * cap;
-      if (stab) v += cs * sf_.values[e] * (x[f] - xv - dot(g, entry_offset_[e]));
+      if (stab) v += cs * sf_.values[e] * (x[f] - xv - dot(g, dds[e - e0]));
       y[f] += v;
     }
   }
@@ -530,8 +545,7 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
   Eigen::VectorXd rhs(static_cast<Eigen::Index>(free_.size())), dx;
   linear_iterations_ = 0;
   for (int it = 0; it < settings_.max_newton_iterations; ++it) {
-    if (settings_.linear_solver == LinearSolverKind::matrix_free &&
-        settings_.linear.backend == LinearBackend::eigen)
+    if (matrix_free())
       prepare_matrix_free(theta, theta_p, k_p, dt);
     else
       assemble_tangent(theta, theta_p, k_p, dt);
@@ -640,14 +654,9 @@ StepReport ThermalSolver::step(double dt, std::span<const double> power, std::sp
   return rep;
 }
 
-const LinearSolveStats& ThermalSolver::linear_stats() const {
-  static const LinearSolveStats none;
-  return petsc_ ? petsc_->stats() : none;
-}
+const LinearSolveStats& ThermalSolver::linear_stats() const { return petsc_.stats(); }
 
-std::string ThermalSolver::linear_description() const {
-  return petsc_ ? petsc_->describe() : std::string("Eigen");
-}
+std::string ThermalSolver::linear_description() const { return petsc_.describe("Eigen"); }
 
 std::vector<double> ThermalSolver::internal_heat_flow(const std::vector<double>& nodal) const {
   require(nodal.size() == d_.nodes.size(), "ThermalSolver::internal_heat_flow: one value per node");

@@ -182,9 +182,26 @@ class ThermalSolver {
   /// Diagonal of S on the free nodes (added to d).
   void stabilisation_diagonal(Eigen::VectorXd& d) const;
   void set_stabilisation_coefficients(const std::vector<double>& k_p);
-  std::vector<double> stab_c_;                  // c_p frozen for the tangent
-  std::vector<Vec3> entry_offset_;              // x_a − x_p per shape-function entry
-  std::vector<std::int32_t> entry_free_;        // free index of the entry's node (−1: Dirichlet)
+  std::vector<double> stab_c_;  // c_p frozen for the tangent
+  // Memory: nothing is kept per shape-function entry beyond the ShapeFunctions (36 bytes); the offsets
+  // x_a − x_p are recomputed from the positions (the same bits), the free index is looked up per node.
+  std::vector<std::int32_t> free32_;  // node -> free index (−1: Dirichlet)
+  /// x_a − x_p of shape-function entry e of point p.
+  Vec3 offset(std::size_t p, std::size_t e) const {
+    return d_.nodes.positions[sf_.nodes[e]] - d_.points.positions[p];
+  }
+  /// The default path: Jacobi CG applying the tangent without assembling it (no sparse operators).
+  bool matrix_free() const {
+    return settings_.linear_solver == LinearSolverKind::matrix_free &&
+           settings_.linear.backend == LinearBackend::eigen;
+  }
+  void build_sparse_operators();
+  /// Scratch for one point's offsets: the serial point loops compute them once and read them twice.
+  Vec3* offset_buffer(std::size_t n) const {
+    if (offset_buffer_.size() < n) offset_buffer_.resize(n);
+    return offset_buffer_.data();
+  }
+  mutable std::vector<Vec3> offset_buffer_;
   std::vector<std::array<double, 6>> moments_;  // J_p = Σ_a N_a d_pa d_paᵀ (xx yy zz xy xz yz)
   // MPI (core/parallel.hpp): the nodes are cut in slabs; this rank computes the conduction and the
   // matrix-free product for its own nodes only, summing, in point order, the points whose support
@@ -192,7 +209,7 @@ class ThermalSolver {
   bool distributed_ = false;
   parallel::Partition node_part_, free_part_;
   std::vector<std::uint32_t> my_points_;  // points with an entry on an own node, increasing
-  std::vector<std::uint8_t> entry_mine_;  // per shape-function entry: its node is this rank's
+  std::vector<std::uint8_t> node_mine_;   // per node: it is this rank's
   template <bool Distributed>
   void conduction_points(const std::vector<double>& theta, const std::vector<double>& theta_p,
                          std::vector<double>& c, std::vector<double>& k_p) const;
@@ -221,7 +238,7 @@ class ThermalSolver {
   SpMatCol tangent_;
   bool pattern_analysed_ = false;
   Eigen::SimplicialLDLT<SpMatCol> ldlt_;
-  std::unique_ptr<LinearSolver> petsc_;  // ThermalSettings::linear.backend = petsc
+  LinearSolverHandle petsc_;  // ThermalSettings::linear.backend = petsc
   // State of step n.
   std::vector<double> old_energy_;      // per point m_p H(Θ_p^n) (consistent) or per node M_a H(Θ_a^n)
   std::vector<double> old_conduction_;  // c_a(Θ^n) for Crank–Nicolson

@@ -286,14 +286,9 @@ Eigen::VectorXd ThermoMechanicalSolver::solve_newton_system(const Eigen::SparseM
   return x;
 }
 
-const LinearSolveStats& ThermoMechanicalSolver::linear_stats() const {
-  static const LinearSolveStats none;
-  return linear_ ? linear_->stats() : none;
-}
+const LinearSolveStats& ThermoMechanicalSolver::linear_stats() const { return linear_.stats(); }
 
-std::string ThermoMechanicalSolver::linear_description() const {
-  return linear_ ? linear_->describe() : std::string("none yet");
-}
+std::string ThermoMechanicalSolver::linear_description() const { return linear_.describe("none yet"); }
 
 double ThermoMechanicalSolver::commit(double dt, const Eigen::VectorXd& x, std::span<const double> power) {
   require(x.size() == static_cast<Eigen::Index>(dof_count()),

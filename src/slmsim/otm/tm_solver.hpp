@@ -362,7 +362,7 @@ class ThermoMechanicalSolver {
     std::vector<std::uint8_t> present;   // entry received a non-zero contribution (is in the matrix)
   };
   mutable AssemblyCache cache_;
-  std::unique_ptr<LinearSolver> linear_;  // the linear-solver seam (linear_solver.hpp)
+  LinearSolverHandle linear_;  // the linear-solver seam (linear_solver.hpp)
 };
 
 }  // namespace slmsim::otm
