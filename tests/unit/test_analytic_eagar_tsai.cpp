@@ -101,8 +101,9 @@ TEST(EagarTsai, SymmetryLinearityAndMonotonicity) {
 TEST(EagarTsai, MeltPoolIsConsistentWithTheField) {
   const EagarTsaiParameters p = base();
   const double tm = 1700.0;
-  const MeltPool m = eagar_tsai_melt_pool(p, tm);
-  ASSERT_TRUE(m.melted);
+  const MeltPool pool = eagar_tsai_melt_pool(p, tm);
+  ASSERT_TRUE(pool.melted);
+  const PoolExtent& m = pool.extent;
   // The ends, the widest and the deepest points lie on the isotherm; just beyond them it is solid.
   EXPECT_NEAR(eagar_tsai_temperature(p, m.front, 0, 0), tm, 1e-3);
   EXPECT_NEAR(eagar_tsai_temperature(p, m.rear, 0, 0), tm, 1e-3);
@@ -113,14 +114,15 @@ TEST(EagarTsai, MeltPoolIsConsistentWithTheField) {
     EXPECT_LT(eagar_tsai_temperature(p, m.depth_at + dx, 0, m.depth), tm);
   }
   EXPECT_GT(m.front, 0.0);
-  EXPECT_LT(m.rear, m.peak_at);
+  EXPECT_LT(m.rear, pool.peak_at);
   EXPECT_GT(m.length, m.width);  // a moving pool is elongated
   // Stationary source: a round pool, width = length, centred.
   EagarTsaiParameters s = p;
   s.speed = 0.0;
   s.power = 15.0;
-  const MeltPool r = eagar_tsai_melt_pool(s, tm);
-  ASSERT_TRUE(r.melted);
+  const MeltPool round = eagar_tsai_melt_pool(s, tm);
+  ASSERT_TRUE(round.melted);
+  const PoolExtent& r = round.extent;
   EXPECT_NEAR(r.width, r.length, 1e-9);
   EXPECT_NEAR(r.front, -r.rear, 1e-9);
   // Depth on the axis: the root of the closed form.

@@ -27,9 +27,8 @@ struct Toy {
 
 class Decay final : public FixedStepper {
  public:
-  Decay(double dt, double end, long long fail_at = -1) : FixedStepper(dt, end), fail_at_(fail_at) {}
-  std::string kind() const override { return "toy"; }
-  std::string frame_basename() const override { return "points"; }
+  Decay(const io::Scenario& sc, const RunOptions& opt, double dt, double end, long long fail_at = -1)
+      : FixedStepper(sc, opt, "points", dt, end), fail_at_(fail_at) {}
   std::vector<std::string> columns() const override { return {"time", "y"}; }
   void advance() override {
     if (step_ == fail_at_) throw Error("toy: failed", ErrorKind::physics);
@@ -82,6 +81,7 @@ std::filesystem::path fresh_dir(const std::string& name) {
 
 io::Scenario toy_scenario(double row_interval, double frame_interval) {
   io::Scenario sc;
+  sc.kind = "toy";
   sc.output.series_interval = row_interval;
   sc.output.interval = frame_interval;
   sc.output.plot = false;
@@ -214,7 +214,7 @@ TEST(TimeLoop, RowsFramesAndTheLastOnesFollowTheCadence) {
   RunOptions opt;
   opt.out_dir = fresh_dir("cadence");
   opt.progress = false;
-  Decay toy(0.1, 1.0);
+  Decay toy(sc, opt, 0.1, 1.0);
   const io::Summary s = run_time_loop(sc, opt, toy);
   EXPECT_EQ(json_number(s.json(), "steps"), 10.0) << s.json();
   const std::string csv = read(opt.out_dir / "series.csv");
@@ -230,19 +230,19 @@ TEST(TimeLoop, AStopAndResumeEndsBitIdentical) {
   RunOptions full;
   full.out_dir = fresh_dir("full");
   full.progress = false;
-  Decay a(0.1, 1.0);
+  Decay a(sc, full, 0.1, 1.0);
   run_time_loop(sc, full, a);
 
   RunOptions split = full;
   split.out_dir = fresh_dir("split");
   std::ofstream(split.out_dir / "scenario.resolved.toml");  // resume hashes it (empty, as sc.resolved_toml)
   split.stop_at_step = 3;
-  Decay b(0.1, 1.0);
+  Decay b(sc, split, 0.1, 1.0);
   EXPECT_THROW(run_time_loop(sc, split, b), Interrupted);
   EXPECT_FALSE(std::filesystem::exists(split.out_dir / "summary.json"));
   split.stop_at_step = -1;
   split.resume = true;
-  Decay c(0.1, 1.0);  // a fresh process: state from the checkpoint only
+  Decay c(sc, split, 0.1, 1.0);  // a fresh process: state from the checkpoint only
   run_time_loop(sc, split, c);
   EXPECT_EQ(c.y_, a.y_);
   for (const char* f : {"series.csv", "points.pvd", "points_000001.vtu", "points_000003.vtu"})
@@ -254,7 +254,7 @@ TEST(TimeLoop, APhysicsFailureLeavesRowDiagnosticCheckpointAndSummary) {
   RunOptions opt;
   opt.out_dir = fresh_dir("failure");
   opt.progress = false;
-  Decay toy(0.1, 1.0, 4);  // step 5 fails
+  Decay toy(sc, opt, 0.1, 1.0, 4);  // step 5 fails
   EXPECT_THROW(run_time_loop(sc, opt, toy), Error);
   const std::string csv = read(opt.out_dir / "series.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2);  // step 0 and the failing step's row

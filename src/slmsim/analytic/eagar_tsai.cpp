@@ -213,9 +213,8 @@ MeltPool eagar_tsai_melt_pool(const EagarTsaiParameters& p, double tm, double to
   if (peak <= 0.0) return m;
   m.melted = true;
   const auto axis = [&](double x) { return excess(x, 0, 0); };
-  m.front = root_outward(axis, peak_x, peak, +1.0, 0.5 * s, tol);
-  m.rear = root_outward(axis, peak_x, peak, -1.0, 0.5 * s, tol);
-  m.length = m.front - m.rear;
+  const double front = root_outward(axis, peak_x, peak, +1.0, 0.5 * s, tol);
+  const double rear = root_outward(axis, peak_x, peak, -1.0, 0.5 * s, tol);
   // Half width at ξ on the surface, depth at ξ on y = 0 (0 outside the pool).
   const auto half_width = [&](double x) {
     const double e0 = excess(x, 0, 0);
@@ -227,12 +226,8 @@ MeltPool eagar_tsai_melt_pool(const EagarTsaiParameters& p, double tm, double to
     if (e0 <= 0.0) return 0.0;
     return root_outward([&](double z) { return excess(x, 0, z); }, 0.0, e0, +1.0, 0.25 * s, tol);
   };
-  const auto [wx, w] = maximise(half_width, m.rear, m.front, 48, tol);
-  const auto [dx, d] = maximise(depth, m.rear, m.front, 48, tol);
-  m.width = 2.0 * w;
-  m.width_at = wx;
-  m.depth = d;
-  m.depth_at = dx;
+  m.extent = pool_extent(front, rear, maximise(half_width, rear, front, 48, tol),
+                         maximise(depth, rear, front, 48, tol));
   return m;
 }
 

@@ -20,6 +20,8 @@
 #include <cstddef>
 #include <limits>
 
+#include "slmsim/analytic/melt_pool.hpp"
+
 namespace slmsim::analytic {
 
 struct EagarTsaiParameters {
@@ -56,10 +58,8 @@ double stationary_gaussian_axis_temperature(const EagarTsaiParameters& p, double
 /// golden-section refinement. All zero (melted = false) if the peak stays below T_m.
 struct MeltPool {
   bool melted = false;
-  double length = 0.0, width = 0.0, depth = 0.0;  // m
-  double front = 0.0, rear = 0.0;                 // ξ of the pool's ends on the axis (m)
-  double width_at = 0.0, depth_at = 0.0;          // ξ of the largest width and depth (m)
-  double peak_temperature = 0.0, peak_at = 0.0;   // largest T on the axis and its ξ
+  PoolExtent extent;                             // in ξ (melt_pool.hpp)
+  double peak_temperature = 0.0, peak_at = 0.0;  // largest T on the axis and its ξ
 };
 /// length_tolerance: absolute accuracy of the roots and maximisers (m; default σ·1e-7 or 1e-12 m).
 MeltPool eagar_tsai_melt_pool(const EagarTsaiParameters& p, double melting_temperature,

@@ -2,9 +2,7 @@
 
 #include <algorithm>
 
-#include "slmsim/io/solver_settings.hpp"
 #include "slmsim/scenarios/plots.hpp"
-#include "slmsim/scenarios/runner.hpp"
 
 namespace slmsim::scenarios {
 
@@ -18,14 +16,18 @@ void summarise_newton(io::Summary& s, const NewtonCounts& n, const std::string& 
   s.set("result.line_search_cuts", static_cast<std::int64_t>(n.cuts));
 }
 
-void finish_otm_summary(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
-                        const io::PvdSeries& frames, const std::string& kind, long long steps_done,
-                        std::initializer_list<std::pair<const char*, double>> timings,
-                        const OtmRunClock& run) {
+void finish_otm_outputs(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
+                        const io::PvdSeries& frames, long long steps_done, const RunClock& clock,
+                        Timings timings) {
   for (const auto& [name, seconds] : timings) s.set(std::string("timing.") + name, seconds);
-  io::summarise_linear_solver(s, run.linear, run.stats, run.description);
-  describe_run_time(s, steps_done, run.wall_start, run.cpu_start);
-  describe_series_outputs(s, scenario, options, frames, kind + ": " + scenario.title);
+  describe_run_time(s, steps_done, clock);
+  describe_series_outputs(s, scenario, options, frames, scenario.kind + ": " + scenario.title);
+}
+
+void TmSolveSeconds::summarise(io::Summary& s) const {
+  s.set("timing.assembly_seconds", assembly);
+  s.set("timing.solve_seconds", solve);
+  s.set("timing.update_seconds", update);
 }
 
 }  // namespace slmsim::scenarios

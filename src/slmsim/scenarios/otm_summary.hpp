@@ -1,17 +1,18 @@
 #pragma once
 // The closing part of the summary of the OTM kinds (otm_thermal, otm_fusion, otm_droplet): the
 // Newton counts of the thermo-mechanical kinds, the timings, linear_solver.* and the outputs.
-#include <chrono>
-#include <ctime>
 #include <initializer_list>
 #include <string>
 #include <utility>
 
 #include "slmsim/io/output.hpp"
 #include "slmsim/io/scenario.hpp"
+#include "slmsim/io/solver_settings.hpp"
 #include "slmsim/io/summary.hpp"
 #include "slmsim/otm/linear_solver.hpp"
+#include "slmsim/otm/tm_solver.hpp"
 #include "slmsim/scenarios/run_options.hpp"
+#include "slmsim/scenarios/runner.hpp"
 
 namespace slmsim::scenarios {
 
@@ -27,20 +28,36 @@ struct NewtonCounts {
 /// substep), result.max_newton_iterations, result.line_search_cuts.
 void summarise_newton(io::Summary& s, const NewtonCounts& n, const std::string& per_substep_key);
 
-/// What an OTM run used: its linear solver and the wall and CPU clocks of its start.
-struct OtmRunClock {
-  const otm::LinearSolverSettings& linear;
-  const otm::LinearSolveStats& stats;
-  std::string description;
-  std::chrono::steady_clock::time_point wall_start;
-  std::clock_t cpu_start;
-};
+using Timings = std::initializer_list<std::pair<const char*, double>>;
 
-/// timing.<name> for each (name, seconds), linear_solver.* (io/solver_settings.hpp), timing.per_step,
-/// timing.total_seconds, timing.cpu_seconds, and output.* with the series plot (plots.hpp).
+/// timing.<name> for each (name, seconds), timing.per_step, timing.total_seconds, timing.cpu_seconds
+/// (from `clock`), and output.* with the series plot titled "<kind>: <title>" (plots.hpp).
+void finish_otm_outputs(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
+                        const io::PvdSeries& frames, long long steps_done, const RunClock& clock,
+                        Timings timings);
+
+/// linear_solver.* of `solver` (its linear_stats() and linear_description(); io/solver_settings.hpp)
+/// solving with `linear`, then finish_otm_outputs.
+template <class Solver>
 void finish_otm_summary(io::Summary& s, const io::Scenario& scenario, const RunOptions& options,
-                        const io::PvdSeries& frames, const std::string& kind, long long steps_done,
-                        std::initializer_list<std::pair<const char*, double>> timings,
-                        const OtmRunClock& run);
+                        const io::PvdSeries& frames, long long steps_done,
+                        const otm::LinearSolverSettings& linear, const Solver& solver, const RunClock& clock,
+                        Timings timings = {}) {
+  io::summarise_linear_solver(s, linear, solver.linear_stats(), solver.linear_description());
+  finish_otm_outputs(s, scenario, options, frames, steps_done, clock, timings);
+}
+
+/// The wall seconds of a thermo-mechanical run's solves by part, summed over its substeps (not
+/// checkpointed: a resumed run counts its own).
+struct TmSolveSeconds {
+  double assembly = 0.0, solve = 0.0, update = 0.0;
+  void add(const otm::TmStepReport& substep) {
+    assembly += substep.assembly_seconds;
+    solve += substep.solve_seconds;
+    update += substep.update_seconds;
+  }
+  /// timing.assembly_seconds, timing.solve_seconds, timing.update_seconds.
+  void summarise(io::Summary& s) const;
+};
 
 }  // namespace slmsim::scenarios

@@ -64,12 +64,11 @@ void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions
   for (const auto& w : scenario.warnings) s.append("warnings", w);
 }
 
-void describe_run_time(io::Summary& s, long long steps, std::chrono::steady_clock::time_point wall_start,
-                       std::clock_t cpu_start) {
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+void describe_run_time(io::Summary& s, long long steps, const RunClock& start) {
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start.wall).count();
   s.set("timing.per_step", wall / static_cast<double>(std::max(steps, 1LL)));
   s.set("timing.total_seconds", wall);
-  s.set("timing.cpu_seconds", static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+  s.set("timing.cpu_seconds", static_cast<double>(std::clock() - start.cpu) / CLOCKS_PER_SEC);
 }
 
 }  // namespace slmsim::scenarios

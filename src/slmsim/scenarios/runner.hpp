@@ -24,9 +24,13 @@ io::Summary run(const io::Scenario& scenario, const RunOptions& options);
 
 /// Common summary header (version, scenario, threads).
 void describe_run(io::Summary& s, const io::Scenario& scenario, const RunOptions& options);
+/// The wall and process CPU clocks at a run's start (a member of a stepper: started when it is built).
+struct RunClock {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  std::clock_t cpu = std::clock();
+};
 /// timing.per_step (wall seconds per step), timing.total_seconds and timing.cpu_seconds (process CPU)
-/// of a run that started at wall_start / cpu_start and has done `steps` steps.
-void describe_run_time(io::Summary& s, long long steps, std::chrono::steady_clock::time_point wall_start,
-                       std::clock_t cpu_start);
+/// of a run that started at `start` and has done `steps` steps.
+void describe_run_time(io::Summary& s, long long steps, const RunClock& start);
 
 }  // namespace slmsim::scenarios

@@ -11,6 +11,7 @@
 #include <functional>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "slmsim/core/binary.hpp"
@@ -40,14 +41,10 @@ class StateVisitor {
   StateVisitor(BinaryReader& r, LoopOutputs& outputs) : r_(&r), outputs_(&outputs) {}
   bool reading() const { return r_ != nullptr; }
 
-  /// A trivially copyable value.
-  template <class T>
-  void operator()(T& x) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    if (r_)
-      x = r_->get<T>();
-    else
-      w_->put(x);
+  /// Trivially copyable values, in the order given (`v(a, b, c)` is `v(a); v(b); v(c);`).
+  template <class... T>
+  void operator()(T&... x) {
+    (value(x), ...);
   }
   /// A vector; on reading, a size other than `expected` (if given) is a corrupt checkpoint.
   template <class T>
@@ -85,6 +82,15 @@ class StateVisitor {
   }
 
  private:
+  template <class T>
+  void value(T& x) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    if (r_)
+      x = r_->get<T>();
+    else
+      w_->put(x);
+  }
+
   BinaryWriter* w_ = nullptr;
   BinaryReader* r_ = nullptr;
   LoopOutputs* outputs_;
@@ -125,10 +131,14 @@ struct FailurePolicy {
 /// One kind's part of the loop.
 class Stepper {
  public:
+  /// A stepper of `scenario` (its kind is the checkpoint kind and the progress label) run with
+  /// `options`; `frame_basename`: the VTU frames' basename ("points" / "particles"). The stepper
+  /// keeps both references (sc_, opt_): they outlive the run.
+  Stepper(const io::Scenario& scenario, const RunOptions& options, std::string frame_basename)
+      : sc_(scenario), opt_(options), frame_basename_(std::move(frame_basename)) {}
   virtual ~Stepper() = default;
-  /// Checkpoint kind, progress label, frame basename ("points" / "particles").
-  virtual std::string kind() const = 0;
-  virtual std::string frame_basename() const = 0;
+  const std::string& kind() const { return sc_.kind; }
+  const std::string& frame_basename() const { return frame_basename_; }
   virtual std::vector<std::string> columns() const = 0;
 
   /// Steps done and the simulated time now.
@@ -173,14 +183,23 @@ class Stepper {
   /// After the loop: the final files of the kind (e.g. particles.csv) and the summary; with
   /// failure_time ≥ 0 for a failed run. The loop writes it to summary.json.
   virtual io::Summary summary(const LoopOutputs& outputs, long long steps_done, double failure_time) = 0;
+
+ protected:
+  const io::Scenario& sc_;
+  const RunOptions& opt_;
+
+ private:
+  std::string frame_basename_;
 };
 
 /// The clock of a fixed-step kind: steps = llround(end / dt), t = step · dt, the step a resumed run
 /// goes on from. `end_at_last_step`: the last row and frame at steps · dt instead of time.end.
 class FixedStepper : public Stepper {
  public:
-  FixedStepper(double dt, double end_time, bool end_at_last_step = false)
-      : dt_(dt),
+  FixedStepper(const io::Scenario& scenario, const RunOptions& options, std::string frame_basename, double dt,
+               double end_time, bool end_at_last_step = false)
+      : Stepper(scenario, options, std::move(frame_basename)),
+        dt_(dt),
         steps_(std::llround(end_time / dt)),
         end_time_(end_at_last_step ? static_cast<double>(steps_) * dt : end_time) {}
   long long step() const final { return step_; }

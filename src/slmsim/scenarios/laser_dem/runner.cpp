@@ -59,9 +59,8 @@ laser::AbsorberView absorbers(const dem::Particles& p) { return {p.position, p.r
 class LaserDemStepper final : public FixedStepper {
  public:
   LaserDemStepper(const io::Scenario& sc, const RunOptions& opt)
-      : FixedStepper(sc.settings<io::LaserDemSettings>().dt, sc.settings<io::LaserDemSettings>().end_time),
-        sc_(sc),
-        opt_(opt),
+      : FixedStepper(sc, opt, "particles", sc.settings<io::LaserDemSettings>().dt,
+                     sc.settings<io::LaserDemSettings>().end_time),
         ld_(sc.settings<io::LaserDemSettings>()),
         mechanics_(ld_.mode == "thermo_mechanical"),
         system_(bed_system(ld_)),
@@ -80,8 +79,6 @@ class LaserDemStepper final : public FixedStepper {
     track_peaks();
   }
 
-  std::string kind() const override { return "laser_dem"; }
-  std::string frame_basename() const override { return "particles"; }
   std::vector<std::string> columns() const override {
     return {"time",          "emitted",      "absorbed",     "reflected_out",   "in_flight",        "cut_off",
             "stored_change", "carried_away", "surface_loss", "max_temperature", "mean_temperature", "solid",
@@ -139,8 +136,6 @@ class LaserDemStepper final : public FixedStepper {
     }
   }
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::LaserDemSettings& ld_;
   const std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
   bool mechanics_;

@@ -65,10 +65,8 @@ double radius_of_moments(const Shape& s) { return std::sqrt(5.0 / 3.0 * s.moment
 class DropletStepper final : public FixedStepper {
  public:
   DropletStepper(const io::Scenario& sc, const RunOptions& opt)
-      : FixedStepper(sc.settings<io::OtmDropletSettings>().dt, sc.settings<io::OtmDropletSettings>().end_time,
-                     true),
-        sc_(sc),
-        opt_(opt),
+      : FixedStepper(sc, opt, "points", sc.settings<io::OtmDropletSettings>().dt,
+                     sc.settings<io::OtmDropletSettings>().end_time, true),
         o_(sc.settings<io::OtmDropletSettings>()),
         d_(otm::generate(o_.body, o_.generator)),
         np_(d_.points.size()),
@@ -96,8 +94,6 @@ class DropletStepper final : public FixedStepper {
     l2_start_ = shape_of(d_.points, axis_).l2;
   }
 
-  std::string kind() const override { return "otm_droplet"; }
-  std::string frame_basename() const override { return "points"; }
   std::vector<std::string> columns() const override {
     return {"time",       "kinetic_energy", "surface_energy",    "total_energy",   "volume",
             "moment_1",   "moment_2",       "moment_3",          "radius_moments", "radius_volume",
@@ -115,9 +111,7 @@ class DropletStepper final : public FixedStepper {
           newton_row_ += rep.newton_iterations;
           newton_max_ = std::max(newton_max_, rep.newton_iterations);
           cuts_ += rep.line_search_cuts;
-          seconds_assembly_ += rep.assembly_seconds;
-          seconds_solve_ += rep.solve_seconds;
-          seconds_update_ += rep.update_seconds;
+          solve_seconds_.add(rep);
           ++substeps_;
         },
         [&](const Error& e, double dt) {
@@ -182,14 +176,7 @@ class DropletStepper final : public FixedStepper {
     v.check(np_, "material points");
     v.object(solver_);
     v.vector(crossings_);
-    v(l2_prev_);
-    v(l2_extreme_);
-    v(newton_total_);
-    v(newton_max_);
-    v(cuts_);
-    v(newton_row_);
-    v(substeps_);
-    v(halvings_);
+    v(l2_prev_, l2_extreme_, newton_total_, newton_max_, cuts_, newton_row_, substeps_, halvings_);
     v.outputs();
   }
   std::string resumed_message() const override {
@@ -211,11 +198,8 @@ class DropletStepper final : public FixedStepper {
  private:
   double radius_of_volume() const { return std::cbrt(3.0 * d_.points.total_volume() / (4.0 * pi)); }
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::OtmDropletSettings& o_;
-  const std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
-  const std::clock_t cpu_start_ = std::clock();
+  const RunClock clock_;
   otm::Discretisation d_;
   std::size_t np_, nn_;
   otm::ThermoMechanicalSolver solver_;
@@ -229,7 +213,7 @@ class DropletStepper final : public FixedStepper {
   double l2_prev_ = 0.0, l2_extreme_ = 0.0;
   int newton_total_ = 0, newton_max_ = 0, cuts_ = 0, newton_row_ = 0;
   long long substeps_ = 0, halvings_ = 0;
-  double seconds_assembly_ = 0, seconds_solve_ = 0, seconds_update_ = 0;
+  TmSolveSeconds solve_seconds_;
 };
 
 io::Summary DropletStepper::summary(const LoopOutputs& out, long long steps_done, double failure_time) {
@@ -288,12 +272,8 @@ io::Summary DropletStepper::summary(const LoopOutputs& out, long long steps_done
   sum.set("energy.kinetic_end", solver_.kinetic_energy());
   summarise_newton(sum, {steps_done, substeps_, newton_total_, newton_max_, cuts_}, "newton_per_step");
   sum.set("result.halvings", static_cast<std::int64_t>(halvings_));
-  finish_otm_summary(
-      sum, sc_, opt_, out.frames, "otm_droplet", steps_done,
-      {{"assembly_seconds", seconds_assembly_},
-       {"solve_seconds", seconds_solve_},
-       {"update_seconds", seconds_update_}},
-      {o_.tm.linear, solver_.linear_stats(), solver_.linear_description(), wall_start_, cpu_start_});
+  solve_seconds_.summarise(sum);
+  finish_otm_summary(sum, sc_, opt_, out.frames, steps_done, o_.tm.linear, solver_, clock_);
   return sum;
 }
 

@@ -95,9 +95,7 @@ void FusionStep::solve() {
         total.cuts += rep.line_search_cuts;
         newton_max = std::max(newton_max, rep.newton_iterations);
         halvings_max = std::max(halvings_max, depth);
-        seconds_assembly += rep.assembly_seconds;
-        seconds_solve += rep.solve_seconds;
-        seconds_update += rep.update_seconds;
+        solve_seconds.add(rep);
       },
       [&](const Error& e, double dt) {
         spdlog::debug("{}: t = {:g} s: {}; splitting the step of {:g} s", kind_, solver.time(), e.what(), dt);
@@ -127,6 +125,11 @@ void FusionStep::append_ledger(std::vector<double>& row) const {
   const auto& L = solver.ledger();
   row.insert(row.end(), {source.ledger().emitted, L.absorbed, L.stored, L.dirichlet, L.structural,
                          L.vaporised, L.ejected, L.imbalance()});
+}
+
+void FusionStep::append_ledger_columns(std::vector<std::string>& columns) {
+  columns.insert(columns.end(), {"emitted", "absorbed", "stored_change", "dirichlet", "structural",
+                                 "vaporised", "ejected", "imbalance"});
 }
 
 void FusionStep::visit_state(StateVisitor& v) {
@@ -237,13 +240,9 @@ void FusionStep::finish_summary(io::Summary& s, const io::Scenario& sc, const Ru
                                 const io::PvdSeries& frames, long long steps_done,
                                 std::initializer_list<std::pair<const char*, double>> extra) const {
   for (const auto& [name, seconds] : extra) s.set(std::string("timing.") + name, seconds);
-  finish_otm_summary(
-      s, sc, opt, frames, kind_, steps_done,
-      {{"laser_seconds", seconds_laser},
-       {"assembly_seconds", seconds_assembly},
-       {"solve_seconds", seconds_solve},
-       {"update_seconds", seconds_update}},
-      {f_.tm.linear, solver.linear_stats(), solver.linear_description(), wall_start, cpu_start});
+  solve_seconds.summarise(s);
+  finish_otm_summary(s, sc, opt, frames, steps_done, f_.tm.linear, solver, clock,
+                     {{"laser_seconds", seconds_laser}});
 }
 
 }  // namespace slmsim::scenarios

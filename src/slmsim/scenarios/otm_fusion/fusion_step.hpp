@@ -21,6 +21,7 @@
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/tm_solver.hpp"
 #include "slmsim/scenarios/otm_fusion/settings.hpp"
+#include "slmsim/scenarios/otm_summary.hpp"
 #include "slmsim/scenarios/run_options.hpp"
 #include "slmsim/scenarios/time_loop.hpp"
 
@@ -79,12 +80,13 @@ class FusionStep {
   /// Appends the ledger columns of series.csv: emitted, absorbed, stored_change, dirichlet,
   /// structural, vaporised, ejected, imbalance.
   void append_ledger(std::vector<double>& row) const;
+  /// Appends the names of append_ledger's columns, in its order.
+  static void append_ledger_columns(std::vector<std::string>& columns);
 
   bool gone(std::size_t p) const { return solver.removed()[p] != 0; }
   const std::vector<double>& power() const { return power_; }
 
-  const std::chrono::steady_clock::time_point wall_start = std::chrono::steady_clock::now();
-  const std::clock_t cpu_start = std::clock();
+  const RunClock clock;
   otm::Discretisation d;
   std::size_t np, nn;
   otm::ThermoMechanicalSolver solver;
@@ -94,7 +96,8 @@ class FusionStep {
   Counters total, row;  // over the run, since the last series row
   int newton_max = 0, halvings_max = 0, enlarge_changes = 0;
   std::vector<double> absorbed_per_point;  // J, what the laser gave each point
-  double seconds_laser = 0, seconds_assembly = 0, seconds_solve = 0, seconds_update = 0;
+  double seconds_laser = 0;
+  TmSolveSeconds solve_seconds;
   bool state_consistent = true;  // false after a failed update (TmStateError): the ledgers are partial
 
  private:

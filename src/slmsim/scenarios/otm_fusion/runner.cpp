@@ -40,33 +40,14 @@ class FusionStepper final : public FixedStepper {
  public:
   FusionStepper(const io::Scenario& sc, const RunOptions& opt);
 
-  std::string kind() const override { return "otm_fusion"; }
-  std::string frame_basename() const override { return "points"; }
   std::vector<std::string> columns() const override {
-    return {"time",
-            "emitted",
-            "absorbed",
-            "stored_change",
-            "dirichlet",
-            "structural",
-            "vaporised",
-            "ejected",
-            "imbalance",
-            "max_temperature",
-            "mean_temperature",
-            "liquid_points",
-            "melted_points",
-            "evaporated_points",
-            "removed_points",
-            "kinetic_energy",
-            "surface_energy",
-            "particle_centroid_z",
-            "newton_iterations",
-            "substeps",
-            "enlarge",
-            "evaporated",
-            "surface_loss",
-            "evaporated_mass"};
+    std::vector<std::string> c{"time"};
+    FusionStep::append_ledger_columns(c);
+    c.insert(c.end(),
+             {"max_temperature", "mean_temperature", "liquid_points", "melted_points", "evaporated_points",
+              "removed_points", "kinetic_energy", "surface_energy", "particle_centroid_z",
+              "newton_iterations", "substeps", "enlarge", "evaporated", "surface_loss", "evaporated_mass"});
+    return c;
   }
 
   void advance() override;
@@ -115,8 +96,6 @@ class FusionStepper final : public FixedStepper {
     return otm::liquid_fraction(f_.mechanics, d_.points.temperature[p]);
   }
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::OtmFusionSettings& f_;
   const io::OtmThermalSettings& o_;
   FusionStep core_;  // the body, solver, heat source, step and counters (fusion_step.hpp)
@@ -133,10 +112,8 @@ class FusionStepper final : public FixedStepper {
 };
 
 FusionStepper::FusionStepper(const io::Scenario& sc, const RunOptions& opt)
-    : FixedStepper(sc.settings<io::OtmFusionSettings>().base.dt,
+    : FixedStepper(sc, opt, "points", sc.settings<io::OtmFusionSettings>().base.dt,
                    sc.settings<io::OtmFusionSettings>().base.end_time),
-      sc_(sc),
-      opt_(opt),
       f_(sc.settings<io::OtmFusionSettings>()),
       o_(f_.base),
       core_(f_, "otm_fusion") {

@@ -41,8 +41,6 @@ class ThermalStepper final : public FixedStepper {
  public:
   ThermalStepper(const io::Scenario& sc, const RunOptions& opt);
 
-  std::string kind() const override { return "otm_thermal"; }
-  std::string frame_basename() const override { return "points"; }
   std::vector<std::string> columns() const override {
     return {"time",         "emitted",         "absorbed",         "stored_change",   "dirichlet",
             "imbalance",    "max_temperature", "mean_temperature", "min_temperature", "newton_iterations",
@@ -81,17 +79,8 @@ class ThermalStepper final : public FixedStepper {
     v.check(np_, "material points");
     v.object(solver_);
     v.object(source_);
-    v(uncorrected_power_max_);
-    v(correction_max_);
-    v(max_temperature_ever_);
-    v(last_above_solidus_);
-    v(equilibrium_time_);
-    v(beam_end_);
-    v(newton_total_);
-    v(cg_total_);
-    v(newton_max_);
-    v(newton_row_);
-    v(cg_row_);
+    v(uncorrected_power_max_, correction_max_, max_temperature_ever_, last_above_solidus_, equilibrium_time_,
+      beam_end_, newton_total_, cg_total_, newton_max_, newton_row_, cg_row_);
     v.vector(absorbed_per_point_, np_);
     v.vector(source_.spreading().pending(), source_.spreading().pending().size());
     v.outputs();
@@ -128,11 +117,8 @@ class ThermalStepper final : public FixedStepper {
     return {tmax, tm / total_mass_, tmin};
   }
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::OtmThermalSettings& o_;
-  const std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
-  const std::clock_t cpu_start_ = std::clock();
+  const RunClock clock_;
   otm::Discretisation d_;
   otm::ShapeFunctions sf_;
   otm::ThermalSolver solver_;
@@ -160,9 +146,8 @@ class ThermalStepper final : public FixedStepper {
 };
 
 ThermalStepper::ThermalStepper(const io::Scenario& sc, const RunOptions& opt)
-    : FixedStepper(sc.settings<io::OtmThermalSettings>().dt, sc.settings<io::OtmThermalSettings>().end_time),
-      sc_(sc),
-      opt_(opt),
+    : FixedStepper(sc, opt, "points", sc.settings<io::OtmThermalSettings>().dt,
+                   sc.settings<io::OtmThermalSettings>().end_time),
       o_(sc.settings<io::OtmThermalSettings>()),
       d_(otm::generate(o_.body, o_.generator)),
       sf_(otm::build_shape_functions(d_.points.positions, d_.nodes.positions, d_.spacing, o_.lme)),
@@ -355,11 +340,10 @@ io::Summary ThermalStepper::summary(const LoopOutputs& out, long long steps_done
   s.set("result.max_newton_iterations", newton_max_);
   s.set("result.cg_iterations", cg_total_);
   finish_otm_summary(
-      s, sc_, opt_, out.frames, "otm_thermal", steps_done,
+      s, sc_, opt_, out.frames, steps_done, o_.solver.linear, solver_, clock_,
       {{"laser_seconds", seconds_laser_},
        {"thermal_seconds", seconds_thermal_},
-       {"per_step_thermal", seconds_thermal_ / static_cast<double>(std::max(steps_done, 1LL))}},
-      {o_.solver.linear, solver_.linear_stats(), solver_.linear_description(), wall_start_, cpu_start_});
+       {"per_step_thermal", seconds_thermal_ / static_cast<double>(std::max(steps_done, 1LL))}});
   return s;
 }
 

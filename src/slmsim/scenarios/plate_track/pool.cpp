@@ -70,28 +70,20 @@ PoolSize PoolProbes::measure(const std::vector<double>& theta, double tm) {
   t_side_.resize(side_.size());
   for (std::size_t q = 0; q < top_.size(); ++q) t_top_[q] = sf_top_.interpolate(q, theta);
   for (std::size_t q = 0; q < side_.size(); ++q) t_side_[q] = sf_side_.interpolate(q, theta);
-  PoolSize p;
   // The hottest probe on the axis (row j = 0 of the top grid).
   std::size_t peak = 0;
   for (std::size_t i = 1; i < nx_; ++i)
     if (t_top_[i] > t_top_[peak]) peak = i;
-  if (t_top_[peak] < tm) return p;
-  p.front = crossing(t_top_, xs_, peak, +1, tm, 1, 0);
-  p.rear = crossing(t_top_, xs_, peak, -1, tm, 1, 0);
-  p.length = p.front - p.rear;
+  if (t_top_[peak] < tm) return {};
   // Half width per column (top grid, stride nx along y) and depth per column (side grid).
   std::vector<double> hw(nx_, 0.0), dp(nx_, 0.0);
   for (std::size_t i = 0; i < nx_; ++i) {
     if (t_top_[i] >= tm) hw[i] = crossing(t_top_, ys_, 0, +1, tm, nx_, i);
     if (t_side_[i] >= tm) dp[i] = crossing(t_side_, zs_, 0, +1, tm, nx_, i);
   }
-  const auto [wx, w] = refined_max(hw, xs_);
-  const auto [dx, d] = refined_max(dp, xs_);
-  p.width = 2.0 * w;
-  p.width_at = wx;
-  p.depth = d;
-  p.depth_at = dx;
-  return p;
+  return analytic::pool_extent(crossing(t_top_, xs_, peak, +1, tm, 1, 0),
+                               crossing(t_top_, xs_, peak, -1, tm, 1, 0), refined_max(hw, xs_),
+                               refined_max(dp, xs_));
 }
 
 }  // namespace slmsim::scenarios

@@ -6,16 +6,13 @@
 #include <cstddef>
 #include <vector>
 
+#include "slmsim/analytic/melt_pool.hpp"
 #include "slmsim/core/vec3.hpp"
 #include "slmsim/otm/lme.hpp"
 
 namespace slmsim::scenarios {
 
-struct PoolSize {
-  double length = 0.0, width = 0.0, depth = 0.0;  // m (width: both halves)
-  double front = 0.0, rear = 0.0;                 // x of the ends on the axis (m)
-  double width_at = 0.0, depth_at = 0.0;          // x of the largest width and depth (m)
-};
+using PoolSize = analytic::PoolExtent;  // x along the plate
 
 class PoolProbes {
  public:

@@ -125,19 +125,19 @@ void summarise_pool(io::Summary& sum, const io::PlateTrackSettings& o, const Poo
   if (o.constant_properties) {
     et.duration = std::numeric_limits<double>::infinity();
     const analytic::MeltPool steady = analytic::eagar_tsai_melt_pool(et, o.melt_temperature);
-    sum.set("result.eagar_tsai.length", et_pool.length);
-    sum.set("result.eagar_tsai.width", et_pool.width);
-    sum.set("result.eagar_tsai.depth", et_pool.depth);
-    sum.set("result.eagar_tsai.steady_length", steady.length);
-    sum.set("result.eagar_tsai.steady_width", steady.width);
-    sum.set("result.eagar_tsai.steady_depth", steady.depth);
+    sum.set("result.eagar_tsai.length", et_pool.extent.length);
+    sum.set("result.eagar_tsai.width", et_pool.extent.width);
+    sum.set("result.eagar_tsai.depth", et_pool.extent.depth);
+    sum.set("result.eagar_tsai.steady_length", steady.extent.length);
+    sum.set("result.eagar_tsai.steady_width", steady.extent.width);
+    sum.set("result.eagar_tsai.steady_depth", steady.extent.depth);
     const auto rel = [](double a, double b) { return b > 0 ? a / b - 1.0 : 0.0; };
-    sum.set("result.eagar_tsai.error_length", rel(pool.length, et_pool.length));
-    sum.set("result.eagar_tsai.error_width", rel(pool.width, et_pool.width));
-    sum.set("result.eagar_tsai.error_depth", rel(pool.depth, et_pool.depth));
-    sum.set("result.eagar_tsai.steady_error_length", rel(pool.length, steady.length));
-    sum.set("result.eagar_tsai.steady_error_width", rel(pool.width, steady.width));
-    sum.set("result.eagar_tsai.steady_error_depth", rel(pool.depth, steady.depth));
+    sum.set("result.eagar_tsai.error_length", rel(pool.length, et_pool.extent.length));
+    sum.set("result.eagar_tsai.error_width", rel(pool.width, et_pool.extent.width));
+    sum.set("result.eagar_tsai.error_depth", rel(pool.depth, et_pool.extent.depth));
+    sum.set("result.eagar_tsai.steady_error_length", rel(pool.length, steady.extent.length));
+    sum.set("result.eagar_tsai.steady_error_width", rel(pool.width, steady.extent.width));
+    sum.set("result.eagar_tsai.steady_error_depth", rel(pool.depth, steady.extent.depth));
     sum.set("result.eagar_tsai.diffusivity", et.diffusivity);
   }
 }
@@ -166,8 +166,6 @@ class PlateTrackStepper final : public FixedStepper {
  public:
   PlateTrackStepper(const io::Scenario& sc, const RunOptions& opt);
 
-  std::string kind() const override { return "plate_track"; }
-  std::string frame_basename() const override { return "points"; }
   std::vector<std::string> columns() const override {
     return {"time",      "beam_x",          "emitted",           "absorbed",     "stored_change",
             "imbalance", "max_temperature", "newton_iterations", "cg_iterations"};
@@ -223,11 +221,8 @@ class PlateTrackStepper final : public FixedStepper {
   double beam_x(double t) const { return o_.start + o_.speed * t; }
   void set_flux(double t);  // the mean absorbed flux over [t, t + Δt] at the surface points (W/m²)
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::PlateTrackSettings& o_;
-  const std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
-  const std::clock_t cpu_start_ = std::clock();
+  const RunClock clock_;
   const double h_;
   const std::size_t nx_, ny_;
   otm::Discretisation d_;
@@ -260,9 +255,8 @@ std::vector<std::string> pool_columns(const io::PlateTrackSettings& o) {
 }
 
 PlateTrackStepper::PlateTrackStepper(const io::Scenario& sc, const RunOptions& opt)
-    : FixedStepper(sc.settings<io::PlateTrackSettings>().dt, sc.settings<io::PlateTrackSettings>().end_time),
-      sc_(sc),
-      opt_(opt),
+    : FixedStepper(sc, opt, "points", sc.settings<io::PlateTrackSettings>().dt,
+                   sc.settings<io::PlateTrackSettings>().end_time),
       o_(sc.settings<io::PlateTrackSettings>()),
       h_(o_.spacing),
       nx_(static_cast<std::size_t>(std::llround(o_.length / h_))),
@@ -368,7 +362,7 @@ std::vector<double> PlateTrackStepper::row(double t_loop) {
       et_.duration = t;
       et_pool_ = analytic::eagar_tsai_melt_pool(et_, o_.melt_temperature);
     }
-    p.insert(p.end(), {et_pool_.length, et_pool_.width, et_pool_.depth});
+    p.insert(p.end(), {et_pool_.extent.length, et_pool_.extent.width, et_pool_.extent.depth});
   }
   pool_series_.add_row(p);
   pool_history_.push_back({t, pool_.length, pool_.width, pool_.depth});
@@ -417,7 +411,7 @@ io::Summary PlateTrackStepper::summary(const LoopOutputs& out, long long steps_d
   sum.set("timing.setup_probes", setup_probes_);
   sum.set("timing.thermal_seconds", seconds_thermal_);
   sum.set("timing.per_step_thermal", seconds_thermal_ / static_cast<double>(std::max(steps_done, 1LL)));
-  describe_run_time(sum, steps_done, wall_start_, cpu_start_);
+  describe_run_time(sum, steps_done, clock_);
   sum.set("output.frames", out.frames.frames());
   if (sc_.output.vtu) sum.set("output.pvd", out.frames.basename() + ".pvd");
   sum.set("output.series", "series.csv");

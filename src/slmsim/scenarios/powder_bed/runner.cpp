@@ -38,8 +38,7 @@ io::PowderBedSettings first_stage(const io::PowderBedSettings& pb) {
 class PowderBedStepper final : public Stepper {
  public:
   PowderBedStepper(const io::Scenario& sc, const RunOptions& opt)
-      : sc_(sc),
-        opt_(opt),
+      : Stepper(sc, opt, "particles"),
         pb_(sc.settings<io::PowderBedSettings>()),
         system_(build_dem_system(first_stage(pb_), sc.seed)),
         soft_stage_(pb_.presettle_scale > 0 && pb_.settle),  // the soft stage ends by the settle criterion
@@ -49,8 +48,6 @@ class PowderBedStepper final : public Stepper {
                  p.free_count, p.size() - p.free_count, pb_.dt, pb_.stable_dt);
   }
 
-  std::string kind() const override { return "powder_bed"; }
-  std::string frame_basename() const override { return "particles"; }
   std::vector<std::string> columns() const override { return dem_series_columns(); }
   long long step() const override { return system_.step_count(); }
   double time() const override { return system_.time(); }
@@ -106,8 +103,6 @@ class PowderBedStepper final : public Stepper {
  private:
   void ramp_stiffness(double t);
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::PowderBedSettings& pb_;
   const std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
   dem::System system_;

@@ -35,15 +35,13 @@ const char* phase_name(std::int32_t p) {
 class SpreadingStepper final : public Stepper {
  public:
   SpreadingStepper(const io::Scenario& sc, const RunOptions& opt)
-      : sc_(sc), opt_(opt), s_(sc.settings<SpreadingSettings>()) {
+      : Stepper(sc, opt, "particles"), s_(sc.settings<SpreadingSettings>()) {
     build_system();
     spdlog::info(
         "spreading: {} layers of {} particles, gap {:g} µm, {:g} mm/s, Δt = {:g} s (stable limit {:.3g} s)",
         s_.layers, s_.count, s_.gap * 1e6, s_.speed * 1e3, s_.dt, s_.stable_dt);
   }
 
-  std::string kind() const override { return "spreading"; }
-  std::string frame_basename() const override { return "particles"; }
   std::vector<std::string> columns() const override {
     auto c = dem_series_columns();
     for (const char* k : {"layer", "phase", "blade_x", "blade_fx", "blade_fy", "blade_fz", "free_particles"})
@@ -129,8 +127,6 @@ class SpreadingStepper final : public Stepper {
     return layer_of_id_[static_cast<std::size_t>(system_.particles().id[i])];
   }
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const SpreadingSettings& s_;
   const std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();
   dem::System system_;

@@ -53,27 +53,19 @@ void memory_mib(double& rss, double& peak) {
   }
 }
 
-// The columns of series.csv (one row per output.series_interval).
-constexpr const char* kColumns[] = {"time",           "beam_x",
-                                    "beam_y",         "emitted",
-                                    "absorbed",       "stored_change",
-                                    "dirichlet",      "structural",
-                                    "vaporised",      "ejected",
-                                    "imbalance",      "max_temperature",
-                                    "liquid_points",  "melted_points",
-                                    "removed_points", "kinetic_energy",
-                                    "surface_energy", "pool_length",
-                                    "pool_width",     "pool_depth",
-                                    "pool_height",    "newton_iterations",
-                                    "substeps",       "enlarge"};
-
 class TrackStepper final : public FixedStepper {
  public:
   TrackStepper(const io::Scenario& sc, const RunOptions& opt);
 
-  std::vector<std::string> columns() const override { return {std::begin(kColumns), std::end(kColumns)}; }
-  std::string kind() const override { return "track"; }
-  std::string frame_basename() const override { return "points"; }
+  // The columns of series.csv (one row per output.series_interval).
+  std::vector<std::string> columns() const override {
+    std::vector<std::string> c{"time", "beam_x", "beam_y"};
+    FusionStep::append_ledger_columns(c);
+    c.insert(c.end(), {"max_temperature", "liquid_points", "melted_points", "removed_points",
+                       "kinetic_energy", "surface_energy", "pool_length", "pool_width", "pool_depth",
+                       "pool_height", "newton_iterations", "substeps", "enlarge"});
+    return c;
+  }
 
   // One step: the rays on the points, then the implicit step (FusionStep); the series row with the
   // melt pool; the frame of the points still in the body.
@@ -108,8 +100,6 @@ class TrackStepper final : public FixedStepper {
   }
   void analyse(io::Summary& s);
 
-  const io::Scenario& sc_;
-  const RunOptions& opt_;
   const io::TrackSettings& k_;
   const io::OtmFusionSettings& f_;
   const io::OtmThermalSettings& o_;
@@ -138,10 +128,8 @@ void TrackStepper::visit(StateVisitor& v) {
 }
 
 TrackStepper::TrackStepper(const io::Scenario& sc, const RunOptions& opt)
-    : FixedStepper(sc.settings<io::TrackSettings>().fusion.base.dt,
+    : FixedStepper(sc, opt, "points", sc.settings<io::TrackSettings>().fusion.base.dt,
                    sc.settings<io::TrackSettings>().fusion.base.end_time),
-      sc_(sc),
-      opt_(opt),
       k_(sc.settings<io::TrackSettings>()),
       f_(k_.fusion),
       o_(f_.base),
