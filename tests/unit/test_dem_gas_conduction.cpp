@@ -9,6 +9,7 @@
 #include <functional>
 #include <vector>
 
+#include "../fixtures/materials.hpp"
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/thermal.hpp"
@@ -16,21 +17,9 @@
 
 using namespace slmsim;
 using namespace slmsim::dem;
+using test::constant_material;
 
 namespace {
-
-material::Material constant_material(double c = 500.0, double k = 15.0, double rho = 8000.0) {
-  material::Material m;
-  m.name = "constant";
-  m.density = material::Table(rho);
-  m.youngs_modulus = material::Table(200e9);
-  m.specific_heat = material::Table(c);
-  m.conductivity = material::Table(k);
-  m.melting_temperature = 5000.0;
-  m.boiling_temperature = 8000.0;
-  m.finalise();
-  return m;
-}
 
 // Composite Simpson rule on [a, b] with n (even) intervals.
 double simpson(const std::function<double(double)>& f, double a, double b, int n) {
@@ -101,7 +90,7 @@ TEST(DemGasConduction, RarefactionLowersTheConductanceNearContact) {
 TEST(DemGasConduction, TwoSeparatedParticlesExchangeHeatThroughTheGasOnly) {
   // A 2 µm gap: no solid contact; ΔΘ decays by the trapezoidal factor with H_gas at the mean
   // temperature (constant here: equal capacities keep the mean fixed).
-  const material::Material m = constant_material();
+  const material::Material m = constant_material(500.0, 15.0);
   const double r = 25e-6, gap = 2e-6;
   ThermalParameters prm;
   prm.law = ConductanceLaw::batchelor_obrien;

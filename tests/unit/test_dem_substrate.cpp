@@ -15,12 +15,14 @@
 #include <memory>
 #include <numbers>
 
+#include "../fixtures/materials.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/substrate.hpp"
 #include "slmsim/dem/thermal.hpp"
 
 using namespace slmsim;
 using namespace slmsim::dem;
+using test::constant_material;
 
 namespace {
 
@@ -137,19 +139,6 @@ TEST(DemSubstrate, CheckpointRoundTripAndBadInput) {
 
 namespace {
 
-material::Material constant_material() {
-  material::Material m;
-  m.name = "constant";
-  m.density = material::Table(8000.0);
-  m.youngs_modulus = material::Table(200e9);
-  m.specific_heat = material::Table(500.0);
-  m.conductivity = material::Table(15.0);
-  m.melting_temperature = 5000.0;
-  m.boiling_temperature = 8000.0;
-  m.finalise();
-  return m;
-}
-
 struct Track {
   Particles p;
   ThermalModel model;
@@ -173,7 +162,8 @@ std::unique_ptr<Track> run_track(bool conducting, double capacity) {
   const double r = 20e-6;
   for (int i = 0; i < 8; ++i)
     p.add({i * 39.9e-6, 0.0, r - 0.005 * r}, r, 8000.0, 200e9, 0.3, 0, false, 300.0);
-  auto out = std::make_unique<Track>(Track{std::move(p), ThermalModel(prm, {constant_material()})});
+  auto out =
+      std::make_unique<Track>(Track{std::move(p), ThermalModel(prm, {constant_material(500.0, 15.0)})});
   out->model.initialise(out->p);
   std::vector<double> power(8, 0.0);
   power[2] = 0.05;

@@ -6,27 +6,16 @@
 #include <cmath>
 #include <vector>
 
+#include "../fixtures/materials.hpp"
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/thermal.hpp"
 
 using namespace slmsim;
 using namespace slmsim::dem;
+using test::constant_material;
 
 namespace {
-
-material::Material constant_material(double c = 500.0, double k = 50.0, double rho = 8000.0) {
-  material::Material m;
-  m.name = "constant";
-  m.density = material::Table(rho);
-  m.youngs_modulus = material::Table(200e9);
-  m.specific_heat = material::Table(c);
-  m.conductivity = material::Table(k);
-  m.melting_temperature = 5000.0;
-  m.boiling_temperature = 8000.0;
-  m.finalise();
-  return m;
-}
 
 // Two spheres on the x axis with overlap δ.
 Particles pair(double r1, double r2, double overlap, double t1, double t2, double rho = 8000.0) {

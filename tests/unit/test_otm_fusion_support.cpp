@@ -20,6 +20,45 @@
 using namespace slmsim;
 using namespace slmsim::otm;
 
+namespace {
+
+// The body the solver tests heat: an iron sphere of radius 20 µm on a lattice of 8 µm, LME γ = 4,
+// and its thermo-mechanical solver with the settings `s` otherwise.
+struct IronSphere {
+  explicit IronSphere(TmSettings s = {})
+      : d(generate(sphere_body({0, 0, 0}, 20e-6), lattice())),
+        solver(d, mat, mechanics_parameters(mat), gamma4(s)) {}
+  static GeneratorSettings lattice() {
+    GeneratorSettings gs;
+    gs.spacing = 8e-6;
+    return gs;
+  }
+  static TmSettings gamma4(TmSettings s) {
+    s.lme.gamma = 4.0;
+    return s;
+  }
+  const material::Material mat = material::preset("iron");
+  Discretisation d;
+  ThermoMechanicalSolver solver;
+};
+
+TmSettings removing_vaporised() {
+  TmSettings s;
+  s.remove_vaporised = true;
+  return s;
+}
+
+// The predictor of a step of dt with the nodes above z = 6 µm set to 3400 K, beyond iron's boiling
+// window (a prescribed state for commit()).
+Eigen::VectorXd boiling_top(const ThermoMechanicalSolver& solver, const Discretisation& d, double dt) {
+  Eigen::VectorXd x = solver.predictor(dt);
+  for (std::size_t a = 0; a < d.nodes.size(); ++a)
+    if (d.nodes.positions[a].z > 6e-6) x(4 * static_cast<Eigen::Index>(a) + 3) = 3400.0;
+  return x;
+}
+
+}  // namespace
+
 TEST(OtmFusionSupport, MergingSliversKeepsVolumeAndMassExact) {
   Body body = sphere_body({0.3e-6, -0.2e-6, 0.1e-6}, 20e-6);  // off the lattice: many cut cells
   GeneratorSettings gs;
@@ -59,16 +98,13 @@ TEST(OtmFusionSupport, DepositWeightingKeepsTheThermalLedgerClosed) {
   // A heated sphere whose top points carry the power: with and without the weighting the absorbed
   // energy is exactly Σ P Δt and the ledger (stored + structural = absorbed, no Dirichlet heat) closes:
   // the weighting changes where the power goes, not how much; and it keeps the fringe nodes cooler.
-  const auto mat = material::preset("iron");
   double hottest_node[2];
   for (int weighted = 0; weighted < 2; ++weighted) {
-    GeneratorSettings gs;
-    gs.spacing = 8e-6;
-    Discretisation d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
     TmSettings s;
-    s.lme.gamma = 4.0;
     s.deposit_mass_fraction = weighted ? 0.5 : 0.0;
-    ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+    IronSphere sphere(s);
+    const Discretisation& d = sphere.d;
+    ThermoMechanicalSolver& solver = sphere.solver;
     std::vector<double> power(d.points.size(), 0.0);
     for (std::size_t p = 0; p < d.points.size(); ++p)
       if (d.points.positions[p].z > 10e-6) power[p] = 1e-2;
@@ -94,22 +130,16 @@ TEST(OtmFusionSupport, VaporisedPointsLeaveWithTheirMassEnthalpyAndMomentum) {
   // prescribed state; the momentum left is that of the remaining mass; the points exposed by the
   // removal become surface points; the next (Newton) step runs on the reduced body and the
   // ledger stored = absorbed + Dirichlet − structural − vaporised closes.
-  const auto mat = material::preset("iron");
-  GeneratorSettings gs;
-  gs.spacing = 8e-6;
-  Discretisation d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
-  TmSettings s;
-  s.lme.gamma = 4.0;
-  s.remove_vaporised = true;
-  ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
+  IronSphere sphere(removing_vaporised());
+  const material::Material& mat = sphere.mat;
+  const Discretisation& d = sphere.d;
+  ThermoMechanicalSolver& solver = sphere.solver;
   solver.detect_surface({}, 0.0);
   const std::size_t np = d.points.size(), nn = d.nodes.size();
   const Vec3 v0{0.01, -0.02, 0.005};
   for (auto& v : solver.velocities()) v = v0;
   const double dt = 1e-7;
-  Eigen::VectorXd x = solver.predictor(dt);
-  for (std::size_t a = 0; a < nn; ++a)
-    if (d.nodes.positions[a].z > 6e-6) x(4 * static_cast<Eigen::Index>(a) + 3) = 3400.0;
+  const Eigen::VectorXd x = boiling_top(solver, d, dt);
   double prescribed = 0.0;
   for (std::size_t a = 0; a < nn; ++a)
     prescribed += solver.nodal_mass()[a] * mat.enthalpy(x(4 * static_cast<Eigen::Index>(a) + 3));
@@ -157,15 +187,10 @@ TEST(OtmFusionSupport, PowerOnAPointThatHasLeftIsBookedWithIt) {
   // point at the start of the step); it heated matter that has left the body, and leaves with it: the
   // solver books it absorbed and vaporised, so that Σ P Δt over the substeps is all absorbed (the
   // laser's ledger against the solver's closes) and the thermal ledger still closes.
-  const auto mat = material::preset("iron");
-  GeneratorSettings gs;
-  gs.spacing = 8e-6;
-  Discretisation d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
-  TmSettings s;
-  s.lme.gamma = 4.0;
-  s.remove_vaporised = true;
-  ThermoMechanicalSolver solver(d, mat, mechanics_parameters(mat), s);
-  const std::size_t np = d.points.size(), nn = d.nodes.size();
+  IronSphere sphere(removing_vaporised());
+  const Discretisation& d = sphere.d;
+  ThermoMechanicalSolver& solver = sphere.solver;
+  const std::size_t np = d.points.size();
   const double dt = 1e-7;
   std::vector<double> power(np, 0.0);
   for (std::size_t p = 0; p < np; ++p)
@@ -173,10 +198,7 @@ TEST(OtmFusionSupport, PowerOnAPointThatHasLeftIsBookedWithIt) {
   double given = 0.0;
   for (const double P : power) given += P * dt;
   // Substep 1 (prescribed): the top nodes beyond the boiling window, so the top points vaporise.
-  Eigen::VectorXd x = solver.predictor(dt);
-  for (std::size_t a = 0; a < nn; ++a)
-    if (d.nodes.positions[a].z > 6e-6) x(4 * static_cast<Eigen::Index>(a) + 3) = 3400.0;
-  solver.commit(dt, x, power);
+  solver.commit(dt, boiling_top(solver, d, dt), power);
   double on_gone = 0.0;
   for (std::size_t p = 0; p < np; ++p)
     if (solver.removed()[p]) {
@@ -241,26 +263,19 @@ TEST(OtmFusionSupport, DistantLiquidPointsAreEjected) {
 TEST(OtmFusionSupport, CheckpointRestoresTheSolverBitIdentically) {
   // serialize() after vaporised points have left and the nodes have been re-seeded; restore() into a
   // solver built from scratch on the same scenario; the next step gives bit-identical states.
-  const auto mat = material::preset("iron");
-  GeneratorSettings gs;
-  gs.spacing = 8e-6;
-  TmSettings s;
-  s.lme.gamma = 4.0;
-  s.remove_vaporised = true;
+  TmSettings s = removing_vaporised();
   s.reseed = NodeReseeding::every_step;
-  const auto make = [&](Discretisation& d) {
-    d = generate(sphere_body({0, 0, 0}, 20e-6), gs);
-    auto solver = std::make_unique<ThermoMechanicalSolver>(d, mat, mechanics_parameters(mat), s);
-    solver->detect_surface({}, 0.0);
-    return solver;
+  const auto make = [&] {
+    auto sphere = std::make_unique<IronSphere>(s);
+    sphere->solver.detect_surface({}, 0.0);
+    return sphere;
   };
-  Discretisation da, db;
-  auto a = make(da);
+  const auto sa = make();
+  const Discretisation& da = sa->d;
+  ThermoMechanicalSolver* a = &sa->solver;
   for (auto& v : a->velocities()) v = Vec3{0.01, -0.02, 0.005};
   const double dt = 1e-7;
-  Eigen::VectorXd x = a->predictor(dt);
-  for (std::size_t n = 0; n < da.nodes.size(); ++n)
-    if (da.nodes.positions[n].z > 6e-6) x(4 * static_cast<Eigen::Index>(n) + 3) = 3400.0;
+  const Eigen::VectorXd x = boiling_top(*a, da, dt);
   for (std::size_t n = 0; n < da.nodes.size(); ++n)
     if (da.nodes.positions[n].z < -15e-6) a->fix_displacement(n);  // kept through the re-seeding
   a->commit(dt, x);
@@ -268,7 +283,9 @@ TEST(OtmFusionSupport, CheckpointRestoresTheSolverBitIdentically) {
   ASSERT_EQ(a->reseed_count(), 1u);
   BinaryWriter w;
   a->serialize(w);
-  auto b = make(db);
+  const auto sb = make();
+  const Discretisation& db = sb->d;
+  ThermoMechanicalSolver* b = &sb->solver;
   for (std::size_t n = 0; n < db.nodes.size(); ++n)
     if (db.nodes.positions[n].z < -15e-6) b->fix_displacement(n);
   BinaryReader r(w.bytes().data(), w.bytes().size(), "test");
@@ -290,9 +307,9 @@ TEST(OtmFusionSupport, CheckpointRestoresTheSolverBitIdentically) {
   EXPECT_EQ(a->ledger().vaporised, b->ledger().vaporised);
   EXPECT_EQ(a->time(), b->time());
   // A truncated checkpoint is an error, not a crash.
-  auto c = make(db);
+  const auto sc = make();
   BinaryReader t(w.bytes().data(), w.bytes().size() / 2, "test");
-  EXPECT_THROW(c->restore(t), slmsim::Error);
+  EXPECT_THROW(sc->solver.restore(t), slmsim::Error);
 }
 
 TEST(OtmFusionSupport, ReseedingAfterARemovalDropsTheNodesOfEmptiedCells) {

@@ -13,6 +13,7 @@
 #include <string>
 #include <utility>
 
+#include "../fixtures/materials.hpp"
 #include "slmsim/core/constants.hpp"
 #include "slmsim/dem/bed_conductivity.hpp"
 #include "slmsim/dem/thermal.hpp"
@@ -38,14 +39,9 @@ double zehner_schluender(double phi, double ks, double kg) {
 material::Material steel_316l_300k() {
   // 316L at room temperature, constant over the ±10 K of the test: ρ 7954 kg/m³, c_p 499 J/(kg K),
   // k 11.9 W/(m K) (Kim; Pichler et al. at 300 K, docs/materials.md §3).
-  material::Material m;
+  material::Material m = test::constant_material(499.0, 11.9, 7954.0, 1700.0, 3090.0);
   m.name = "316L at 300 K";
-  m.density = material::Table(7954.0);
   m.youngs_modulus = material::Table(193e9);
-  m.specific_heat = material::Table(499.0);
-  m.conductivity = material::Table(11.9);
-  m.melting_temperature = 1700.0;
-  m.boiling_temperature = 3090.0;
   m.latent_heat_fusion = 2.68e5;
   m.latent_heat_vaporisation = 7.41e6;
   m.finalise();

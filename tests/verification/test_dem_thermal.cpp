@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../fixtures/materials.hpp"
 #include "slmsim/core/constants.hpp"
 #include "slmsim/core/error.hpp"
 #include "slmsim/dem/thermal.hpp"
@@ -20,24 +21,10 @@
 
 using namespace slmsim;
 using namespace slmsim::dem;
+using test::constant_material;
+using test::table_material;
 
 namespace {
-
-material::Material table_material(material::Table c, material::Table k, double rho = 8000.0) {
-  material::Material m;
-  m.name = "test";
-  m.density = material::Table(rho);
-  m.youngs_modulus = material::Table(200e9);
-  m.specific_heat = std::move(c);
-  m.conductivity = std::move(k);
-  m.melting_temperature = 5000.0;  // far above the tested range: no latent heat
-  m.boiling_temperature = 8000.0;
-  m.finalise();
-  return m;
-}
-material::Material constant_material(double c, double k) {
-  return table_material(material::Table(c), material::Table(k));
-}
 
 // N equal spheres along x, each touching the next with overlap δ.
 Particles chain(std::size_t n, double r, double overlap, const std::vector<double>& temperatures) {

@@ -12,6 +12,7 @@
 #include <span>
 #include <vector>
 
+#include "../fixtures/materials.hpp"
 #include "slmsim/material/material.hpp"
 #include "slmsim/otm/discretisation.hpp"
 #include "slmsim/otm/lme.hpp"
@@ -26,17 +27,7 @@ constexpr double pi = std::numbers::pi;
 constexpr double kBase = 300.0;  // K: temperatures are offsets from it (H is tabulated from 0 K)
 
 // k = ρ = c = 1 (α = 1), no latent heat in the temperature range used.
-material::Material unit_material() {
-  material::Material m;
-  m.name = "unit";
-  m.density = material::Table(1.0);
-  m.specific_heat = material::Table(1.0);
-  m.conductivity = material::Table(1.0);
-  m.melting_temperature = 1e6;
-  m.boiling_temperature = 2e6;
-  m.finalise();
-  return m;
-}
+material::Material unit_material() { return test::constant_material(1.0, 1.0, 1.0, 1e6, 2e6); }
 
 struct SlabResult {
   double error = 0.0;  // RMS over material points (volume weighted)
