@@ -43,10 +43,11 @@ std::string join_args(int argc, char** argv) {
   return s;
 }
 
-// The kinds that run on several MPI ranks (the OTM kinds; docs/otm_solvers.md, "MPI"). The DEM kinds
-// keep their OpenMP path and are refused under more than one rank.
+// The kinds that run on several MPI ranks (the registry's Ranks::many: the OTM kinds; docs/otm_solvers.md,
+// "MPI"). The DEM kinds keep their OpenMP path and are refused under more than one rank.
 bool runs_on_mpi_ranks(const std::string& kind) {
-  return kind.rfind("otm_", 0) == 0 || kind == "plate_track" || kind == "track";
+  const auto* k = slmsim::scenarios::find_kind(kind);
+  return k && k->ranks == slmsim::scenarios::Ranks::many;
 }
 
 }  // namespace
@@ -206,9 +207,8 @@ int main(int argc, char** argv) {
       if (ranks > 1 && !runs_on_mpi_ranks(sc.kind))
         throw slmsim::Error(fmt::format(
             "{}: kind = \"{}\" runs on one process (OpenMP threads: --threads N), not on {} MPI ranks; "
-            "under mpirun only the OTM kinds run (otm_thermal, otm_fusion, otm_droplet, plate_track, "
-            "track): run it without mpirun",
-            sc.file, sc.kind, ranks));
+            "under mpirun only the OTM kinds run ({}): run it without mpirun",
+            sc.file, sc.kind, ranks, fmt::join(slmsim::scenarios::mpi_kinds(), ", ")));
       spdlog::info("slmsim {} (git {}): {} scenario '{}' from {} -> {}", slmsim::version_string,
                    slmsim::git_revision, sc.kind, sc.title, sc.file, out_dir);
       slmsim::install_interrupt_handlers();

@@ -49,18 +49,20 @@ void unscoped(io::TomlReader& r, io::Scenario& sc) {
 }  // namespace
 
 const std::vector<KindEntry>& kinds() {
-  // One row per kind: name, reader, runner, the line `list-models` prints, a shipped example.
+  // One row per kind: name, reader, runner, MPI ranks, the line `list-models` prints, a shipped
+  // example.
+  constexpr Ranks one = Ranks::one, many = Ranks::many;
   // clang-format off
   static const std::vector<KindEntry> table = {
-      {"powder_bed",   unscoped<io::PowderBedSettings, io::read_powder_bed>,      run_powder_bed,   "drop a polydisperse powder into a container and settle it (thesis §3.5)", "scenarios/powder_bed_soft.toml"},
-      {"absorptivity", scoped<io::AbsorptivitySettings, io::read_absorptivity>,   run_absorptivity, "effective absorptivity of a settled bed with multiple reflections (rays)", "scenarios/absorptivity.toml"},
-      {"laser_dem",    scoped<io::LaserDemSettings, io::read_laser_dem>,          run_laser_dem,    "laser processing of a bed with the thermal DEM (thesis §3.6, Fig. 8)", "scenarios/laser_dem_track.toml"},
-      {"otm_thermal",  scoped<io::OtmThermalSettings, io::read_otm_thermal>,      run_otm_thermal,  "meshfree OTM thermal solver with LME shape functions (thesis §4)", "scenarios/otm_table1.toml"},
-      {"otm_fusion",   scoped<io::OtmFusionSettings, io::read_otm_fusion>,        run_otm_fusion,   "OTM thermo-mechanics: particles fusing on a bed (thesis §4.5, Figs. 15-16)", "scenarios/otm_fusion.toml"},
-      {"otm_droplet",  scoped<io::OtmDropletSettings, io::read_otm_droplet>,      run_otm_droplet,  "OTM thermo-mechanics of free liquid drops (oscillation, coalescence)", "scenarios/otm_droplet.toml"},
-      {"plate_track",  io::read_plate_track,                                      run_plate_track,  "one laser track on a bare plate, OTM thermal, melt pool vs Eagar-Tsai (docs/plate_track.md)", "scenarios/plate_track.toml"},
-      {"track",        scoped<io::TrackSettings, io::read_track>,                 run_track,        "one laser track over a powder layer on a plate: powder, rays, melt, fusion (docs/track.md)", "scenarios/track.toml"},
-      {"spreading",    unscoped<SpreadingSettings, read_spreading>,               run_spreading,    "powder layers spread by a recoater blade or roller, layer after layer (docs/spreading.md)", "scenarios/spreading.toml"},
+      {"powder_bed",   unscoped<io::PowderBedSettings, io::read_powder_bed>,       run_powder_bed,   one,  "drop a polydisperse powder into a container and settle it (thesis §3.5)", "scenarios/powder_bed_soft.toml"},
+      {"absorptivity", scoped<io::AbsorptivitySettings, io::read_absorptivity>,    run_absorptivity, one,  "effective absorptivity of a settled bed with multiple reflections (rays)", "scenarios/absorptivity.toml"},
+      {"laser_dem",    scoped<io::LaserDemSettings, io::read_laser_dem>,           run_laser_dem,    one,  "laser processing of a bed with the thermal DEM (thesis §3.6, Fig. 8)", "scenarios/laser_dem_track.toml"},
+      {"otm_thermal",  scoped<io::OtmThermalSettings, io::read_otm_thermal>,       run_otm_thermal,  many, "meshfree OTM thermal solver with LME shape functions (thesis §4)", "scenarios/otm_table1.toml"},
+      {"otm_fusion",   scoped<io::OtmFusionSettings, io::read_otm_fusion>,         run_otm_fusion,   many, "OTM thermo-mechanics: particles fusing on a bed (thesis §4.5, Figs. 15-16)", "scenarios/otm_fusion.toml"},
+      {"otm_droplet",  scoped<io::OtmDropletSettings, io::read_otm_droplet>,       run_otm_droplet,  many, "OTM thermo-mechanics of free liquid drops (oscillation, coalescence)", "scenarios/otm_droplet.toml"},
+      {"plate_track",  io::read_plate_track,                                       run_plate_track,  many, "one laser track on a bare plate, OTM thermal, melt pool vs Eagar-Tsai (docs/plate_track.md)", "scenarios/plate_track.toml"},
+      {"track",        scoped<io::TrackSettings, io::read_track>,                  run_track,        many, "one laser track over a powder layer on a plate: powder, rays, melt, fusion (docs/track.md)", "scenarios/track.toml"},
+      {"spreading",    unscoped<SpreadingSettings, read_spreading>,                run_spreading,    one,  "powder layers spread by a recoater blade or roller, layer after layer (docs/spreading.md)", "scenarios/spreading.toml"},
   };
   // clang-format on
   return table;
@@ -70,6 +72,13 @@ const KindEntry* find_kind(const std::string& kind) {
   for (const auto& k : kinds())
     if (k.kind == kind) return &k;
   return nullptr;
+}
+
+std::vector<std::string> mpi_kinds() {
+  std::vector<std::string> names;
+  for (const auto& k : kinds())
+    if (k.ranks == Ranks::many) names.push_back(k.kind);
+  return names;
 }
 
 std::vector<std::string> accepted_keys(const std::string& kind, const std::string& source_dir) {

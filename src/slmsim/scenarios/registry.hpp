@@ -13,10 +13,15 @@
 
 namespace slmsim::scenarios {
 
+/// Whether a kind runs on several MPI ranks (`mpirun -np N`; the OTM kinds, docs/otm_solvers.md
+/// "MPI") or refuses more than one (its OpenMP threads only).
+enum class Ranks { one, many };
+
 struct KindEntry {
   std::string kind;     // the value of `kind` in a scenario file
   io::KindReader read;  // reads the kind's tables into Scenario (io/readers.hpp)
   io::Summary (*run)(const io::Scenario& scenario, const RunOptions& options);
+  Ranks ranks;
   std::string description;  // one line for `slmsim list-models`
   std::string example;      // a shipped scenario of the kind (scenarios/), where `list-keys` starts
 };
@@ -25,6 +30,8 @@ struct KindEntry {
 const std::vector<KindEntry>& kinds();
 /// The row of `kind`, or null.
 const KindEntry* find_kind(const std::string& kind);
+/// The kinds that run on several MPI ranks (Ranks::many), in table order.
+std::vector<std::string> mpi_kinds();
 
 /// Every key the reader of `kind` accepts, as dotted paths (sorted): the reader is run on the
 /// kind's example scenario and again with each accepted value of every choice it reads (recursively,
