@@ -139,7 +139,7 @@ TEST(ContactKernel, BatchedKernelIsBitIdenticalToScalarLaw) {
                                          c.inv_min_radius};
       for (int f = 0; f < P::input_count; ++f) pack[static_cast<std::size_t>(f) * n + m] = in[f];
     }
-    evaluate_contact_pack(pack.data(), n, n, model.coefficients());
+    evaluate_contact_pack(best_simd_variant(), pack.data(), n, n, model.coefficients());
     for (std::size_t m = 0; m < n; ++m) {
       const auto out = [&](int f) { return pack[static_cast<std::size_t>(f) * n + m]; };
       const PairForce& e = expected[m];

@@ -6,60 +6,9 @@
 
 namespace slmsim::dem {
 
-double tsuji_alpha(double restitution) {
-  const double e = restitution;
-  return 1.2728 - 4.2783 * e + 11.087 * e * e - 22.348 * e * e * e + 27.467 * std::pow(e, 4) -
-         18.022 * std::pow(e, 5) + 4.8218 * std::pow(e, 6);
-}
-
 ContactModel::ContactModel(const ContactParameters& p) : params_(p) {
-  require(p.damping_ratio >= 0.0 && p.damping_ratio < 1.0, "contact: damping ratio must be in [0, 1)");
-  require(p.restitution > 0.0 && p.restitution <= 1.0, "contact: restitution must be in (0, 1]");
-  require(p.friction >= 0.0, "contact: friction coefficient must not be negative");
-  require(p.tangential_damping_ratio >= 0.0, "contact: tangential damping ratio must not be negative");
-  switch (p.damping) {
-    case DampingModel::none:
-      damping_prefactor_ = 0.0;
-      break;
-    // 2ζ √(m* k_t), k_t = 2E*a  →  2ζ √2 √(E* m* a)
-    case DampingModel::thesis:
-      damping_prefactor_ = 2.0 * p.damping_ratio * std::sqrt(2.0);
-      break;
-    // √2 α(e) √(m* k_n), k_n = (4/3) E* a
-    case DampingModel::tsuji:
-      damping_prefactor_ = std::sqrt(2.0) * tsuji_alpha(p.restitution) * std::sqrt(4.0 / 3.0);
-      break;
-  }
-  rotation_factor_ = p.rotation_in_relative_velocity ? 1.0 : 0.0;
-  friction_ = p.friction;
-  tangential_ratio_ = p.tangential_damping_ratio;
-  tangential_absolute_ = p.tangential_damping;
-  // Parts with history (docs/dem_contact.md).
-  require(p.work_of_adhesion >= 0.0, "contact: work of adhesion must not be negative");
-  require(p.cohesion == law::Cohesion::none || !p.clip_attractive,
-          "contact: clip_attractive cannot be combined with cohesion");
-  history_.cohesion = p.cohesion;
-  history_.tangential = p.tangential;
-  if (p.tangential == law::Tangential::linear_spring)
-    require(p.tangential_stiffness > 0.0, "contact: a linear tangential spring needs a positive stiffness");
-  history_.tangential_stiffness = p.tangential_stiffness;
-  require(p.poisson_ratio > -1.0 && p.poisson_ratio < 0.5, "contact: Poisson ratio must be in (-1, 0.5)");
-  history_.tangential_stiffness_ratio = p.tangential_stiffness_ratio >= 0.0
-                                            ? p.tangential_stiffness_ratio
-                                            : 2.0 * (1.0 - p.poisson_ratio) / (2.0 - p.poisson_ratio);
-  if (p.tangential == law::Tangential::mindlin)
-    require(history_.tangential_stiffness_ratio > 0.0,
-            "contact: the Mindlin stiffness ratio must be positive");
-  history_.rolling = p.rolling;
-  require(p.rolling_friction >= 0.0, "contact: rolling friction must not be negative");
-  require(p.rolling_stiffness_factor > 0.0, "contact: rolling stiffness factor must be positive");
-  require(p.rolling_damping_ratio >= 0.0, "contact: rolling damping ratio must not be negative");
-  history_.rolling_friction = p.rolling_friction;
-  history_.rolling_stiffness_factor = p.rolling_stiffness_factor;
-  history_.rolling_damping_ratio = p.rolling_damping_ratio;
-  require(!p.twisting || p.tangential != law::Tangential::viscous,
-          "contact: twisting resistance needs a tangential spring (linear_spring or mindlin)");
-  history_.twisting = p.twisting;
+  // Each part checks its parameters and sets its coefficients (contact_parts.hpp).
+  law::ContactParts::configure(p, coefficients_, history_);
 }
 
 double ContactModel::pair_range(double reff, double eeff) const {

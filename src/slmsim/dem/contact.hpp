@@ -30,35 +30,8 @@
 
 namespace slmsim::dem {
 
-enum class DampingModel { none, thesis, tsuji };
-
-struct ContactParameters {
-  DampingModel damping = DampingModel::thesis;
-  double damping_ratio = 0.7;             // ζ (thesis), dimensionless
-  double restitution = 0.5;               // target e for Tsuji damping
-  double friction = 0.5;                  // μ
-  double tangential_damping_ratio = 1.0;  // γ_t = ratio · d_n (if tangential_damping < 0)
-  double tangential_damping = -1.0;       // γ_t in kg/s; negative: use the ratio
-  bool rotation_in_relative_velocity = true;
-  bool clip_attractive = false;  // clip a net attractive normal force to zero
-  // Parts with history or range (contact_law_history.hpp, docs/dem_contact.md); all off by
-  // default, which is the plain law above (and System's packed fast path).
-  law::Cohesion cohesion = law::Cohesion::none;
-  double work_of_adhesion = 0.0;        // w in J/m² (= 2γ for two surfaces of energy γ), pairs
-  double wall_work_of_adhesion = -1.0;  // w against walls; negative: work_of_adhesion
-  law::Tangential tangential = law::Tangential::viscous;
-  double tangential_stiffness = 0.0;         // k_t in N/m (linear spring)
-  double tangential_stiffness_ratio = -1.0;  // κ = k_t/(2E*a) (Mindlin); negative: 2(1−ν)/(2−ν)
-  double poisson_ratio = 0.3;                // ν of Mindlin's default ratio
-  law::Rolling rolling = law::Rolling::none;
-  double rolling_friction = 0.0;           // μ_r (dimensionless)
-  double rolling_stiffness_factor = 2.25;  // EPSD: k_r = factor μ_r² k_n R*² (Ai et al. 2011)
-  double rolling_damping_ratio = 0.3;      // EPSD: η_r
-  bool twisting = false;                   // twisting resistance (needs a tangential spring)
-};
-
-/// Tsuji et al. damping factor α(e) (Marshall 2009 eq. 53).
-double tsuji_alpha(double restitution);
+// ContactParameters (every part's user parameters) and tsuji_alpha() are in contact_parts.hpp and
+// contact_part_damping.hpp.
 
 struct PairForce {
   Vec3 force;  // on i
@@ -98,10 +71,7 @@ class ContactModel {
   }
   /// The coefficients of the law, for the parts of contact_law.hpp and the batched kernels.
   using Coefficients = law::Coefficients;
-  Coefficients coefficients() const {
-    return {damping_prefactor_, rotation_factor_,     friction_,
-            tangential_ratio_,  tangential_absolute_, params_.clip_attractive};
-  }
+  const Coefficients& coefficients() const { return coefficients_; }
   /// Same law as sphere_sphere() with the pair constants precomputed.
   inline bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi,
                             const Vec3& vj, const Vec3& wi, const Vec3& wj, PairForce& out) const {
@@ -166,12 +136,8 @@ class ContactModel {
                         PairForce& out) const;
 
   ContactParameters params_;
+  law::Coefficients coefficients_;
   law::HistoryCoefficients history_;
-  double damping_prefactor_ = 0.0;  // C in d = C √(E* m* a)
-  double rotation_factor_ = 1.0;
-  double friction_ = 0.0;
-  double tangential_ratio_ = 0.0;
-  double tangential_absolute_ = -1.0;
 };
 
 /// Analytical undamped Hertz collision (docs/reference.md §3.2).

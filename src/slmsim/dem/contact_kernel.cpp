@@ -122,17 +122,9 @@ double evaluate_contact_pack(SimdVariant v, double* data, std::size_t stride, st
                              const ContactModel::Coefficients& c) {
   return run_kernel(kContactKernels, v, data, stride, count, c);
 }
-double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
-                             const ContactModel::Coefficients& c) {
-  return run_kernel(kContactKernels, best_simd_variant(), data, stride, count, c);
-}
 double evaluate_wall_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
                           const ContactModel::Coefficients& c) {
   return run_kernel(kWallKernels, v, data, stride, count, c);
-}
-double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count,
-                          const ContactModel::Coefficients& c) {
-  return run_kernel(kWallKernels, best_simd_variant(), data, stride, count, c);
 }
 
 }  // namespace slmsim::dem

@@ -3,8 +3,8 @@
 // ContactModel) on packed, structure-of-arrays data, so that GCC vectorises it (4 contacts per
 // AVX2 instruction). The law is a long dependency chain (4 square roots, 2 divisions) that a
 // scalar loop cannot overlap; measured 2-3x faster than the scalar loop. Each kernel is compiled
-// for baseline x86-64 and, where the compiler targets x86-64, for AVX2 (SimdVariant); the plain
-// entry points take the best variant the CPU runs. No FMA is used, so every variant and the
+// for baseline x86-64 and, where the compiler targets x86-64, for AVX2 (SimdVariant); callers
+// pass the variant (best_simd_variant(): the fastest the CPU runs). No FMA is used, so every variant and the
 // scalar ContactModel give bit-identical results (tests/unit/test_dem_contact_reference.cpp).
 #include <cstddef>
 
@@ -63,10 +63,8 @@ inline Vec3 get_vec3(const double* s, std::size_t stride, int f) {
   return {s[o], s[o + stride], s[o + 2 * stride]};
 }
 
-/// Evaluates contacts [0, count) of the pack; returns the largest overlap / min radius.
-double evaluate_contact_pack(double* data, std::size_t stride, std::size_t count,
-                             const ContactModel::Coefficients& c);
-/// The same with a given variant (which must be available).
+/// Evaluates contacts [0, count) of the pack with variant `v` (which must be available;
+/// best_simd_variant() is the fastest); returns the largest overlap / min radius.
 double evaluate_contact_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
                              const ContactModel::Coefficients& c);
 
@@ -80,9 +78,7 @@ struct WallPack {
 };
 
 /// Evaluates sphere–plane contacts [0, count) of the pack with the operations of
-/// ContactModel::sphere_plane (bit-identical); returns the largest overlap / radius.
-double evaluate_wall_pack(double* data, std::size_t stride, std::size_t count,
-                          const ContactModel::Coefficients& c);
+/// ContactModel::sphere_plane (bit-identical) with variant `v`; returns the largest overlap / radius.
 double evaluate_wall_pack(SimdVariant v, double* data, std::size_t stride, std::size_t count,
                           const ContactModel::Coefficients& c);
 
