@@ -25,7 +25,8 @@ make_dem_contact_reference.py:
   twisting (with a spring): W = (w_i - w_j).n, k_tw = k_t a^2/2, g_tw = gamma a^2/2,
           limit 2/3 a mu load, phi += W dt, M = -k_tw phi - g_tw W, clipped (phi = -(M + g_tw W)/k_tw),
           torque M n on i, -M n on j
-History slot: contact flag, xi (3), theta (3), phi. Run:
+History slot: contact radius a (> 0 while established, else 0; an established input has 1, a
+start far from the root for JKR's warm-started Newton), xi (3), theta (3), phi. Run:
   python3 tests/data/make_dem_contact_history_reference.py > tests/data/dem_contact_history_reference.csv
 """
 import math
@@ -112,7 +113,7 @@ def law(model, n, delta, reff, eeff, meff, li, lj, vi, vj, wi, wj, w, h):
         if cohesion == "dmt":
             pulloff = 2 * math.pi * w * reff
             fe -= pulloff
-    h[0] = 1.0
+    h[0] = a  # the slot keeps the contact radius (> 0 while established; JKR's next Newton start)
     d = math.sqrt(2.0) * tsuji_alpha(E_RESTITUTION) * math.sqrt(meff * 4.0 / 3.0 * eeff * a)
     fn = fe + d * -dot(sub(vi, vj), n)
     load = abs(fn + 2 * pulloff)
@@ -191,7 +192,7 @@ def main():
               + ["h%d_out" % k for k in range(8)])
     print("# DEM contact reference data with history, written by make_dem_contact_history_reference.py")
     print("# (formulas and shared parameters in its docstring). wall = -1: sphere i against sphere j; wall = k:")
-    print("# sphere i against wall k of the open box [0, %g]^3. SI units; history h0 flag, h1-3 xi (m)," % BOX)
+    print("# sphere i against wall k of the open box [0, %g]^3. SI units; history h0 contact radius (m), h1-3 xi (m)," % BOX)
     print("# h4-6 theta (rad), h7 phi (rad).")
     print(",".join(fields))
     slot = 0

@@ -141,7 +141,8 @@ void expect_close(const Vec3& got, const Vec3& want, double scale, const std::st
 }
 
 void expect_history(const law::PairHistory& got, const law::PairHistory& want, const std::string& what) {
-  EXPECT_EQ(got.contact, want.contact) << what;
+  // The slot keeps the contact radius (JKR's next Newton start); the reference has it from bisection.
+  EXPECT_NEAR(got.contact, want.contact, 1e-9 * want.contact) << what << " contact radius";
   const Vec3 gx{got.tangential[0], got.tangential[1], got.tangential[2]};
   const Vec3 wx{want.tangential[0], want.tangential[1], want.tangential[2]};
   const Vec3 gr{got.rolling[0], got.rolling[1], got.rolling[2]};

@@ -19,39 +19,39 @@ double ContactModel::wall_range(double reff, double eeff) const {
   return law::cohesion_range(history_, wall_work_of_adhesion(), reff, eeff);
 }
 
-bool ContactModel::sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi,
-                                 const Vec3& vj, const Vec3& wi, const Vec3& wj, double dt,
+bool ContactModel::sphere_sphere(const PairConstants& c, double range, const Vec3& xi, const Vec3& xj,
+                                 const Vec3& vi, const Vec3& vj, const Vec3& wi, const Vec3& wj, double dt,
                                  law::PairHistory& h, PairForce& out) const {
   const Vec3 d = xi - xj;
-  const double reach = c.radius_sum + pair_range(c.reff, c.eeff);
+  const double reach = c.radius_sum + range;
   if (norm2(d) >= reach * reach) {
     h = law::PairHistory{};
     return false;
   }
   const law::Geometry g = law::sphere_geometry(d.x, d.y, d.z, c.radius_sum, c.radius_sq_diff);
-  return evaluate_history(work_of_adhesion(), g, c.reff, c.eeff, c.meff, vi - vj, wi, wj, dt, h, out);
+  return evaluate_history(work_of_adhesion(), range, g, c.reff, c.eeff, c.meff, vi - vj, wi, wj, dt, h, out);
 }
 
-bool ContactModel::sphere_plane(const Vec3& xi, double ri, const Vec3& vi, const Vec3& wi, double inv_mi,
-                                double compliance_i, double compliance_wall, const Vec3& point,
+bool ContactModel::sphere_plane(double range, const Vec3& xi, double ri, const Vec3& vi, const Vec3& wi,
+                                double inv_mi, double compliance_i, double compliance_wall, const Vec3& point,
                                 const Vec3& normal, double dt, law::PairHistory& h, PairForce& out) const {
   const double dist = dot(xi - point, normal);
   const double eeff = 1.0 / (compliance_i + compliance_wall);
-  if (dist >= ri + wall_range(ri, eeff)) {
+  if (dist >= ri + range) {
     h = law::PairHistory{};
     return false;
   }
-  return evaluate_history(wall_work_of_adhesion(),
+  return evaluate_history(wall_work_of_adhesion(), range,
                           law::plane_geometry(normal.x, normal.y, normal.z, dist, ri), ri, eeff, 1.0 / inv_mi,
                           vi, wi, Vec3{}, dt, h, out);
 }
 
-bool ContactModel::evaluate_history(double w, const law::Geometry& g, double reff, double eeff, double meff,
-                                    const Vec3& vrel, const Vec3& wi, const Vec3& wj, double dt,
+bool ContactModel::evaluate_history(double w, double range, const law::Geometry& g, double reff, double eeff,
+                                    double meff, const Vec3& vrel, const Vec3& wi, const Vec3& wj, double dt,
                                     law::PairHistory& h, PairForce& out) const {
   law::Result r;
-  if (!law::evaluate_history_law(coefficients(), history_, w, g, reff, eeff, meff, vrel.x, vrel.y, vrel.z,
-                                 wi.x, wi.y, wi.z, wj.x, wj.y, wj.z, dt, h, r))
+  if (!law::evaluate_history_law(coefficients(), history_, w, range, g, reff, eeff, meff, vrel.x, vrel.y,
+                                 vrel.z, wi.x, wi.y, wi.z, wj.x, wj.y, wj.z, dt, h, r))
     return false;
   out.force = {r.fx, r.fy, r.fz};
   out.torque_i = {r.tix, r.tiy, r.tiz};

@@ -108,9 +108,22 @@ class ContactModel {
   /// The law with history (contact_law_history.hpp) between two spheres: advances the pair's
   /// history `h` by `dt`; returns false (history reset, `out` untouched) without contact.
   bool sphere_sphere(const PairConstants& c, const Vec3& xi, const Vec3& xj, const Vec3& vi, const Vec3& vj,
-                     const Vec3& wi, const Vec3& wj, double dt, law::PairHistory& h, PairForce& out) const;
+                     const Vec3& wi, const Vec3& wj, double dt, law::PairHistory& h, PairForce& out) const {
+    return sphere_sphere(c, pair_range(c.reff, c.eeff), xi, xj, vi, vj, wi, wj, dt, h, out);
+  }
+  /// The same with the pair's pair_range(c.reff, c.eeff) given (System keeps it per candidate).
+  bool sphere_sphere(const PairConstants& c, double range, const Vec3& xi, const Vec3& xj, const Vec3& vi,
+                     const Vec3& vj, const Vec3& wi, const Vec3& wj, double dt, law::PairHistory& h,
+                     PairForce& out) const;
   /// The same against a static plane (see the plain sphere_plane).
   bool sphere_plane(const Vec3& xi, double ri, const Vec3& vi, const Vec3& wi, double inv_mi,
+                    double compliance_i, double compliance_wall, const Vec3& point, const Vec3& normal,
+                    double dt, law::PairHistory& h, PairForce& out) const {
+    return sphere_plane(wall_range(ri, 1.0 / (compliance_i + compliance_wall)), xi, ri, vi, wi, inv_mi,
+                        compliance_i, compliance_wall, point, normal, dt, h, out);
+  }
+  /// The same with the wall_range(ri, E*) given (System keeps it per wall candidate).
+  bool sphere_plane(double range, const Vec3& xi, double ri, const Vec3& vi, const Vec3& wi, double inv_mi,
                     double compliance_i, double compliance_wall, const Vec3& point, const Vec3& normal,
                     double dt, law::PairHistory& h, PairForce& out) const;
 
@@ -131,7 +144,7 @@ class ContactModel {
     out.overlap = g.overlap;
   }
 
-  bool evaluate_history(double w, const law::Geometry& g, double reff, double eeff, double meff,
+  bool evaluate_history(double w, double range, const law::Geometry& g, double reff, double eeff, double meff,
                         const Vec3& vrel, const Vec3& wi, const Vec3& wj, double dt, law::PairHistory& h,
                         PairForce& out) const;
 

@@ -18,16 +18,17 @@ namespace slmsim::dem::law {
 
 /// The law with history at a contact candidate of geometry g (overlap may be negative within the
 /// JKR range). Returns false where there is no contact (the history is then reset to zero).
-/// `w` is the pair's work of adhesion (J/m²), `dt` the time step that advances the springs.
+/// `w` is the pair's work of adhesion (J/m²), `range` its cohesion_range() (the JKR pull-off distance
+/// |δ_c|, else 0), `dt` the time step that advances the springs.
 /// Forces and torques as law::evaluate_law; the history is updated in place.
-inline bool evaluate_history_law(const Coefficients& c, const HistoryCoefficients& hc, double w,
+inline bool evaluate_history_law(const Coefficients& c, const HistoryCoefficients& hc, double w, double range,
                                  const Geometry& g, double reff, double eeff, double meff, double vrx,
                                  double vry, double vrz, double wix, double wiy, double wiz, double wjx,
                                  double wjy, double wjz, double dt, PairHistory& h, Result& out) {
   const double nx = g.nx, ny = g.ny, nz = g.nz, lever_i = g.lever_i, lever_j = g.lever_j;
   // 1. Normal elastic part and contact radius (with cohesion).
   NormalElastic ne;
-  if (!normal_elastic_history(hc, w, reff, eeff, g.overlap, h, ne)) return false;
+  if (!normal_elastic_history(hc, w, range, reff, eeff, g.overlap, h, ne)) return false;
   const double a = ne.a;
   // 2. Normal damping (on the contact radius of the normal model) and the normal force.
   const double overlap_rate = -(vrx * nx + vry * ny + vrz * nz);

@@ -68,7 +68,7 @@ namespace law {
 /// `size` is the number of doubles a slot holds.
 struct PairHistory {
   static constexpr int size = 8;
-  double contact = 0.0;                    // 1 while the contact is established, else 0
+  double contact = 0.0;  // contact radius a of the last step (m, > 0) while established, else 0
   double tangential[3] = {0.0, 0.0, 0.0};  // tangential spring displacement ξ, m
   double rolling[3] = {0.0, 0.0, 0.0};     // rolling spring angle θ_r (EPSD), rad
   double twist = 0.0;                      // twisting angle θ_tw, rad

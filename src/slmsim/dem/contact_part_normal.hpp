@@ -73,18 +73,30 @@ inline double jkr_pulloff_overlap(double w, double reff, double eeff) {
 
 /// JKR contact radius a(δ) on the stable branch (a > a_c): the root of
 /// δ = a²/R* − √(2π w a/E*). Newton's method in u = √a on f(u) = u⁴/R* − c u − δ,
-/// c = √(2π w/E*), from u₀ = max((2cR*)^{1/3}, (2R*|δ|)^{1/4}), where f(u₀) ≥ 0; f is convex and
-/// increasing right of the root, so the iterates decrease monotonically onto it.
-inline double jkr_contact_radius(double w, double reff, double eeff, double overlap) {
+/// c = √(2π w/E*). f is convex, and increasing on the stable branch u > u_c = √a_c (f'(u_c) = 0), so
+/// from a start right of the root the iterates decrease monotonically onto it, and from a start on
+/// the stable branch left of it one Newton step lands right of it. The start: the contact radius
+/// `previous` of the last step where given (> 0; the root moves little in a step, so 2-3 iterations
+/// instead of 5-6 and no cube root: docs/dem_contact.md, "Cost per contact"), else (or where f' ≤ 0
+/// there) u₀ = max((2cR*)^{1/3}, (2R*|δ|)^{1/4}), where f(u₀) ≥ 0.
+inline double jkr_contact_radius(double w, double reff, double eeff, double overlap, double previous = 0.0) {
   const double c = std::sqrt(2.0 * kPi * w / eeff);
-  double u = std::fmax(std::cbrt(2.0 * c * reff), std::sqrt(std::sqrt(2.0 * reff * std::fabs(overlap))));
+  double u = std::sqrt(previous);
+  const double u3 = u * u * u;
+  if (!(previous > 0.0 && 4.0 * u3 / reff - c > 0.0)) {
+    u = std::fmax(std::cbrt(2.0 * c * reff), std::sqrt(std::sqrt(2.0 * reff * std::fabs(overlap))));
+  } else if (const double f = u3 * u / reff - c * u - overlap; f < 0.0) {
+    u -= f / (4.0 * u3 / reff - c);  // left of the root: one step to its right
+  }
   for (int k = 0; k < 60; ++k) {
     const double u3 = u * u * u;
     const double f = u3 * u / reff - c * u - overlap;
     const double step = f / (4.0 * u3 / reff - c);
     u -= step;
-    // Exact arithmetic gives steps > 0 down to the root; stop when rounding ends the descent.
-    if (!(step > 1e-15 * u)) break;
+    // Exact arithmetic gives steps > 0 down to the root. Newton converges quadratically: after a step
+    // below 1e-8 u the error left is about (f''/2f') step² ≈ 1e-16 u, so stop there (or where rounding
+    // ends the descent).
+    if (!(step > 1e-8 * u)) break;
   }
   return u * u;
 }
@@ -100,21 +112,23 @@ inline double cohesion_range(const NormalPart::HistoryCoefficients& h, double w,
   return h.cohesion == Cohesion::jkr && w > 0.0 ? -jkr_pulloff_overlap(w, reff, eeff) : 0.0;
 }
 
-/// The normal elastic part of the history law at overlap δ (negative within the JKR range): whether
-/// the pair is in contact (h.contact: established before, for JKR's hysteresis; reset where not),
-/// its contact radius a, elastic force and pull-off force (0 without cohesion).
+/// The normal elastic part of the history law at overlap δ (negative within the JKR range, `range`
+/// = cohesion_range(), |δ_c| for JKR): whether the pair is in contact (h.contact: established before,
+/// for JKR's hysteresis; reset where not), its contact radius a (kept in h.contact: JKR's next start),
+/// elastic force and pull-off force (0 without cohesion).
 struct NormalElastic {
   double a, elastic, pulloff;
 };
-inline bool normal_elastic_history(const NormalPart::HistoryCoefficients& hc, double w, double reff,
-                                   double eeff, double overlap, PairHistory& h, NormalElastic& out) {
+inline bool normal_elastic_history(const NormalPart::HistoryCoefficients& hc, double w, double range,
+                                   double reff, double eeff, double overlap, PairHistory& h,
+                                   NormalElastic& out) {
   if (hc.cohesion == Cohesion::jkr && w > 0.0) {
-    const bool touching = overlap > 0.0 || (h.contact != 0.0 && overlap > jkr_pulloff_overlap(w, reff, eeff));
+    const bool touching = overlap > 0.0 || (h.contact != 0.0 && overlap > -range);
     if (!touching) {
       h = PairHistory{};
       return false;
     }
-    const double a = jkr_contact_radius(w, reff, eeff, overlap);
+    const double a = jkr_contact_radius(w, reff, eeff, overlap, h.contact);
     out = {a, jkr_force(w, reff, eeff, a), 1.5 * kPi * w * reff};
   } else {
     if (!(overlap > 0.0)) {
@@ -128,7 +142,7 @@ inline bool normal_elastic_history(const NormalPart::HistoryCoefficients& hc, do
       out.elastic -= out.pulloff;
     }
   }
-  h.contact = 1.0;
+  h.contact = out.a;
   return true;
 }
 

@@ -8,8 +8,8 @@
 namespace slmsim::dem::detail {
 
 void process_pair_chunk_history(const ContactModel& model, const PairChunk& chunk, const std::int32_t* pair,
-                                double dt, law::PairHistory* history, bool commit, std::size_t& contacts,
-                                double& max_ratio) {
+                                const double* range, double dt, law::PairHistory* history, bool commit,
+                                std::size_t& contacts, double& max_ratio) {
   const auto& [first, second, constants, begin, end, x, v, w, lo, window, nfree, acc] = chunk;
   for (std::size_t q = begin; q < end; ++q) {
     const auto i = static_cast<std::size_t>(first[q]), j = static_cast<std::size_t>(second[q]);
@@ -17,7 +17,7 @@ void process_pair_chunk_history(const ContactModel& model, const PairChunk& chun
     law::PairHistory& slot = history[pair[q]];
     law::PairHistory trial = slot;
     PairForce f;
-    const bool touching = model.sphere_sphere(c, x[i], x[j], v[i], v[j], w[i], w[j], dt, trial, f);
+    const bool touching = model.sphere_sphere(c, range[q], x[i], x[j], v[i], v[j], w[i], w[j], dt, trial, f);
     if (commit) slot = trial;
     if (!touching) continue;
     double* ai = acc + 6 * (i - lo);
@@ -32,10 +32,10 @@ void process_pair_chunk_history(const ContactModel& model, const PairChunk& chun
 }
 
 std::size_t add_wall_forces_history(const ContactModel& model, const std::int32_t* offset,
-                                    const std::int32_t* candidates, const PlaneWall* walls,
-                                    std::size_t wall_count, double wall_compliance, std::size_t i0,
-                                    std::size_t i1, Particles& p, double dt, law::PairHistory* history,
-                                    bool commit, double& max_ratio) {
+                                    const std::int32_t* candidates, const double* range,
+                                    const PlaneWall* walls, std::size_t wall_count, double wall_compliance,
+                                    std::size_t i0, std::size_t i1, Particles& p, double dt,
+                                    law::PairHistory* history, bool commit, double& max_ratio) {
   std::size_t contacts = 0;
   for (std::size_t i = i0; i < i1; ++i)
     for (auto e = static_cast<std::size_t>(offset[i]); e < static_cast<std::size_t>(offset[i + 1]); ++e) {
@@ -44,7 +44,7 @@ std::size_t add_wall_forces_history(const ContactModel& model, const std::int32_
       law::PairHistory& slot = history[i * wall_count + k];
       law::PairHistory trial = slot;
       PairForce f;
-      const bool touching = model.sphere_plane(p.position[i], p.radius[i], p.velocity[i],
+      const bool touching = model.sphere_plane(range[e], p.position[i], p.radius[i], p.velocity[i],
                                                p.angular_velocity[i], p.inverse_mass[i], p.compliance[i],
                                                wall_compliance, wall.point, wall.normal, dt, trial, f);
       if (commit) slot = trial;

@@ -65,17 +65,19 @@ namespace slmsim::dem::detail {
 /// The scalar path for a law with history (ContactModel::has_history()): the chunk's candidate
 /// pairs one after the other, each with its Verlet pair's history slot history[pair[q]] (advanced by
 /// dt where `commit`, else left as it was), their forces added in pair order into `acc` as
-/// process_pair_chunk does. Deterministic for any thread count (a slot belongs to one chunk).
+/// process_pair_chunk does; range[q]: the candidate's pair_range(). Deterministic for any thread count (a
+/// slot belongs to one chunk).
 void process_pair_chunk_history(const ContactModel& model, const PairChunk& chunk, const std::int32_t* pair,
-                                double dt, law::PairHistory* history, bool commit, std::size_t& contacts,
-                                double& max_ratio);
+                                const double* range, double dt, law::PairHistory* history, bool commit,
+                                std::size_t& contacts, double& max_ratio);
 
-/// The same for the wall contacts of free particles [i0, i1): slot history[i * wall_count + wall].
+/// The same for the wall contacts of free particles [i0, i1): slot history[i * wall_count + wall],
+/// range[e] the candidate's wall_range().
 std::size_t add_wall_forces_history(const ContactModel& model, const std::int32_t* offset,
-                                    const std::int32_t* candidates, const PlaneWall* walls,
-                                    std::size_t wall_count, double wall_compliance, std::size_t i0,
-                                    std::size_t i1, Particles& p, double dt, law::PairHistory* history,
-                                    bool commit, double& max_ratio);
+                                    const std::int32_t* candidates, const double* range,
+                                    const PlaneWall* walls, std::size_t wall_count, double wall_compliance,
+                                    std::size_t i0, std::size_t i1, Particles& p, double dt,
+                                    law::PairHistory* history, bool commit, double& max_ratio);
 
 }  // namespace slmsim::dem::detail
 

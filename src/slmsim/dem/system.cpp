@@ -257,6 +257,7 @@ void System::filter_candidates() {
   wall_owner_.clear();
   wall_eeff_.clear();
   wall_meff_.clear();
+  wall_range_.clear();
   for (std::size_t i = 0; i < p.free_count; ++i) {
     for (std::size_t w = 0; w < walls_.size(); ++w) {
       // A cohesive (JKR) contact lasts up to its range beyond touching; 0 for other laws.
@@ -268,6 +269,7 @@ void System::filter_candidates() {
         wall_owner_.push_back(static_cast<std::int32_t>(i));
         wall_eeff_.push_back(1.0 / (p.compliance[i] + wall_compliance_));  // as in sphere_plane
         wall_meff_.push_back(1.0 / p.inverse_mass[i]);
+        if (history_law_) wall_range_.push_back(range);
       } else if (history_law_) {
         wall_history_[i * walls_.size() + w] = law::PairHistory{};  // not touching before the next filtering
       }
@@ -282,6 +284,7 @@ void System::filter_candidates() {
   candidate_constants_.clear();
   candidate_cut2_.clear();
   candidate_pair_.clear();
+  candidate_range_.clear();
   candidate_begin_.assign(chunks + 1, 0);
   for (std::size_t c = 0; c < chunks; ++c) {
     candidate_begin_[c] = candidate_first_.size();
@@ -298,6 +301,7 @@ void System::filter_candidates() {
         if (history_law_) {
           require(range < skin_, "DEM: the JKR pull-off distance exceeds the neighbour skin");
           candidate_pair_.push_back(static_cast<std::int32_t>(k));
+          candidate_range_.push_back(range);
         }
       } else if (history_law_) {
         pair_history_[k] = law::PairHistory{};  // not touching before the next filtering
@@ -347,8 +351,8 @@ void System::force_loops(ForceStatistics& stats, bool commit_history) {
                                   nfree,
                                   acc};
     if (history_law_)
-      detail::process_pair_chunk_history(contact_, chunk, candidate_pair_.data(), dt_, pair_history_.data(),
-                                         commit_history, contacts, max_ratio);
+      detail::process_pair_chunk_history(contact_, chunk, candidate_pair_.data(), candidate_range_.data(),
+                                         dt_, pair_history_.data(), commit_history, contacts, max_ratio);
     else
       detail::process_pair_chunk(simd_, chunk, candidate_cut2_.data(), coefficients_, contacts, max_ratio);
   }
@@ -379,9 +383,10 @@ void System::force_loops(ForceStatistics& stats, bool commit_history) {
       std::fill(accumulators_.data() + 6 * (chunk_offset_[c] + first - lo), a, 0.0);
     }
     if (i0 < std::min(i1, nfree) && history_law_)
-      wall_contacts += detail::add_wall_forces_history(
-          contact_, wall_offset_.data(), wall_candidates_.data(), walls_.data(), walls_.size(),
-          wall_compliance_, i0, std::min(i1, nfree), p, dt_, wall_history_.data(), commit_history, max_ratio);
+      wall_contacts += detail::add_wall_forces_history(contact_, wall_offset_.data(), wall_candidates_.data(),
+                                                       wall_range_.data(), walls_.data(), walls_.size(),
+                                                       wall_compliance_, i0, std::min(i1, nfree), p, dt_,
+                                                       wall_history_.data(), commit_history, max_ratio);
     else if (i0 < std::min(i1, nfree))
       wall_contacts += detail::add_wall_forces(
           simd_, wall_offset_.data(), wall_candidates_.data(), wall_owner_.data(), wall_eeff_.data(),

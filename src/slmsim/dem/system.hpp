@@ -160,6 +160,9 @@ class System {
   std::vector<law::PairHistory> moving_history_;         // i · moving walls + m (laws with history)
   std::vector<Vec3> moving_block_force_, moving_force_;  // per (particle block, wall), per wall
   std::vector<std::int32_t> candidate_pair_;
+  // Per pair and per wall candidate (laws with history): the cohesion range (JKR pull-off distance,
+  // else 0), computed once per filtering instead of a cube root per candidate and step.
+  std::vector<double> candidate_range_, wall_range_;
   SimdVariant simd_ = best_simd_variant();
   ForceStatistics stats_;
   double time_ = 0.0;
