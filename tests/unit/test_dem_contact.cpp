@@ -248,3 +248,25 @@ TEST(ContactKeys, ReaderFollowsTheDeclarations) {
     }
   }
 }
+
+// The JKR contact radius warm-started from the last step's radius (the history slot) is the root of
+// δ = a²/R* − √(2π w a/E*) as the cold start finds it, to a few units in the last place, from starts
+// left and right of the root and far off (1 m: the flag an old checkpoint holds), and the residual of
+// the defining relation is at rounding level.
+TEST(JkrContactRadius, WarmStartFindsTheColdRoot) {
+  const double w = 2e-4, reff = 10e-6, eeff = 1.1e8;
+  const double range = law::cohesion_range({law::Cohesion::jkr}, w, reff, eeff);
+  ASSERT_GT(range, 0.0);
+  double previous = 0.0;
+  for (int k = 0; k <= 400; ++k) {
+    const double overlap = -0.95 * range + 4e-9 * (0.5 - 0.5 * std::cos(0.05 * k));
+    const double cold = law::jkr_contact_radius(w, reff, eeff, overlap);
+    const double residual = cold * cold / reff - std::sqrt(2.0 * law::kPi * w * cold / eeff) - overlap;
+    EXPECT_LE(std::fabs(residual), 1e-12 * (cold * cold / reff + std::fabs(overlap))) << k;
+    for (const double start : {previous, 0.9 * cold, 1.1 * cold, 1.0}) {
+      const double warm = law::jkr_contact_radius(w, reff, eeff, overlap, start);
+      EXPECT_NEAR(warm, cold, 4e-15 * cold) << "overlap " << overlap << ", start " << start;
+    }
+    previous = law::jkr_contact_radius(w, reff, eeff, overlap, previous);
+  }
+}
