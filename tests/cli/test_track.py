@@ -10,6 +10,8 @@
   particle with as many points as it has in track_points.csv; the series has the melt-pool columns;
   cross_sections.csv and summary.json carry the track measures.
 - without the powder file (the bare plate) the run finishes with no particle points.
+- the stationary spot (bare plate, evaporation on, 300 W, 4 us) evaporates mass, and the mass ledger
+  closes to 1e-12 with it.
 - bad input: a layer that keeps no particle, an unknown [powder] key, rays.surface = "indicator":
   exit 2, key named.
 """
@@ -128,6 +130,19 @@ class Track(unittest.TestCase):
         self.assertEqual(s["layer"]["particles"], 0)
         self.assertEqual(s["discretisation"]["particle_points"], 0)
         self.assertLess(abs(s["energy"]["balance_error_relative"]), 1e-9)
+
+    def test_evaporated_mass_is_in_the_mass_ledger(self):
+        # The stationary spot (bare plate, evaporation and recoil on) at 300 W for 4 us: the surface
+        # evaporates; the mass ledger books it (in the body + evaporated + vaporised + ejected = initial).
+        spot = os.path.join(cliutil.SOURCE, "scenarios", "stationary_spot.toml")
+        out = work_path("spot_mass")
+        proc = run(["-q", "run", spot, "--out", out, "--threads", "2", "--unset", "sweep", "--set", "beam.power=300.0",
+                    "--set", "time.end=4e-6", "--set", "output.interval=2e-6", "--set", "output.plot=false"],
+                   timeout=600)
+        self.assertEqual(proc.returncode, 0, describe(proc))
+        m = summary(out)["mass"]
+        self.assertGreater(m["evaporated"], 1e-9 * m["initial"])
+        self.assertLess(abs(m["balance_error_relative"]), 1e-12)
 
     def test_bad_input(self):
         cases = [

@@ -81,12 +81,18 @@ inline double jkr_pulloff_overlap(double w, double reff, double eeff) {
 /// there) u₀ = max((2cR*)^{1/3}, (2R*|δ|)^{1/4}), where f(u₀) ≥ 0.
 inline double jkr_contact_radius(double w, double reff, double eeff, double overlap, double previous = 0.0) {
   const double c = std::sqrt(2.0 * kPi * w / eeff);
+  const auto cold = [&] {
+    return std::fmax(std::cbrt(2.0 * c * reff), std::sqrt(std::sqrt(2.0 * reff * std::fabs(overlap))));
+  };
   double u = std::sqrt(previous);
   const double u3 = u * u * u;
   if (!(previous > 0.0 && 4.0 * u3 / reff - c > 0.0)) {
-    u = std::fmax(std::cbrt(2.0 * c * reff), std::sqrt(std::sqrt(2.0 * reff * std::fabs(overlap))));
+    u = cold();
   } else if (const double f = u3 * u / reff - c * u - overlap; f < 0.0) {
-    u -= f / (4.0 * u3 / reff - c);  // left of the root: one step to its right
+    // Left of the root: one step to its right. Near the fold (f' → 0, a contact about to break that
+    // approaches again) that step may overshoot far, and the descent would be slow: the cold start then.
+    const double next = u - f / (4.0 * u3 / reff - c);
+    u = next < 2.0 * u ? next : cold();
   }
   for (int k = 0; k < 60; ++k) {
     const double u3 = u * u * u;

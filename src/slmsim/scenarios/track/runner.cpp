@@ -24,6 +24,7 @@
 #include <fstream>
 #include <memory>
 #include <numbers>
+#include <utility>
 
 #include "slmsim/io/solver_settings.hpp"
 #include "slmsim/laser/heat_source.hpp"
@@ -285,20 +286,24 @@ io::Summary TrackStepper::summary(const LoopOutputs& out, long long steps_done, 
   s.set("discretisation.plate_length", k_.plate_length);
   s.set("discretisation.plate_width", k_.plate_width);
   s.set("discretisation.plate_depth", k_.plate_depth);
-  // Mass ledger: the points' masses are constant; what left the body is booked as vaporised or
-  // ejected; the nodal masses (Σ_a M_a = Σ_p m_p Σ_a N_a) check the partition of unity after removals.
+  // Mass ledger: what left the body is booked as evaporated (the Hertz-Knudsen-Langmuir flux that
+  // shrinks the surface points' masses), vaporised (the rest of a removed point) or ejected; the nodal
+  // masses (Σ_a M_a = Σ_p m_p Σ_a N_a) check the partition of unity after removals.
   double alive_mass = 0.0, nodal_mass = 0.0;
   for (std::size_t p = 0; p < np_; ++p)
     if (!gone(p)) alive_mass += d_.points.mass[p];
   for (double m : solver_.nodal_mass()) nodal_mass += m;
-  s.set("mass.initial", total_mass_);
-  s.set("mass.in_body", alive_mass);
-  s.set("mass.nodal", nodal_mass);
-  s.set("mass.vaporised", L.vaporised_mass);
-  s.set("mass.ejected", L.ejected_mass);
-  s.set("mass.balance_error_relative",
-        (alive_mass + L.vaporised_mass + L.ejected_mass - total_mass_) / total_mass_);
-  s.set("mass.nodal_error_relative", (nodal_mass - alive_mass) / total_mass_);
+  const double left = L.evaporated_mass + L.vaporised_mass + L.ejected_mass;
+  const std::pair<const char*, double> mass_ledger[] = {
+      {"mass.initial", total_mass_},
+      {"mass.in_body", alive_mass},
+      {"mass.nodal", nodal_mass},
+      {"mass.vaporised", L.vaporised_mass},
+      {"mass.ejected", L.ejected_mass},
+      {"mass.evaporated", L.evaporated_mass},
+      {"mass.balance_error_relative", (alive_mass + left - total_mass_) / total_mass_},
+      {"mass.nodal_error_relative", (nodal_mass - alive_mass) / total_mass_}};
+  for (const auto& [key, value] : mass_ledger) s.set(key, value);
   // The rays' ledger against the solver's: what the laser emitted = what the solver booked absorbed +
   // what left the domain or is still in flight.
   s.set("energy.laser_balance_error", H.emitted - (L.absorbed + H.escaped + H.cut_off + H.in_flight));
