@@ -31,8 +31,9 @@ FUZZ_SECONDS ?= 60
 ASAN_EXCLUDE ?= OtmSurfaceTension\.(RayleighL2PeriodOfADrop|TwoDropsCoalesceToOneDropAtRest|TwoDropsStartToCoalesceWithVolumeConserved)|OtmThermalVerification\.(UnstabilisedOnePointPerCellDoesNotEquilibrate|SlabTimeConvergence)|OtmSurfaceFluxes\.IsolatedSphereCoolsByRadiationAlongTheLumpedSolution|OtmFusionSupport\.(DepositWeightingKeepsTheThermalLedgerClosed|PowerOnAPointThatHasLeftIsBookedWithIt)|OtmSurfaceBalance\.MarangoniTractionWithAnIsothermalSurfaceEnergyCountsTheStressOnce
 # Tests run without LeakSanitizer (still with ASan and UBSan): PETSc and Open MPI keep their
 # initialisation-time allocations until exit by design, and their stacks (no frame pointers) are too
-# short for a suppression file to match.
-ASAN_NO_LEAK_CHECK ?= OtmLinearSolver\.
+# short for a suppression file to match. KindRegistry reads every kind's example, and the readers of
+# the OTM kinds check their PETSc options with PETSc itself (which starts Open MPI).
+ASAN_NO_LEAK_CHECK ?= OtmLinearSolver\.|KindRegistry\.
 
 # Configures build/$(1) from preset $(1). The presets use Ninja (it compiles the test executables'
 # objects while the library's are still building, which Make's per-target order does not); a build
